@@ -1,0 +1,15 @@
+//! # teleassist
+//!
+//! A deterministic simulation testbed for the teleoperation-assistance system of Penco et al.,
+//! "Mixed Reality Teleoperation Assistance for Direct Control of Humanoids" (IEEE RA-L 2024).
+//!
+//! Module map (dependencies point downward only; see `ARCHITECTURE.md`):
+//!
+//! - [`pose`] — SO(3)/SE(3) helpers shared by everything.
+//! - [`promp`] — probabilistic movement primitives: basis, learning, conditioning,
+//!   recognition, pose ProMPs, model files (paper §II-A–D).
+//! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
+
+pub mod pose;
+pub mod promp;
+pub mod robot;

@@ -1,0 +1,5 @@
+//! The `teleassist` command line.
+
+fn main() {
+    println!("teleassist");
+}

@@ -1,0 +1,1 @@
+//! Probabilistic movement primitives (paper §II-A–D, DESIGN §5.1).
