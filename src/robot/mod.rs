@@ -1,1 +1,68 @@
 //! Robot model: URDF → kinematic tree, kinematics, dynamics, centroidal terms (DESIGN §6.1).
+//!
+//! Laid out as Pinocchio: an immutable [`Model`] built from a URDF, a reusable [`Data`]
+//! workspace, and one file per algorithm, each a free function `algo(model, data, q, …)` that
+//! writes its result into `data` and allocates nothing.
+//!
+//! # Conventions (Pinocchio's, so results compare entry by entry)
+//!
+//! - **Floating base**: a free flyer carries the URDF root link. Configuration
+//!   `q = [x, y, z, qx, qy, qz, qw, q_1 … q_n]` (nq = 7 + n): base position in the world and
+//!   unit quaternion of its orientation. Velocity `v = [v_x, v_y, v_z, ω_x, ω_y, ω_z, q̇_1 … q̇_n]`
+//!   (nv = 6 + n): linear velocity of the base origin and angular velocity, both in the base
+//!   frame. Configurations move by [`integrate`] on SE(3) × ℝⁿ.
+//! - **Spatial vectors** are `[linear; angular]`; forces are moments about the frame origin.
+//! - **Gravity** is (0, 0, −9.81) m/s² in the world frame.
+//! - **Joints**: `revolute`, `continuous` (one coordinate, unbounded — Pinocchio uses a
+//!   cos/sin pair instead) and `prismatic`; `fixed` joints merge their child link into the
+//!   parent body (inertias added); `floating`, `planar`, `spherical` are refused.
+//! - **Joint order** in q and v: depth-first preorder from the root, siblings in byte order of
+//!   their joint names. That is Pinocchio's order (urdfdom keeps joints in a `std::map`).
+//!   Look joints up with [`Model::joint_index`].
+//! - **Frames**: every link, every fixed joint and every actuated joint is a named [`Frame`]
+//!   ([`Model::frame_index`]); a link's frame is its URDF frame, an actuated joint's frame is
+//!   its child link's frame.
+//! - **Jacobians** ([`ReferenceFrame`]) follow Pinocchio's `getFrameJacobian`: `World` gives the
+//!   spatial twist at the world origin, `Local` the frame's twist in its own axes,
+//!   `LocalWorldAligned` the frame's twist at its origin in world axes.
+//! - **Centroidal**: `A_G` maps v to `[linear; angular]` momentum about the CoM in world axes.
+//! - **Mass**: a body moved by a joint or by the base must have positive mass after merging
+//!   (a link without `<inertial>` counts as massless, as in Pinocchio, and is allowed only when
+//!   its body gets mass from other links); rotational inertias must be positive definite and
+//!   satisfy the triangle inequality.
+//! - **Armature** ([`Model::with_armature`], default 0) is added to M's diagonal and to the
+//!   RNEA's τ (`armature · a`), as in Pinocchio 3.
+//!
+//! Algorithms take q, v, a as `DVector<f64>` of the sizes above and panic on a wrong length
+//! (a programming error, not user input).
+
+mod centroidal;
+mod com;
+mod crba;
+mod data;
+mod energy;
+mod jacobian;
+mod joint_configuration;
+mod kinematics;
+mod model;
+mod rnea;
+pub mod spatial;
+mod urdf;
+
+pub use centroidal::{ccrba, ccrba_with_drift};
+pub use com::{center_of_mass, center_of_mass_with_velocity, jacobian_center_of_mass};
+pub use crba::crba;
+pub use data::Data;
+pub use energy::kinetic_energy;
+pub use jacobian::{
+    ReferenceFrame, compute_frame_jacobian, compute_joint_jacobians, frame_jacobian,
+};
+pub use joint_configuration::{difference, integrate};
+pub use kinematics::{
+    forward_kinematics, forward_kinematics_with_velocity, frames_forward_kinematics,
+    update_frame_placement, update_frame_placements,
+};
+pub use model::{ArmatureError, Frame, FrameIndex, FrameKind, GRAVITY, Joint, JointKind, Model};
+pub use rnea::{compute_generalized_gravity, nonlinear_effects, rnea};
+pub use spatial::{Force, Inertia, Motion, Se3};
+pub use urdf::{UrdfError, UrdfErrorKind};

@@ -1,0 +1,100 @@
+//! Forward kinematics: body and frame placements from q (Featherstone §4.1; Pinocchio
+//! `forwardKinematics`, `updateFramePlacements`).
+
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+
+use super::data::Data;
+use super::model::{FrameIndex, JointKind, Model};
+use super::spatial::{Motion, Se3, axis_angle_rotation};
+
+/// Placement of the free-flyer base in the world from `q[0..7] = [x, y, z, qx, qy, qz, qw]`.
+/// The quaternion is normalized here, so a slightly non-unit q (integration drift) is safe.
+#[inline]
+pub(crate) fn base_placement(q: &DVector<f64>) -> Se3 {
+    let rotation = UnitQuaternion::new_normalize(Quaternion::new(q[6], q[3], q[4], q[5]));
+    Se3::new(
+        *rotation.to_rotation_matrix().matrix(),
+        Vector3::new(q[0], q[1], q[2]),
+    )
+}
+
+/// Placement of body `k ≥ 1` in its parent's frame at joint position `qj`.
+#[inline]
+pub(crate) fn joint_transform(model: &Model, body: usize, qj: f64) -> Se3 {
+    let joint = &model.joints[body - 1];
+    let p = &joint.placement;
+    match joint.kind {
+        JointKind::Revolute => Se3::new(
+            p.rotation * axis_angle_rotation(&joint.axis, qj),
+            p.translation,
+        ),
+        JointKind::Prismatic => Se3::new(p.rotation, p.translation + p.rotation * joint.axis * qj),
+    }
+}
+
+/// Fills `data.li_m_i` and `data.o_m_i` for configuration `q` (length nq).
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    assert_eq!(q.len(), model.nq(), "q has the wrong length");
+    let base = base_placement(q);
+    data.li_m_i[0] = base;
+    data.o_m_i[0] = base;
+    for k in 1..model.n_bodies() {
+        let li_m_i = joint_transform(model, k, q[6 + k]);
+        data.li_m_i[k] = li_m_i;
+        data.o_m_i[k] = data.o_m_i[model.bodies[k].parent].compose(&li_m_i);
+    }
+}
+
+/// Fills `data.o_m_f` from `data.o_m_i` (call [`forward_kinematics`] first).
+pub fn update_frame_placements(model: &Model, data: &mut Data) {
+    for (o_m_f, frame) in data.o_m_f.iter_mut().zip(&model.frames) {
+        *o_m_f = data.o_m_i[frame.body].compose(&frame.placement);
+    }
+}
+
+/// [`forward_kinematics`] then [`update_frame_placements`].
+pub fn frames_forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
+    forward_kinematics(model, data, q);
+    update_frame_placements(model, data);
+}
+
+/// Placement of one frame in the world from `data.o_m_i` (after [`forward_kinematics`]);
+/// also stored in `data.o_m_f[frame]`.
+pub fn update_frame_placement(model: &Model, data: &mut Data, frame: FrameIndex) -> Se3 {
+    let f = &model.frames[frame];
+    let o_m_f = data.o_m_i[f.body].compose(&f.placement);
+    data.o_m_f[frame] = o_m_f;
+    o_m_f
+}
+
+/// Body twist from velocity `v`: base `[v_lin; ω]` in the base frame, joints by rate.
+#[inline]
+pub(crate) fn base_twist(v: &DVector<f64>) -> Motion {
+    Motion::new(
+        Vector3::new(v[0], v[1], v[2]),
+        Vector3::new(v[3], v[4], v[5]),
+    )
+}
+
+/// [`forward_kinematics`], then the body twists `data.v` (body frames) for velocity `v`.
+pub fn forward_kinematics_with_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) {
+    forward_kinematics(model, data, q);
+    propagate_velocities(model, data, v);
+}
+
+/// `data.v` from `data.li_m_i` and `v`: `v_k = li_m_k⁻¹ v_parent + S_k q̇_k` (Featherstone
+/// eq. 5.7).
+pub(crate) fn propagate_velocities(model: &Model, data: &mut Data, v: &DVector<f64>) {
+    assert_eq!(v.len(), model.nv(), "v has the wrong length");
+    data.v[0] = base_twist(v);
+    for k in 1..model.n_bodies() {
+        let parent = model.bodies[k].parent;
+        data.v[k] = data.li_m_i[k].act_inv_motion(&data.v[parent])
+            + model.bodies[k].motion_subspace * v[Model::dof(k)];
+    }
+}
