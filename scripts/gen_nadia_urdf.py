@@ -419,6 +419,7 @@ def main() -> int:
     fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=".nadia-", suffix=".urdf")
     with os.fdopen(fd, "w", encoding="utf-8") as f:
         f.write(text)
+    os.chmod(tmp, 0o644)  # mkstemp creates 0600
     os.replace(tmp, args.out)
     return 0
 
