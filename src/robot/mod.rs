@@ -29,7 +29,8 @@
 //! - **Mass**: a body moved by a joint or by the base must have positive mass after merging
 //!   (a link without `<inertial>` counts as massless, as in Pinocchio, and is allowed only when
 //!   its body gets mass from other links); rotational inertias must be positive definite and
-//!   satisfy the triangle inequality.
+//!   satisfy the triangle inequality. [`LoadOptions::allow_massless_bodies`] relaxes the mass
+//!   rule to Pinocchio's for third-party models (romeo's fingers have no `<inertial>`).
 //! - **Armature** ([`Model::with_armature`], default 0) is added to M's diagonal and to the
 //!   RNEA's τ (`armature · a`), as in Pinocchio 3.
 //!
@@ -65,4 +66,4 @@ pub use kinematics::{
 pub use model::{ArmatureError, Frame, FrameIndex, FrameKind, GRAVITY, Joint, JointKind, Model};
 pub use rnea::{compute_generalized_gravity, nonlinear_effects, rnea};
 pub use spatial::{Force, Inertia, Motion, Se3};
-pub use urdf::{UrdfError, UrdfErrorKind};
+pub use urdf::{LoadOptions, UrdfError, UrdfErrorKind};

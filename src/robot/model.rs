@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::spatial::{Inertia, Motion, Se3};
-use super::urdf::{UrdfError, build_model};
+use super::urdf::{LoadOptions, UrdfError, build_model};
 
 /// Gravity in the world frame, m/s² (Z up).
 pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
@@ -95,13 +95,27 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds and validates a model from URDF text.
+    /// Builds and validates a model from URDF text with the default (strict) [`LoadOptions`].
     pub fn from_urdf_str(urdf: &str) -> Result<Model, UrdfError> {
-        build_model(urdf, "<string>")
+        build_model(urdf, "<string>", &LoadOptions::default())
     }
 
-    /// Reads, builds and validates a model from a URDF file; errors name the file.
+    /// Reads, builds and validates a model from a URDF file with the default (strict)
+    /// [`LoadOptions`]; errors name the file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
+        Self::from_urdf_file_with(path, &LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf_str`] with explicit options.
+    pub fn from_urdf_str_with(urdf: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
+        build_model(urdf, "<string>", options)
+    }
+
+    /// [`Model::from_urdf_file`] with explicit options.
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        options: &LoadOptions,
+    ) -> Result<Model, UrdfError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
             source_name: path.display().to_string(),
@@ -109,7 +123,7 @@ impl Model {
                 message: e.to_string(),
             },
         })?;
-        build_model(&text, &path.display().to_string())
+        build_model(&text, &path.display().to_string(), options)
     }
 
     /// Returns the model with the given armature per actuated joint (in joint order).

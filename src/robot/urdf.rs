@@ -94,14 +94,28 @@ pub enum UrdfErrorKind {
 /// written (a rod's moments satisfy it with equality).
 const TRIANGLE_TOLERANCE: f64 = 1e-6;
 
-pub(crate) fn build_model(text: &str, source_name: &str) -> Result<Model, UrdfError> {
-    build(text).map_err(|kind| UrdfError {
+/// Choices of the loader where URDFs in the wild differ from what a simulator needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadOptions {
+    /// Accept bodies moved by a joint that have zero mass and zero inertia after merging
+    /// (Pinocchio accepts them; M is then singular). Off by default: this project's robots
+    /// drive a physics plant, which needs every moving body massive. On for loading
+    /// third-party models such as `romeo.urdf`, whose finger links have no `<inertial>`.
+    pub allow_massless_bodies: bool,
+}
+
+pub(crate) fn build_model(
+    text: &str,
+    source_name: &str,
+    options: &LoadOptions,
+) -> Result<Model, UrdfError> {
+    build(text, options).map_err(|kind| UrdfError {
         source_name: source_name.to_owned(),
         kind,
     })
 }
 
-fn build(text: &str) -> Result<Model, UrdfErrorKind> {
+fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfErrorKind::MalformedXml {
         message: e.to_string(),
     })?;
@@ -344,6 +358,9 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
     // Every moving body (the base included) must be physical after merging.
     for (body, b) in bodies.iter().enumerate() {
         let link = &robot.links[body_link[body]].name;
+        if options.allow_massless_bodies && b.inertia.mass == 0.0 && body > 0 {
+            continue;
+        }
         if !is_positive(b.inertia.mass) {
             return Err(UrdfErrorKind::NonPositiveMass {
                 link: link.clone(),
