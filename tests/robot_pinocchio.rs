@@ -7,7 +7,9 @@
 //!
 //! Other robots: `TELEASSIST_PIN_PAIRS="a.urdf=a.json;b.urdf=b.json"` makes
 //! `env_selected_urdfs_agree_with_pinocchio` run the same comparison on each pair
-//! (`scripts/check_external_urdfs.sh` does this for two public humanoids).
+//! (`scripts/check_external_urdfs.sh` does this for two public humanoids). Those are loaded
+//! with `LoadOptions::allow_massless_bodies` (romeo's finger links have zero mass, which
+//! Pinocchio accepts); nadia.urdf is loaded strictly, as the plant needs it.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -16,9 +18,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{DVector, Matrix6xX};
 use serde::Deserialize;
 use teleassist::robot::{
-    Data, FrameKind, Model, ReferenceFrame, ccrba_with_drift, center_of_mass_with_velocity,
-    compute_generalized_gravity, compute_joint_jacobians, crba, frame_jacobian,
-    jacobian_center_of_mass, nonlinear_effects, rnea,
+    Data, FrameKind, LoadOptions, Model, ReferenceFrame, ccrba_with_drift,
+    center_of_mass_with_velocity, compute_generalized_gravity, compute_joint_jacobians, crba,
+    frame_jacobian, jacobian_center_of_mass, nonlinear_effects, rnea,
 };
 
 /// Absolute agreement required for every entry (issue 3: 1e-9 in SI units).
@@ -203,9 +205,9 @@ fn load_fixture(path: &Path) -> Fixture {
 }
 
 /// Runs every case of `fixture` through our algorithms; returns the error table or a failure.
-fn compare(urdf: &Path, fixture_path: &Path) -> Result<String, String> {
+fn compare(urdf: &Path, fixture_path: &Path, options: &LoadOptions) -> Result<String, String> {
     let fixture = load_fixture(fixture_path);
-    let model = Model::from_urdf_file(urdf)
+    let model = Model::from_urdf_file_with(urdf, options)
         .map_err(|e| format!("{}: our loader rejects it: {e}", urdf.display()))?;
     let map = CoordinateMap::new(&model, &fixture)?;
     if fixture.gravity != [0.0, 0.0, -9.81] {
@@ -375,7 +377,7 @@ fn permuted_rows(matrix: &[Vec<f64>], map: &CoordinateMap) -> Vec<Vec<f64>> {
 fn nadia_kinematics_and_dynamics_agree_with_pinocchio() {
     let urdf = repository_path("robots/nadia/nadia.urdf");
     let fixture = repository_path("fixtures/pinocchio_nadia.json");
-    match compare(&urdf, &fixture) {
+    match compare(&urdf, &fixture, &LoadOptions::default()) {
         Ok(table) => println!("{table}"),
         Err(failure) => panic!("{failure}"),
     }
@@ -428,9 +430,12 @@ fn env_selected_urdfs_agree_with_pinocchio() {
         );
         return;
     }
+    let third_party = LoadOptions {
+        allow_massless_bodies: true,
+    };
     let mut failures = Vec::new();
     for (urdf, fixture) in &pairs {
-        match compare(urdf, fixture) {
+        match compare(urdf, fixture, &third_party) {
             Ok(table) => println!("{table}"),
             Err(failure) => {
                 println!("{failure}");
