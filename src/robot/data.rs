@@ -4,7 +4,7 @@
 //! Field names follow Pinocchio: `li_m_i[k]` is body k in its parent's frame (`liMi`),
 //! `o_m_i[k]` body k in the world (`oMi`), `o_m_f[f]` frame f in the world (`oMf`).
 
-use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6xX, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
 
 use super::model::Model;
 use super::spatial::{Force, Inertia, Motion, Se3};
@@ -23,8 +23,6 @@ pub struct Data {
     pub a: Vec<Motion>,
     /// Body wrenches in the body frame (RNEA: transmitted through each body's joint).
     pub f: Vec<Force>,
-    /// Composite rigid-body inertias of each subtree, body frame (CRBA).
-    pub ycrb: Vec<Inertia>,
     /// Composite rigid-body inertias of each subtree, world frame (centroidal, CoM Jacobian).
     pub o_ycrb: Vec<Inertia>,
     /// Joint torques from [`super::rnea`].
@@ -54,6 +52,10 @@ pub struct Data {
     pub mass: f64,
     /// Kinetic energy from [`super::kinetic_energy`].
     pub kinetic_energy: f64,
+    /// CRBA scratch: world composite inertias as 6×6 matrices.
+    pub(crate) o_ycrb_matrix: Vec<Matrix6<f64>>,
+    /// CRBA scratch: column i is the world momentum `I^c_i J_i` of DoF i's subtree.
+    pub(crate) subtree_momenta: Matrix6xX<f64>,
 }
 
 impl Data {
@@ -69,7 +71,6 @@ impl Data {
             v: vec![Motion::zero(); nb],
             a: vec![Motion::zero(); nb],
             f: vec![Force::zero(); nb],
-            ycrb: vec![Inertia::zero(); nb],
             o_ycrb: vec![Inertia::zero(); nb],
             tau: DVector::zeros(nv),
             nle: DVector::zeros(nv),
@@ -84,6 +85,8 @@ impl Data {
             jcom: Matrix3xX::zeros(nv),
             mass: model.total_mass(),
             kinetic_energy: 0.0,
+            o_ycrb_matrix: vec![Matrix6::zeros(); nb],
+            subtree_momenta: Matrix6xX::zeros(nv),
         }
     }
 }

@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 
 use super::data::Data;
-use super::model::{FrameIndex, JointKind, Model};
+use super::model::{AlignedAxis, FrameIndex, JointKind, Model};
 use super::spatial::{Motion, Se3, axis_angle_rotation};
 
 /// Placement of the free-flyer base in the world from `q[0..7] = [x, y, z, qx, qy, qz, qw]`.
@@ -24,10 +24,22 @@ pub(crate) fn joint_transform(model: &Model, body: usize, qj: f64) -> Se3 {
     let joint = &model.joints[body - 1];
     let p = &joint.placement;
     match joint.kind {
-        JointKind::Revolute => Se3::new(
-            p.rotation * axis_angle_rotation(&joint.axis, qj),
-            p.translation,
-        ),
+        JointKind::Revolute => match model.bodies[body].aligned_axis {
+            // P · R_i(θ) only mixes the two columns of P orthogonal to axis i.
+            Some(AlignedAxis { index, sign }) => {
+                let (s, c) = (qj * sign).sin_cos();
+                let (a, b) = ((index + 1) % 3, (index + 2) % 3);
+                let (pa, pb) = (p.rotation.column(a), p.rotation.column(b));
+                let mut rotation = p.rotation;
+                rotation.set_column(a, &(pa * c + pb * s));
+                rotation.set_column(b, &(pb * c - pa * s));
+                Se3::new(rotation, p.translation)
+            }
+            None => Se3::new(
+                p.rotation * axis_angle_rotation(&joint.axis, qj),
+                p.translation,
+            ),
+        },
         JointKind::Prismatic => Se3::new(p.rotation, p.translation + p.rotation * joint.axis * qj),
     }
 }
@@ -47,8 +59,17 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
 
 /// Fills `data.o_m_f` from `data.o_m_i` (call [`forward_kinematics`] first).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
-    for (o_m_f, frame) in data.o_m_f.iter_mut().zip(&model.frames) {
-        *o_m_f = data.o_m_i[frame.body].compose(&frame.placement);
+    for ((o_m_f, frame), &at_origin) in data
+        .o_m_f
+        .iter_mut()
+        .zip(&model.frames)
+        .zip(&model.frame_at_body_origin)
+    {
+        *o_m_f = if at_origin {
+            data.o_m_i[frame.body]
+        } else {
+            data.o_m_i[frame.body].compose(&frame.placement)
+        };
     }
 }
 

@@ -80,6 +80,30 @@ pub(crate) struct Body {
     pub inertia: Inertia,
     /// Motion subspace `S` in the body frame (unit twist of the joint); unused for the base.
     pub motion_subspace: Motion,
+    /// One past the last body of this body's subtree: the subtree is `k..subtree_end`, its
+    /// DoFs are contiguous (depth-first numbering).
+    pub subtree_end: usize,
+    /// The joint axis when it is a signed coordinate axis, for the cheaper joint transform.
+    pub aligned_axis: Option<AlignedAxis>,
+}
+
+/// A joint axis equal to `sign · e_index`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AlignedAxis {
+    pub index: usize,
+    pub sign: f64,
+}
+
+impl AlignedAxis {
+    pub fn of(axis: &Vector3<f64>) -> Option<AlignedAxis> {
+        (0..3).find_map(|index| {
+            let others_zero = (0..3).all(|i| i == index || axis[i] == 0.0);
+            (others_zero && axis[index].abs() == 1.0).then_some(AlignedAxis {
+                index,
+                sign: axis[index],
+            })
+        })
+    }
 }
 
 /// An articulated rigid-body tree with a free-flyer base. Immutable once built.
@@ -91,6 +115,8 @@ pub struct Model {
     pub(crate) joint_names: Vec<String>,
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,
+    /// Per frame: its placement in the body is the identity (joint and link frames of bodies).
+    pub(crate) frame_at_body_origin: Vec<bool>,
     pub(crate) total_mass: f64,
 }
 

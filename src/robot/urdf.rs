@@ -8,7 +8,7 @@ use std::collections::HashMap;
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use super::model::{Body, Frame, FrameKind, Joint, JointKind, Model};
+use super::model::{AlignedAxis, Body, Frame, FrameKind, Joint, JointKind, Model};
 use super::spatial::{Inertia, Motion, Se3, rpy_rotation};
 
 /// A URDF that could not become a [`Model`]; `source_name` is the file path (or `<string>`).
@@ -258,6 +258,8 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
                     parent: 0,
                     inertia: Inertia::zero(),
                     motion_subspace: Motion::zero(),
+                    subtree_end: 1,
+                    aligned_axis: None,
                 });
                 body_link.push(link);
                 body_of_link[link] = 0;
@@ -310,6 +312,8 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
                             parent: parent_body,
                             inertia: Inertia::zero(),
                             motion_subspace,
+                            subtree_end: body + 1,
+                            aligned_axis: AlignedAxis::of(&axis),
                         });
                         body_link.push(link);
                         body_of_link[link] = body;
@@ -376,6 +380,14 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
         }
     }
 
+    for k in (1..bodies.len()).rev() {
+        let (parent, end) = (bodies[k].parent, bodies[k].subtree_end);
+        bodies[parent].subtree_end = bodies[parent].subtree_end.max(end);
+    }
+    let frame_at_body_origin = frames
+        .iter()
+        .map(|f| f.placement == Se3::identity())
+        .collect();
     let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
     let joint_names = joints.iter().map(|j| j.name.clone()).collect();
     Ok(Model {
@@ -385,6 +397,7 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
         joint_names,
         bodies,
         frames,
+        frame_at_body_origin,
         total_mass,
     })
 }
