@@ -647,3 +647,20 @@ fn fixed_links_are_merged_and_remain_frames() {
         * (data.o_m_f[palm].translation - data.o_m_f[hand].translation);
     assert!((offset - Vector3::new(0.0, 0.0, -0.08)).norm() < 1e-12);
 }
+
+#[test]
+fn nadia_joint_order_equals_pinocchio_order() {
+    let fixture = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/pinocchio_nadia.json");
+    let (Some((model, _)), Ok(text)) = (nadia(), std::fs::read_to_string(&fixture)) else {
+        eprintln!("skipping: nadia.urdf or {} missing", fixture.display());
+        return;
+    };
+    let json: serde_json::Value = serde_json::from_str(&text).expect("fixture is JSON");
+    let names: Vec<&str> = json["joint_names"]
+        .as_array()
+        .expect("joint_names")
+        .iter()
+        .map(|n| n.as_str().expect("name"))
+        .collect();
+    assert_eq!(model.joint_names(), names.as_slice());
+}
