@@ -425,3 +425,33 @@ fn file_errors_name_the_file() {
         "{message}"
     );
 }
+
+#[test]
+fn deeply_nested_xml_is_refused_without_overflowing_the_stack() {
+    let depth = 100_000;
+    let urdf = format!(
+        "<robot name=\"r\">\n<link name=\"a\">{}{}</link></robot>",
+        "<x>".repeat(depth),
+        "</x>".repeat(depth)
+    );
+    assert_eq!(
+        error_of(&urdf),
+        UrdfErrorKind::XmlTooDeep {
+            limit: 100,
+            line: 2
+        }
+    );
+}
+
+#[test]
+fn comments_and_quoted_brackets_do_not_count_as_nesting() {
+    let comment = format!("<!-- {} -->", "<x>".repeat(500));
+    let urdf = robot(&[
+        comment,
+        link("base"),
+        link("arm"),
+        revolute("j", "base", "arm"),
+        r#"<material name="a>b"/>"#.into(),
+    ]);
+    assert!(Model::from_urdf_str(&urdf).is_ok());
+}

@@ -34,8 +34,27 @@
 //! - **Armature** ([`Model::with_armature`], default 0) is added to M's diagonal and to the
 //!   RNEA's τ (`armature · a`), as in Pinocchio 3.
 //!
-//! Algorithms take q, v, a as `DVector<f64>` of the sizes above and panic on a wrong length
-//! (a programming error, not user input).
+//! # Calling the algorithms
+//!
+//! Each `algo(model, data, q, …)` runs the forward kinematics it needs itself, so calls are
+//! independent; only [`frame_jacobian`] and [`update_frame_placements`] read what an earlier
+//! call left in `data` ([`compute_joint_jacobians`] / [`crba`], resp.
+//! [`forward_kinematics`]), as Pinocchio's `getFrameJacobian` does. Results: [`crba`] →
+//! `data.m` (and `data.j`), [`rnea`] → `data.tau`, [`nonlinear_effects`] → `data.nle`,
+//! [`compute_generalized_gravity`] → `data.g`, [`ccrba`] → `data.ag`, `data.hg`, `data.com`,
+//! `data.vcom`, [`ccrba_with_drift`] → also `data.dag_v`, [`jacobian_center_of_mass`] →
+//! `data.jcom`, frame placements → `data.o_m_f`.
+//!
+//! q, v, a are `DVector<f64>` of the sizes above; a wrong length panics (a programming
+//! error, not user input). User input — the URDF — never panics: [`UrdfError`] names the
+//! file and the link or joint.
+//!
+//! # Speed
+//!
+//! Fixed-size spatial algebra ([`spatial`]), per-body constants precomputed in [`Model`]
+//! (axis-aligned revolute joints take a cheaper transform), the tree's sparsity (ancestor
+//! walks, contiguous subtrees), and no allocation after [`Data::new`]
+//! (`tests/robot_no_alloc.rs`). `benches/dynamics.rs` compares with Pinocchio.
 
 mod centroidal;
 mod com;

@@ -26,6 +26,8 @@ pub enum UrdfErrorKind {
     Io { message: String },
     #[error("malformed URDF XML: {message}")]
     MalformedXml { message: String },
+    #[error("XML elements nest deeper than {limit} levels at line {line} (a URDF needs about 6)")]
+    XmlTooDeep { limit: usize, line: usize },
     #[error("the robot has no <link>")]
     NoLinks,
     #[error("link name `{link}` is used twice")]
@@ -116,6 +118,7 @@ pub(crate) fn build_model(
 }
 
 fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
+    check_nesting_depth(text)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfErrorKind::MalformedXml {
         message: e.to_string(),
     })?;
@@ -400,6 +403,71 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
         frame_at_body_origin,
         total_mass,
     })
+}
+
+/// Deepest element nesting accepted. urdf-rs (its XML printer and serde) recurses per level,
+/// so a document nested 100 000 deep would overflow the stack — an abort, not an error.
+const MAX_XML_DEPTH: usize = 100;
+
+/// Refuses documents whose elements nest deeper than [`MAX_XML_DEPTH`], scanning the text
+/// once without recursion. Comments, CDATA, declarations and quoted attribute values are
+/// skipped; an overestimate is harmless (such text is malformed anyway).
+fn check_nesting_depth(text: &str) -> Result<(), UrdfErrorKind> {
+    let bytes = text.as_bytes();
+    let too_deep = |at: usize| UrdfErrorKind::XmlTooDeep {
+        limit: MAX_XML_DEPTH,
+        line: 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count(),
+    };
+    let find = |from: usize, pattern: &[u8]| -> usize {
+        bytes[from.min(bytes.len())..]
+            .windows(pattern.len())
+            .position(|w| w == pattern)
+            .map_or(bytes.len(), |p| from + p + pattern.len())
+    };
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &bytes[i + 1..];
+        if rest.starts_with(b"!--") {
+            i = find(i + 4, b"-->");
+        } else if rest.starts_with(b"![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if rest.starts_with(b"?") {
+            i = find(i + 2, b"?>");
+        } else if rest.starts_with(b"!") {
+            i = find(i + 2, b">");
+        } else if rest.starts_with(b"/") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            // A start tag: find its end outside quoted attribute values.
+            let start = i;
+            let mut quote = None;
+            i += 1;
+            while i < bytes.len() {
+                match (quote, bytes[i]) {
+                    (None, b'"' | b'\'') => quote = Some(bytes[i]),
+                    (Some(q), b) if b == q => quote = None,
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                i += 1;
+            }
+            let self_closing = i > 0 && i < bytes.len() && bytes[i - 1] == b'/';
+            if !self_closing {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(too_deep(start));
+                }
+            }
+            i += 1;
+        }
+    }
+    Ok(())
 }
 
 /// Follows parent joints from `start` until a link repeats; that link lies on a cycle.
