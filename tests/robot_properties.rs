@@ -18,8 +18,9 @@ use rand_chacha::ChaCha8Rng;
 use teleassist::pose::so3_log;
 use teleassist::robot::{
     Data, FrameKind, JointKind, Model, ReferenceFrame, ccrba, ccrba_with_drift,
-    compute_joint_jacobians, crba, difference, frame_jacobian, frames_forward_kinematics,
-    integrate, jacobian_center_of_mass, kinetic_energy, nonlinear_effects, rnea,
+    compute_generalized_gravity, compute_joint_jacobians, crba, difference, frame_jacobian,
+    frames_forward_kinematics, integrate, jacobian_center_of_mass, kinetic_energy,
+    nonlinear_effects, rnea,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -241,6 +242,27 @@ fn rnea_equals_mass_matrix_times_acceleration_plus_bias(
     let expected = &data.m * &a + &data.nle;
     let error = max_abs((&data.tau - &expected).iter());
     prop_assert!(error <= 1e-9, "|RNEA − (M a + h)| = {error:e}");
+    Ok(())
+}
+
+/// Gravity does work only through the centre of mass: `g(q) = −(m J_com)ᵀ g⃗`, and
+/// `h(q, 0) = g(q)`.
+fn generalized_gravity_is_weight_through_com_jacobian(
+    model: &Model,
+    seed: u64,
+) -> Result<(), TestCaseError> {
+    let (q, _, _) = random_state(model, seed);
+    let mut data = Data::new(model);
+    compute_generalized_gravity(model, &mut data, &q);
+    jacobian_center_of_mass(model, &mut data, &q);
+    let weight = model.gravity() * model.total_mass();
+    let expected = -(data.jcom.transpose() * weight);
+    let scale = 1.0 + expected.amax();
+    let error = (&data.g - &expected).amax();
+    prop_assert!(error <= 1e-9 * scale, "|g − (−m J_comᵀ g⃗)| = {error:e}");
+    nonlinear_effects(model, &mut data, &q, &DVector::zeros(model.nv()));
+    let error = (&data.nle - &data.g).amax();
+    prop_assert!(error <= 1e-12 * scale, "|h(q, 0) − g(q)| = {error:e}");
     Ok(())
 }
 
@@ -536,6 +558,11 @@ proptest! {
     }
 
     #[test]
+    fn random_robot_generalized_gravity_is_weight_through_com_jacobian(urdf in random_robot(), seed in any::<u64>()) {
+        generalized_gravity_is_weight_through_com_jacobian(&load(&urdf)?, seed)?;
+    }
+
+    #[test]
     fn random_robot_jacobians_equal_finite_differences(urdf in random_robot(), seed in any::<u64>()) {
         jacobians_equal_finite_differences(&load(&urdf)?, seed)?;
     }
@@ -572,6 +599,11 @@ proptest! {
     #[test]
     fn nadia_rnea_equals_m_a_plus_h(seed in any::<u64>()) {
         if let Some((model, _)) = nadia() { rnea_equals_mass_matrix_times_acceleration_plus_bias(&model, seed)?; }
+    }
+
+    #[test]
+    fn nadia_generalized_gravity_is_weight_through_com_jacobian(seed in any::<u64>()) {
+        if let Some((model, _)) = nadia() { generalized_gravity_is_weight_through_com_jacobian(&model, seed)?; }
     }
 
     #[test]
