@@ -127,7 +127,7 @@ def compute_case(model: pin.Model, data: pin.Data, frame_ids, q, v, a) -> dict:
     err = np.max(np.abs(mass @ a + nle - tau))
     assert err < SELF_CHECK_TOL, "rnea != M a + h (%g)" % err
 
-    com = pin.centerOfMass(model, data, q, v)
+    pin.centerOfMass(model, data, q, v)  # fills data.com[0] and data.vcom[0]
     com = np.array(data.com[0]).copy()
     vcom = np.array(data.vcom[0]).copy()
     jcom = pin.jacobianCenterOfMass(model, data, q).copy()
