@@ -19,6 +19,7 @@ pin_venv_setup
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 touch "$work/start"
+load_before="$(cut -d" " -f1-3 /proc/loadavg)"
 
 echo "== cargo bench --bench dynamics" >&2
 cargo bench --bench dynamics 2>&1 | tee "$work/cargo-bench.log" >&2
@@ -49,11 +50,12 @@ fi
 cpu="$(lscpu | sed -n 's/^Model name: *//p' | head -1)"
 cores="$(nproc)"
 rustc_version="$(rustc -V)"
+load_after="$(cut -d" " -f1-3 /proc/loadavg)"
 mkdir -p results
-"$PIN_PY" - "$work" "$cpp_json" "$cpu" "$cores" "$rustc_version" <<'PY'
+"$PIN_PY" - "$work" "$cpp_json" "$cpu" "$cores" "$rustc_version" "$load_before" "$load_after" <<'PY'
 import glob, json, os, sys, tempfile, time
 
-work, cpp_json, cpu, cores, rustc = sys.argv[1:6]
+work, cpp_json, cpu, cores, rustc, load_before, load_after = sys.argv[1:8]
 start = os.path.getmtime(os.path.join(work, "start"))
 ids = ["fk", "frame_jacobians", "crba", "rnea", "centroidal"]
 what = {
@@ -92,7 +94,8 @@ lines = [
     "then `scripts/pin_bench.py` and `scripts/pin_bench_cpp.cpp`). Robot: `robots/nadia/nadia.urdf`",
     "(nq %d, nv %d), one fixed random state; operations from the bench contract." % (py["nq"], py["nv"]),
     "",
-    "- Machine: %s, %s cores (`nproc`)" % (cpu, cores),
+    "- Machine: %s, %s cores (`nproc`); load average (1, 5, 15 min) %s before, %s after"
+    % (cpu, cores, load_before, load_after),
     "- Rust: %s; criterion median" % rustc,
     "- Pinocchio %s (PyPI `pin`), Python %s, NumPy %s"
     % (py["pinocchio_version"], py["python_version"], py["numpy_version"]),
