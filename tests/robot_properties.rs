@@ -18,9 +18,9 @@ use rand_chacha::ChaCha8Rng;
 use teleassist::pose::so3_log;
 use teleassist::robot::{
     Data, FrameKind, JointKind, Model, ReferenceFrame, ccrba, ccrba_with_drift,
-    compute_generalized_gravity, compute_joint_jacobians, crba, difference, frame_jacobian,
-    frames_forward_kinematics, integrate, jacobian_center_of_mass, kinetic_energy,
-    nonlinear_effects, rnea,
+    center_of_mass_with_velocity, compute_frame_jacobian, compute_generalized_gravity,
+    compute_joint_jacobians, crba, difference, frame_jacobian, frames_forward_kinematics,
+    integrate, jacobian_center_of_mass, kinetic_energy, nonlinear_effects, rnea,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -320,6 +320,13 @@ fn jacobians_equal_finite_differences(model: &Model, seed: u64) -> Result<(), Te
             ReferenceFrame::LocalWorldAligned,
         ] {
             frame_jacobian(model, &mut data, f, reference, &mut jacobian);
+            // The one-frame shortcut computes the same matrix from scratch.
+            let mut direct = Matrix6xX::zeros(nv);
+            compute_frame_jacobian(model, &mut Data::new(model), &q, f, reference, &mut direct);
+            prop_assert!(
+                (&direct - &jacobian).amax() == 0.0,
+                "compute_frame_jacobian differs"
+            );
             for (i, (velocity, omega)) in frame_columns.iter().enumerate() {
                 let (linear, angular) = match reference {
                     ReferenceFrame::LocalWorldAligned => (*velocity, *omega),
@@ -485,6 +492,16 @@ fn centroidal_momentum_equals_sum_over_links(
         (data.vcom - linear / total_mass).amax() <= 1e-9 * scale,
         "CoM velocity"
     );
+    let (com, vcom) = (data.com, data.vcom);
+    center_of_mass_with_velocity(model, &mut data, &q, &v);
+    prop_assert!(
+        (data.com - com).amax() <= 1e-12 * (1.0 + g.amax()),
+        "center_of_mass ≠ ccrba's"
+    );
+    prop_assert!(
+        (data.vcom - vcom).amax() <= 1e-12 * scale,
+        "center_of_mass_with_velocity ≠ ccrba's"
+    );
     Ok(())
 }
 
@@ -589,8 +606,6 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
-
     #[test]
     fn nadia_mass_matrix_is_symmetric_positive_definite(seed in any::<u64>()) {
         if let Some((model, _)) = nadia() { mass_matrix_is_symmetric_positive_definite(&model, seed)?; }
