@@ -1,10 +1,15 @@
 //! URDF → [`Model`]: parsing through urdf-rs, then the checks urdf-rs does not make.
 //!
-//! Every check names the offending link or joint. Order of the checks: XML, duplicate names,
-//! unknown links, joint types, links with two parents, roots and cycles, numbers (finite
-//! origins, axes, limits, masses and inertias), then the merged bodies' mass and inertia.
+//! Every check names the offending link or joint. Order of the checks: element nesting depth,
+//! XML (urdf-rs), duplicate names, unknown links, joint types, links with two parents, roots
+//! and cycles, numbers (finite origins, axes, limits, masses and inertias), then the merged
+//! bodies' mass and inertia.
+//!
+//! Ignored URDF content: visuals, collisions, materials, `<dynamics>` (damping, friction),
+//! `<mimic>` (mimicking joints load as independent joints, as in Pinocchio by default),
+//! `<calibration>`, `<safety_controller>`.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -125,7 +130,31 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
     if robot.links.is_empty() {
         return Err(UrdfErrorKind::NoLinks);
     }
+    let tree = check_tree(&robot)?;
+    for joint in &robot.joints {
+        check_joint_numbers(joint)?;
+    }
+    let link_inertias = robot
+        .links
+        .iter()
+        .map(check_link_inertial)
+        .collect::<Result<Vec<_>, _>>()?;
+    assemble(&robot, &tree, &link_inertias, options)
+}
 
+/// The kinematic tree of a URDF, links and joints by their index in the file.
+struct Tree {
+    root: usize,
+    /// Per joint: (parent link, child link).
+    ends: Vec<(usize, usize)>,
+    /// Per link: the joint whose child it is (None for the root).
+    parent_joint: Vec<Option<usize>>,
+    /// Links in depth-first preorder from the root, siblings by joint name.
+    order: Vec<usize>,
+}
+
+/// Names unique and known, joint types supported, one parent per link, one root, no cycle.
+fn check_tree(robot: &urdf_rs::Robot) -> Result<Tree, UrdfErrorKind> {
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (i, link) in robot.links.iter().enumerate() {
         if link_index.insert(link.name.as_str(), i).is_some() {
@@ -134,16 +163,14 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
             });
         }
     }
-    let mut joint_seen: HashMap<&str, ()> = HashMap::new();
+    let mut joint_names = HashSet::new();
     for joint in &robot.joints {
-        if joint_seen.insert(joint.name.as_str(), ()).is_some() {
+        if !joint_names.insert(joint.name.as_str()) {
             return Err(UrdfErrorKind::DuplicateJoint {
                 joint: joint.name.clone(),
             });
         }
     }
-
-    // Per joint: (parent link, child link).
     let mut ends = Vec::with_capacity(robot.joints.len());
     for joint in &robot.joints {
         let parent = *link_index.get(joint.parent.link.as_str()).ok_or_else(|| {
@@ -236,24 +263,37 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
                 .clone(),
         });
     }
+    Ok(Tree {
+        root,
+        ends,
+        parent_joint,
+        order,
+    })
+}
 
-    // Numbers.
-    for joint in &robot.joints {
-        check_joint_numbers(joint)?;
-    }
-    let mut link_inertia = Vec::with_capacity(n_links);
-    for link in &robot.links {
-        link_inertia.push(check_link_inertial(link)?);
-    }
-
-    // Assemble bodies, joints and frames in traversal order.
+/// Bodies, joints and frames in traversal order: fixed joints merge their child link into the
+/// parent's body; every moving body must then have mass (unless `options` allow none) and a
+/// positive-definite inertia.
+fn assemble(
+    robot: &urdf_rs::Robot,
+    tree: &Tree,
+    link_inertia: &[Inertia],
+    options: &LoadOptions,
+) -> Result<Model, UrdfErrorKind> {
+    let Tree {
+        root,
+        ends,
+        parent_joint,
+        order,
+    } = tree;
+    let n_links = robot.links.len();
     let mut body_of_link = vec![0usize; n_links];
     let mut placement_in_body = vec![Se3::identity(); n_links];
     let mut bodies: Vec<Body> = Vec::new();
     let mut body_link: Vec<usize> = Vec::new();
     let mut joints: Vec<Joint> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
-    for &link in &order {
+    for &link in order {
         let name = &robot.links[link].name;
         match parent_joint[link] {
             None => {
@@ -395,7 +435,7 @@ fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
     let joint_names = joints.iter().map(|j| j.name.clone()).collect();
     Ok(Model {
         name: robot.name.clone(),
-        root_link: robot.links[root].name.clone(),
+        root_link: robot.links[*root].name.clone(),
         joints,
         joint_names,
         bodies,
