@@ -10,7 +10,7 @@
 
 use std::path::PathBuf;
 
-use nalgebra::{DVector, Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use rand::{RngExt, SeedableRng};
@@ -710,4 +710,26 @@ fn nadia_joint_order_equals_pinocchio_order() {
         .map(|n| n.as_str().expect("name"))
         .collect();
     assert_eq!(model.joint_names(), names.as_slice());
+}
+
+#[test]
+fn armature_adds_to_the_diagonal_and_keeps_rnea_consistent() {
+    let plain = branched();
+    let armature = [0.02, 0.01, 0.03, 0.04];
+    let geared = plain
+        .clone()
+        .with_armature(&armature)
+        .expect("valid armature");
+    let (q, v, a) = random_state(&plain, 3);
+    let (mut d0, mut d1) = (Data::new(&plain), Data::new(&geared));
+    crba(&plain, &mut d0, &q);
+    crba(&geared, &mut d1, &q);
+    let mut added = DVector::zeros(plain.nv());
+    added.rows_mut(6, 4).copy_from_slice(&armature);
+    assert!((&d1.m - &d0.m - DMatrix::from_diagonal(&added)).amax() < 1e-15);
+    nonlinear_effects(&geared, &mut d1, &q, &v);
+    rnea(&geared, &mut d1, &q, &v, &a);
+    assert!((&d1.tau - (&d1.m * &a + &d1.nle)).amax() < 1e-9);
+    assert!(plain.clone().with_armature(&[0.1]).is_err());
+    assert!(plain.with_armature(&[0.1, -1.0, 0.0, 0.0]).is_err());
 }

@@ -119,3 +119,35 @@ pub(crate) fn propagate_velocities(model: &Model, data: &mut Data, v: &DVector<f
             + model.bodies[k].motion_subspace * v[Model::dof(k)];
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aligned_axis_transform_equals_general_formula() {
+        let link = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+        let mut urdf = format!(r#"<robot name="axes"><link name="l0">{link}</link>"#);
+        for (i, axis) in ["1 0 0", "0 1 0", "0 0 -1", "0 -1 0"].iter().enumerate() {
+            urdf += &format!(
+                r#"<link name="l{}">{link}</link><joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{}"/><origin xyz="0.1 0.2 0.3" rpy="0.4 -0.5 0.6"/><axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>"#,
+                i + 1,
+                i + 1
+            );
+        }
+        urdf += "</robot>";
+        let model = Model::from_urdf_str(&urdf).expect("loads");
+        for k in 1..model.n_bodies() {
+            assert!(model.bodies[k].aligned_axis.is_some());
+            let joint = &model.joints[k - 1];
+            let fast = joint_transform(&model, k, 0.83);
+            let general = joint.placement.rotation * axis_angle_rotation(&joint.axis, 0.83);
+            assert!(
+                (fast.rotation - general).amax() < 1e-15,
+                "joint {}",
+                joint.name
+            );
+            assert_eq!(fast.translation, joint.placement.translation);
+        }
+    }
+}

@@ -321,3 +321,89 @@ pub fn axis_angle_rotation(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 pub fn rpy_rotation(rpy: [f64; 3]) -> Matrix3<f64> {
     *Rotation3::from_euler_angles(rpy[0], rpy[1], rpy[2]).matrix()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> (Se3, Motion, Force, Inertia) {
+        let m = Se3::new(
+            rpy_rotation([0.3, -0.7, 1.9]),
+            Vector3::new(0.4, -1.2, 0.25),
+        );
+        let v = Motion::new(Vector3::new(1.0, -2.0, 0.5), Vector3::new(-0.3, 0.8, 1.1));
+        let f = Force {
+            linear: Vector3::new(3.0, 0.2, -1.0),
+            angular: Vector3::new(0.1, -0.4, 2.0),
+        };
+        let inertia = Inertia {
+            mass: 2.5,
+            com: Vector3::new(0.1, 0.05, -0.2),
+            rotational: Matrix3::new(0.3, 0.01, 0.0, 0.01, 0.2, 0.02, 0.0, 0.02, 0.25),
+        };
+        (m, v, f, inertia)
+    }
+
+    #[test]
+    fn act_inverse_undoes_act() {
+        let (m, v, f, _) = sample();
+        let back = m.act_inv_motion(&m.act_motion(&v));
+        assert!((back.linear - v.linear).norm() + (back.angular - v.angular).norm() < 1e-14);
+        let back = m.act_inv_force(&m.act_force(&f));
+        assert!((back.linear - f.linear).norm() + (back.angular - f.angular).norm() < 1e-14);
+    }
+
+    #[test]
+    fn power_is_frame_independent() {
+        let (m, v, f, _) = sample();
+        let power = v.dot(&f);
+        assert!((m.act_motion(&v).dot(&m.act_force(&f)) - power).abs() < 1e-13);
+    }
+
+    #[test]
+    fn inertia_matrix_agrees_with_inertia_times_motion() {
+        let (m, v, _, inertia) = sample();
+        let as_vector = |f: &Force| {
+            nalgebra::Vector6::new(
+                f.linear.x,
+                f.linear.y,
+                f.linear.z,
+                f.angular.x,
+                f.angular.y,
+                f.angular.z,
+            )
+        };
+        let v6 = nalgebra::Vector6::new(
+            v.linear.x,
+            v.linear.y,
+            v.linear.z,
+            v.angular.x,
+            v.angular.y,
+            v.angular.z,
+        );
+        assert!((inertia.to_matrix() * v6 - as_vector(&inertia.mul_motion(&v))).amax() < 1e-14);
+        // Moving the inertia and the motion together moves the momentum as a force.
+        let moved = m.act_inertia(&inertia).mul_motion(&m.act_motion(&v));
+        let expected = m.act_force(&inertia.mul_motion(&v));
+        assert!((as_vector(&moved) - as_vector(&expected)).amax() < 1e-13);
+    }
+
+    #[test]
+    fn added_inertias_give_summed_momentum() {
+        let (m, v, _, a) = sample();
+        let b = m.act_inertia(&a);
+        let sum = a.add(&b).mul_motion(&v);
+        let parts = a.mul_motion(&v) + b.mul_motion(&v);
+        assert!((sum.linear - parts.linear).norm() + (sum.angular - parts.angular).norm() < 1e-13);
+    }
+
+    #[test]
+    fn rodrigues_equals_nalgebra_axis_angle() {
+        for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            let r = axis_angle_rotation(&axis, 0.7);
+            let expected =
+                *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), 0.7).matrix();
+            assert!((r - expected).amax() < 1e-15);
+        }
+    }
+}
