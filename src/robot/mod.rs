@@ -45,7 +45,8 @@
 //! `data.vcom`, [`ccrba_with_drift`] → also `data.dag_v`, [`jacobian_center_of_mass`] →
 //! `data.jcom`, frame placements → `data.o_m_f`.
 //!
-//! q, v, a are `DVector<f64>` of the sizes above; a wrong length panics (a programming
+//! A `Data` belongs to the model it was made for. q, v, a are `DVector<f64>` of the sizes
+//! above; a wrong length panics (a programming
 //! error, not user input). User input — the URDF — never panics: [`UrdfError`] names the
 //! file and the link or joint.
 //!
