@@ -9,7 +9,9 @@
 //! - [`promp`] — probabilistic movement primitives: basis, learning, conditioning,
 //!   recognition, pose ProMPs, model files (paper §II-A–D).
 //! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
+//! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
 
 pub mod pose;
 pub mod promp;
 pub mod robot;
+pub mod sim;

@@ -1,0 +1,267 @@
+//! The rapier plant agrees with the robot model: conventions (q, v, poses) and dynamics
+//! (torque pairs, external wrenches, masses and inertias) against `src/robot`, an independent
+//! implementation (CRBA, RNEA).
+
+use std::path::PathBuf;
+
+use nalgebra::{DVector, Matrix6xX, UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use teleassist::robot::{
+    Data, Force, Model, ReferenceFrame, compute_joint_jacobians, crba, forward_kinematics,
+    frame_jacobian, nonlinear_effects,
+};
+use teleassist::sim::{GripperCommand, Plant, PlantError, RapierConfig, RapierPlant, Side};
+
+fn urdf_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf")
+}
+
+fn load() -> (Model, String) {
+    let text = std::fs::read_to_string(urdf_path()).expect("robots/nadia/nadia.urdf is readable");
+    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
+    (model, text)
+}
+
+/// A random configuration: base anywhere within a metre, any orientation, joints uniform
+/// within their limits.
+fn random_configuration(model: &Model, rng: &mut ChaCha8Rng, height: f64) -> DVector<f64> {
+    let mut q = model.neutral_configuration();
+    q[0] = rng.random_range(-1.0..1.0);
+    q[1] = rng.random_range(-1.0..1.0);
+    q[2] = height + rng.random_range(-0.5..0.5);
+    let axis = Vector3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
+    let rotation = UnitQuaternion::from_scaled_axis(axis * 1.5);
+    q[3] = rotation.i;
+    q[4] = rotation.j;
+    q[5] = rotation.k;
+    q[6] = rotation.w;
+    for (i, joint) in model.joints().iter().enumerate() {
+        q[7 + i] = rng.random_range(joint.lower_limit..joint.upper_limit);
+    }
+    q
+}
+
+fn random_vector(n: usize, scale: f64, rng: &mut ChaCha8Rng) -> DVector<f64> {
+    DVector::from_fn(n, |_, _| rng.random_range(-scale..scale))
+}
+
+#[test]
+fn plant_state_and_link_poses_match_model_forward_kinematics() {
+    let (model, text) = load();
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let q0 = random_configuration(&model, &mut rng, 3.0);
+    let mut plant = RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q0)
+        .expect("the plant builds");
+    let mut data = Data::new(&model);
+    let mut worst_position = 0.0_f64;
+    let mut worst_angle = 0.0_f64;
+    let mut worst_q = 0.0_f64;
+    let mut worst_v = 0.0_f64;
+    for _ in 0..20 {
+        let q = random_configuration(&model, &mut rng, 3.0);
+        let v = random_vector(model.nv(), 2.0, &mut rng);
+        plant.reset(&q, &v).expect("a valid state");
+        let read_q = plant.configuration();
+        // The quaternion may come back with the opposite sign.
+        let sign = if read_q.rows(3, 4).dot(&q.rows(3, 4)) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        for i in 0..model.nq() {
+            let expected = if (3..7).contains(&i) {
+                sign * q[i]
+            } else {
+                q[i]
+            };
+            worst_q = worst_q.max((read_q[i] - expected).abs());
+        }
+        worst_v = worst_v.max((plant.velocity() - &v).amax());
+        forward_kinematics(&model, &mut data, &q);
+        for k in 0..model.n_bodies() {
+            let ours = data.o_m_i[k].to_isometry();
+            let theirs = plant.body_pose(k);
+            worst_position =
+                worst_position.max((ours.translation.vector - theirs.translation.vector).norm());
+            worst_angle = worst_angle.max(ours.rotation.angle_to(&theirs.rotation));
+        }
+    }
+    assert!(worst_q < 1e-12, "q read back differs by {worst_q}");
+    assert!(worst_v < 1e-12, "v read back differs by {worst_v}");
+    assert!(
+        worst_position < 1e-9,
+        "link positions differ by {worst_position} m"
+    );
+    assert!(
+        worst_angle < 1e-9,
+        "link orientations differ by {worst_angle} rad"
+    );
+}
+
+/// One step from rest in the air: rapier's velocity change must be the model's
+/// `Δv = dt (M + A + dt D)⁻¹ (τ_gen − h)`, where A is the armature and D the joint damping
+/// (rapier integrates damping implicitly). At rest `h` is gravity alone, so this checks the
+/// torque pairs, the external wrench, every mass, centre of mass, inertia and joint axis.
+#[test]
+fn one_step_velocity_change_matches_model_dynamics() {
+    let (model, text) = load();
+    let config = RapierConfig::default();
+    let dt = config.dt;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let n = model.n_joints();
+    let mut data = Data::new(&model);
+    let mut jacobian = Matrix6xX::zeros(model.nv());
+    let hand = model
+        .frame_index("RIGHT_HAND")
+        .expect("the model has RIGHT_HAND");
+    let hand_body = model.frames()[hand].body;
+    let mut worst = 0.0_f64;
+    let mut largest = 0.0_f64;
+    for case in 0..5 {
+        let q = random_configuration(&model, &mut rng, 5.0);
+        let mut plant =
+            RapierPlant::new(model.clone(), &text, config.clone(), &q).expect("the plant builds");
+        let tau = DVector::from_fn(n, |i, _| {
+            let limit = model.joints()[i].effort_limit;
+            rng.random_range(-0.2 * limit..0.2 * limit)
+        });
+        plant.set_joint_torques(&tau).expect("valid torques");
+        let wrench = Force {
+            linear: Vector3::new(30.0, -20.0, 10.0 * case as f64),
+            angular: Vector3::new(1.0, 2.0, -3.0),
+        };
+        plant
+            .set_external_wrench(hand_body, wrench)
+            .expect("valid wrench");
+        plant.step();
+
+        // τ_gen = [0; τ] + J_handᵀ w (LocalWorldAligned at the body origin).
+        let zero = DVector::zeros(model.nv());
+        nonlinear_effects(&model, &mut data, &q, &zero);
+        compute_joint_jacobians(&model, &mut data, &q);
+        let body_frame = model
+            .frames()
+            .iter()
+            .position(|f| f.body == hand_body && f.placement.translation.norm() == 0.0)
+            .expect("a frame at the hand body's origin");
+        frame_jacobian(
+            &model,
+            &mut data,
+            body_frame,
+            ReferenceFrame::LocalWorldAligned,
+            &mut jacobian,
+        );
+        let mut w = DVector::zeros(6);
+        w.fixed_rows_mut::<3>(0).copy_from(&wrench.linear);
+        w.fixed_rows_mut::<3>(3).copy_from(&wrench.angular);
+        let mut generalized = jacobian.transpose() * w - &data.nle;
+        for i in 0..n {
+            generalized[6 + i] += tau[i];
+        }
+        crba(&model, &mut data, &q);
+        let mut mass = data.m.clone();
+        for i in 0..n {
+            mass[(6 + i, 6 + i)] += config.armature + dt * config.joint_damping;
+        }
+        let expected = mass
+            .lu()
+            .solve(&(generalized * dt))
+            .expect("M is positive definite");
+        // Base linear rows: the plant reports the origin velocity in the base frame *after* the
+        // step (new orientation), the model the one at the old orientation. Both give the
+        // same world velocity of the base's centre of mass, which is what is compared.
+        let c = model.body_inertia(0).com;
+        let com_velocity = |v: &DVector<f64>, rotation: &UnitQuaternion<f64>| {
+            let linear = Vector3::new(v[0], v[1], v[2]);
+            let angular = Vector3::new(v[3], v[4], v[5]);
+            rotation * (linear + angular.cross(&c))
+        };
+        let old =
+            UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+        let new = plant.body_pose(0).rotation;
+        let measured = plant.velocity();
+        let base_error = (com_velocity(measured, &new) - com_velocity(&expected, &old)).amax();
+        let rest_error =
+            (measured.rows(3, model.nv() - 3) - expected.rows(3, model.nv() - 3)).amax();
+        let error = base_error.max(rest_error);
+        worst = worst.max(error);
+        largest = largest.max(expected.amax());
+    }
+    assert!(
+        worst < 1e-9 * largest.max(1.0),
+        "velocity change differs from the model's by {worst} (largest entry {largest})"
+    );
+}
+
+#[test]
+fn commands_are_validated_and_saturated() {
+    let (model, text) = load();
+    let q = model.neutral_configuration();
+    let mut plant =
+        RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+    let n = model.n_joints();
+    assert!(matches!(
+        plant.set_joint_torques(&DVector::zeros(n - 1)),
+        Err(PlantError::WrongLength { .. })
+    ));
+    let mut tau = DVector::zeros(n);
+    tau[3] = f64::NAN;
+    assert!(matches!(
+        plant.set_joint_torques(&tau),
+        Err(PlantError::NotFinite { index: 3, .. })
+    ));
+    tau[3] = 1e6;
+    tau[4] = -1e6;
+    plant.set_joint_torques(&tau).expect("finite torques");
+    assert_eq!(plant.joint_torques()[3], model.joints()[3].effort_limit);
+    assert_eq!(plant.joint_torques()[4], -model.joints()[4].effort_limit);
+    assert!(matches!(
+        plant.set_external_wrench(model.n_bodies(), Force::zero()),
+        Err(PlantError::NoSuchBody { .. })
+    ));
+    plant.set_gripper(Side::Right, GripperCommand::Closed);
+    assert_eq!(plant.gripper(Side::Right), GripperCommand::Closed);
+    assert_eq!(plant.gripper(Side::Left), GripperCommand::Open);
+    let bad = RapierConfig {
+        dt: 0.0,
+        ..RapierConfig::default()
+    };
+    assert!(matches!(
+        RapierPlant::new(model, &text, bad, &q),
+        Err(PlantError::InvalidConfig { field: "dt", .. })
+    ));
+}
+
+#[test]
+fn same_inputs_give_bit_identical_trajectories() {
+    let (model, text) = load();
+    let mut q = model.neutral_configuration();
+    q[2] = 1.03;
+    let run = || {
+        let mut plant =
+            RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+        let tau = DVector::from_fn(model.n_joints(), |i, _| 0.5 * (i as f64).sin());
+        plant.set_joint_torques(&tau).expect("valid torques");
+        for _ in 0..200 {
+            plant.step();
+        }
+        (plant.configuration().clone(), plant.velocity().clone())
+    };
+    let (q1, v1) = run();
+    let (q2, v2) = run();
+    assert!(
+        q1.iter()
+            .zip(q2.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
+    assert!(
+        v1.iter()
+            .zip(v2.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    );
+}

@@ -1,0 +1,220 @@
+//! Issue 4, "Stand": from the nominal pose (robots/nadia/README.md) the robot stands on the
+//! rapier plant under joint PD + two-sole gravity compensation ([`JointHold`]).
+//! Targets: CoM horizontal drift < 5 mm, pelvis height within 1 cm, no foot slips more than
+//! 2 mm or lifts; joint position, velocity and torque limits hold at every tick.
+//!
+//! The full 10 s runs in the default suite: the dev profile simulates about twice real time
+//! (the test prints its wall time and figures with `--nocapture`).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use nalgebra::DVector;
+use teleassist::robot::{Data, Model, center_of_mass, frames_forward_kinematics};
+use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant, Side};
+
+/// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
+const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;
+/// Position error at which the hold PD reaches a joint's effort limit, rad.
+const SATURATION_ERROR: f64 = 0.1;
+/// Damping ratio of the hold PD on the lightest load of each joint.
+const DAMPING_RATIO: f64 = 1.0;
+/// A sole corner higher than this above its start has lifted, m.
+const LIFT_THRESHOLD: f64 = 1e-3;
+/// Slack on the position limits for rapier's limit constraints (they are solved, not exact).
+const LIMIT_SLACK: f64 = 1e-3;
+
+const CORNERS: [&str; 4] = [
+    "SOLE_FRONT_LEFT",
+    "SOLE_FRONT_RIGHT",
+    "SOLE_BACK_LEFT",
+    "SOLE_BACK_RIGHT",
+];
+
+#[derive(Debug, Default)]
+struct StandReport {
+    seconds: f64,
+    wall_seconds: f64,
+    com_drift: f64,
+    pelvis_height_change: f64,
+    foot_slip: f64,
+    foot_lift: f64,
+    min_normal_force: f64,
+    /// Mean over the last second of (total vertical contact force / weight − 1).
+    support_error: f64,
+    worst_position_violation: f64,
+    worst_velocity_ratio: f64,
+    worst_torque_ratio: f64,
+}
+
+fn nominal_configuration(model: &Model) -> DVector<f64> {
+    let mut q = model.neutral_configuration();
+    q[2] = NOMINAL_PELVIS_HEIGHT;
+    q
+}
+
+fn run_stand(seconds: f64) -> StandReport {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
+    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
+    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
+    let config = RapierConfig::default();
+    let q0 = nominal_configuration(&model);
+    let gains = JointHoldGains::from_effort_limits(
+        &model,
+        &q0,
+        config.armature,
+        SATURATION_ERROR,
+        DAMPING_RATIO,
+    )
+    .expect("valid gain rule");
+    let mut controller = JointHold::new(&model, q0.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
+        .expect("the model has both soles");
+    let mut plant = RapierPlant::new(model.clone(), &text, config, &q0).expect("the plant builds");
+
+    let mut data = Data::new(&model);
+    let corner_frames: Vec<usize> = ["LEFT", "RIGHT"]
+        .iter()
+        .flat_map(|side| CORNERS.iter().map(move |c| format!("{side}_{c}")))
+        .map(|name| {
+            model
+                .frame_index(&name)
+                .expect("the model has every sole corner")
+        })
+        .collect();
+    frames_forward_kinematics(&model, &mut data, &q0);
+    let corner_start: Vec<_> = corner_frames
+        .iter()
+        .map(|&f| data.o_m_f[f].translation)
+        .collect();
+    center_of_mass(&model, &mut data, &q0);
+    let com_start = data.com;
+
+    let steps = (seconds / plant.dt()).round() as u64;
+    let last_second = (1.0 / plant.dt()).round() as u64;
+    let weight = model.total_mass() * -model.gravity().z;
+    let mut report = StandReport {
+        seconds,
+        min_normal_force: f64::INFINITY,
+        ..StandReport::default()
+    };
+    let mut support_sum = 0.0;
+    let mut support_count = 0.0_f64;
+    let start = Instant::now();
+    for tick in 0..steps {
+        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+        for (i, joint) in model.joints().iter().enumerate() {
+            report.worst_torque_ratio = report
+                .worst_torque_ratio
+                .max(tau[i].abs() / joint.effort_limit);
+        }
+        plant.set_joint_torques(tau).expect("finite torques");
+        plant.step();
+
+        let q = plant.configuration();
+        let v = plant.velocity();
+        for (i, joint) in model.joints().iter().enumerate() {
+            let violation = (joint.lower_limit - q[7 + i]).max(q[7 + i] - joint.upper_limit);
+            report.worst_position_violation = report.worst_position_violation.max(violation);
+            report.worst_velocity_ratio = report
+                .worst_velocity_ratio
+                .max(v[6 + i].abs() / joint.velocity_limit);
+        }
+        center_of_mass(&model, &mut data, q);
+        let com = data.com;
+        report.com_drift = report.com_drift.max((com - com_start).xy().norm());
+        report.pelvis_height_change = report
+            .pelvis_height_change
+            .max((q[2] - NOMINAL_PELVIS_HEIGHT).abs());
+        frames_forward_kinematics(&model, &mut data, q);
+        for (&f, start) in corner_frames.iter().zip(&corner_start) {
+            let p = data.o_m_f[f].translation;
+            report.foot_slip = report.foot_slip.max((p - start).xy().norm());
+            report.foot_lift = report.foot_lift.max(p.z - start.z);
+        }
+        let mut vertical = 0.0;
+        for side in Side::BOTH {
+            let contact = plant.foot_contact(side);
+            report.min_normal_force = report.min_normal_force.min(contact.normal_force);
+            vertical += contact.wrench.linear.z;
+        }
+        if tick + last_second >= steps {
+            support_sum += vertical / weight - 1.0;
+            support_count += 1.0;
+        }
+    }
+    report.wall_seconds = start.elapsed().as_secs_f64();
+    report.support_error = support_sum / support_count.max(1.0);
+    eprintln!(
+        "stand {:.1} s (wall {:.2} s, real-time factor {:.2}): CoM drift {:.3} mm, pelvis height \
+         change {:.3} mm, foot slip {:.3} mm, foot lift {:.3} mm, min normal force {:.1} N, \
+         support force error {:+.4}, worst position-limit violation {:.2e} rad, velocity {:.3} \
+         and torque {:.3} of their limits",
+        report.seconds,
+        report.wall_seconds,
+        report.seconds / report.wall_seconds,
+        report.com_drift * 1e3,
+        report.pelvis_height_change * 1e3,
+        report.foot_slip * 1e3,
+        report.foot_lift * 1e3,
+        report.min_normal_force,
+        report.support_error,
+        report.worst_position_violation,
+        report.worst_velocity_ratio,
+        report.worst_torque_ratio,
+    );
+    report
+}
+
+fn assert_stands(report: &StandReport) {
+    assert!(
+        report.com_drift < 5e-3,
+        "CoM drifted {} m horizontally",
+        report.com_drift
+    );
+    assert!(
+        report.pelvis_height_change < 1e-2,
+        "pelvis height changed by {} m",
+        report.pelvis_height_change
+    );
+    assert!(
+        report.foot_slip < 2e-3,
+        "a foot slipped {} m",
+        report.foot_slip
+    );
+    assert!(
+        report.foot_lift < LIFT_THRESHOLD,
+        "a sole corner lifted {} m",
+        report.foot_lift
+    );
+    assert!(
+        report.min_normal_force > 0.0,
+        "a foot lost contact (normal force {} N)",
+        report.min_normal_force
+    );
+    // The contact wrenches carry the weight (checks their read-out).
+    assert!(
+        report.support_error.abs() < 0.01,
+        "feet carry {} of the weight on average over the last second",
+        1.0 + report.support_error
+    );
+    assert!(
+        report.worst_position_violation < LIMIT_SLACK,
+        "a joint left its position range by {} rad",
+        report.worst_position_violation
+    );
+    assert!(
+        report.worst_velocity_ratio <= 1.0,
+        "a joint reached {} of its velocity limit",
+        report.worst_velocity_ratio
+    );
+    assert!(
+        report.worst_torque_ratio <= 1.0,
+        "the controller asked {} of a joint's effort limit",
+        report.worst_torque_ratio
+    );
+}
+
+#[test]
+fn robot_stands_ten_seconds_from_nominal_pose() {
+    assert_stands(&run_stand(10.0));
+}
