@@ -265,3 +265,39 @@ fn same_inputs_give_bit_identical_trajectories() {
             .all(|(a, b)| a.to_bits() == b.to_bits())
     );
 }
+
+/// Rapier's joint limits are the mechanical stops: a joint driven at full effort toward its
+/// upper stop reaches it and stays there (robot in free fall, no contact).
+#[test]
+fn joint_limits_stop_a_joint_driven_at_full_effort() {
+    let (model, text) = load();
+    let elbow = model
+        .joint_index("RIGHT_ELBOW_Y")
+        .expect("the model has RIGHT_ELBOW_Y");
+    let joint = &model.joints()[elbow];
+    let mut q = model.neutral_configuration();
+    q[2] = 5.0;
+    q[7 + elbow] = joint.lower_limit + 0.5;
+    let mut plant =
+        RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+    let mut tau = DVector::zeros(model.n_joints());
+    tau[elbow] = joint.effort_limit;
+    plant.set_joint_torques(&tau).expect("valid torques");
+    let mut highest = f64::NEG_INFINITY;
+    for _ in 0..500 {
+        plant.step();
+        highest = highest.max(plant.configuration()[7 + elbow]);
+    }
+    let last = plant.configuration()[7 + elbow];
+    assert!(
+        highest < joint.upper_limit + 0.01,
+        "the elbow passed its stop at {} rad by {} rad",
+        joint.upper_limit,
+        highest - joint.upper_limit
+    );
+    assert!(
+        (last - joint.upper_limit).abs() < 0.01,
+        "the elbow rests at {last} rad, not at its stop {} rad",
+        joint.upper_limit
+    );
+}

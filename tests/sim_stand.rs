@@ -42,6 +42,8 @@ struct StandReport {
     min_normal_force: f64,
     /// Mean over the last second of (total vertical contact force / weight − 1).
     support_error: f64,
+    /// Largest distance of a foot's centre of pressure outside its sole rectangle, m.
+    cop_outside: f64,
     worst_position_violation: f64,
     worst_velocity_ratio: f64,
     worst_torque_ratio: f64,
@@ -88,6 +90,10 @@ fn run_stand(seconds: f64) -> StandReport {
         .collect();
     center_of_mass(&model, &mut data, &q0);
     let com_start = data.com;
+    let sole_frames = ["LEFT_SOLE", "RIGHT_SOLE"]
+        .map(|name| &model.frames()[model.frame_index(name).expect("the model has both soles")]);
+    let sole_bodies = sole_frames.map(|f| f.body);
+    let sole_placements = sole_frames.map(|f| f.placement);
 
     let steps = (seconds / plant.dt()).round() as u64;
     let last_second = (1.0 / plant.dt()).round() as u64;
@@ -95,6 +101,7 @@ fn run_stand(seconds: f64) -> StandReport {
     let mut report = StandReport {
         seconds,
         min_normal_force: f64::INFINITY,
+        cop_outside: f64::NEG_INFINITY,
         ..StandReport::default()
     };
     let mut support_sum = 0.0;
@@ -134,6 +141,26 @@ fn run_stand(seconds: f64) -> StandReport {
         let mut vertical = 0.0;
         for side in Side::BOTH {
             let contact = plant.foot_contact(side);
+            // Centre of pressure from the wrench about the sole origin, against the corners.
+            let sole = plant.body_pose(sole_bodies[side.index()])
+                * sole_placements[side.index()].to_isometry();
+            let o = sole.translation.vector;
+            let m = contact.wrench.angular;
+            let fz = contact.wrench.linear.z;
+            if fz > 0.0 {
+                let cop = nalgebra::Vector2::new(o.x - m.y / fz, o.y + m.x / fz);
+                let corners = &corner_frames[4 * side.index()..4 * side.index() + 4];
+                let xs = corners.iter().map(|&f| data.o_m_f[f].translation.x);
+                let ys = corners.iter().map(|&f| data.o_m_f[f].translation.y);
+                let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                });
+                let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
+                    (a.min(y), b.max(y))
+                });
+                let outside = (x0 - cop.x).max(cop.x - x1).max(y0 - cop.y).max(cop.y - y1);
+                report.cop_outside = report.cop_outside.max(outside);
+            }
             report.min_normal_force = report.min_normal_force.min(contact.normal_force);
             vertical += contact.wrench.linear.z;
         }
@@ -147,7 +174,7 @@ fn run_stand(seconds: f64) -> StandReport {
     eprintln!(
         "stand {:.1} s (wall {:.2} s, real-time factor {:.2}): CoM drift {:.3} mm, pelvis height \
          change {:.3} mm, foot slip {:.3} mm, foot lift {:.3} mm, min normal force {:.1} N, \
-         support force error {:+.4}, worst position-limit violation {:.2e} rad, velocity {:.3} \
+         support force error {:+.4}, centre of pressure {:+.1} mm outside the soles, worst position-limit violation {:.2e} rad, velocity {:.3} \
          and torque {:.3} of their limits",
         report.seconds,
         report.wall_seconds,
@@ -158,6 +185,7 @@ fn run_stand(seconds: f64) -> StandReport {
         report.foot_lift * 1e3,
         report.min_normal_force,
         report.support_error,
+        report.cop_outside * 1e3,
         report.worst_position_violation,
         report.worst_velocity_ratio,
         report.worst_torque_ratio,
@@ -196,6 +224,11 @@ fn assert_stands(report: &StandReport) {
         report.support_error.abs() < 0.01,
         "feet carry {} of the weight on average over the last second",
         1.0 + report.support_error
+    );
+    assert!(
+        report.cop_outside <= 0.0,
+        "a centre of pressure left its sole by {} m",
+        report.cop_outside
     );
     assert!(
         report.worst_position_violation < LIMIT_SLACK,

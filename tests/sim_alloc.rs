@@ -1,0 +1,73 @@
+//! Per-tick code allocates nothing (developers' rules): the holding controller's torques and
+//! the plant's state read-outs. (Rapier's own step allocates inside the library: its
+//! multibody LU factorization is rebuilt every substep.)
+//!
+//! One test in this binary, so that the counting allocator sees only this thread's work.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use teleassist::robot::Model;
+use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant, Side};
+
+struct CountingAllocator;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn hold_controller_and_plant_read_outs_allocate_nothing() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
+    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
+    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
+    let config = RapierConfig::default();
+    let mut q = model.neutral_configuration();
+    q[2] = 1.001;
+    let gains = JointHoldGains::from_effort_limits(&model, &q, config.armature, 0.1, 1.0)
+        .expect("valid gain rule");
+    let mut controller =
+        JointHold::new(&model, q.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"]).expect("soles");
+    let mut plant = RapierPlant::new(model.clone(), &text, config, &q).expect("builds");
+    for _ in 0..10 {
+        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+        plant.set_joint_torques(tau).expect("finite torques");
+        plant.step();
+    }
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let mut checksum = 0.0;
+    for _ in 0..10 {
+        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+        checksum += tau[0];
+        plant.set_joint_torques(tau).expect("finite torques");
+        checksum += plant.body_pose(5).translation.vector.z;
+        checksum += plant.foot_contact(Side::Left).normal_force;
+    }
+    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert!(checksum.is_finite());
+    let before_steps = ALLOCATIONS.load(Ordering::Relaxed);
+    for _ in 0..10 {
+        plant.step();
+    }
+    // Reported, not asserted: these are rapier's internal allocations.
+    eprintln!(
+        "rapier step: {} allocations per step",
+        (ALLOCATIONS.load(Ordering::Relaxed) - before_steps) / 10
+    );
+    assert_eq!(
+        allocations, 0,
+        "the per-tick calls allocated {allocations} times"
+    );
+}
