@@ -251,3 +251,56 @@ fn assert_stands(report: &StandReport) {
 fn robot_stands_ten_seconds_from_nominal_pose() {
     assert_stands(&run_stand(10.0));
 }
+
+/// The per-foot contact wrenches carry the tangential load too: under a steady horizontal
+/// push on the pelvis the friction forces of both feet sum to the opposite of the push.
+#[test]
+fn contact_friction_balances_a_steady_push() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
+    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
+    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
+    let config = RapierConfig::default();
+    let q0 = nominal_configuration(&model);
+    let gains = JointHoldGains::from_effort_limits(
+        &model,
+        &q0,
+        config.armature,
+        SATURATION_ERROR,
+        DAMPING_RATIO,
+    )
+    .expect("valid gain rule");
+    let mut controller = JointHold::new(&model, q0.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
+        .expect("the model has both soles");
+    let mut plant = RapierPlant::new(model.clone(), &text, config, &q0).expect("the plant builds");
+    let push = nalgebra::Vector3::new(30.0, -20.0, 0.0);
+    plant
+        .set_external_wrench(
+            0,
+            teleassist::robot::Force {
+                linear: push,
+                angular: nalgebra::Vector3::zeros(),
+            },
+        )
+        .expect("a finite wrench");
+    let mut friction_sum = nalgebra::Vector3::zeros();
+    let mut samples = 0.0;
+    for tick in 0..2000 {
+        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+        plant.set_joint_torques(tau).expect("finite torques");
+        plant.step();
+        if tick >= 1000 {
+            for side in Side::BOTH {
+                friction_sum += plant.foot_contact(side).wrench.linear;
+            }
+            samples += 1.0;
+        }
+    }
+    let mean = friction_sum / samples;
+    let error = (mean.xy() + push.xy()).norm();
+    assert!(
+        error < 0.02 * push.norm(),
+        "mean horizontal contact force {:?} N does not balance the push {:?} N",
+        mean.xy(),
+        push.xy()
+    );
+}
