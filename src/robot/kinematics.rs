@@ -4,7 +4,7 @@
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 
 use super::data::Data;
-use super::model::{FrameIndex, JointKind, Model};
+use super::model::{AlignedAxis, FrameIndex, JointKind, Model};
 use super::spatial::{Motion, Se3, axis_angle_rotation};
 
 /// Placement of the free-flyer base in the world from `q[0..7] = [x, y, z, qx, qy, qz, qw]`.
@@ -24,10 +24,22 @@ pub(crate) fn joint_transform(model: &Model, body: usize, qj: f64) -> Se3 {
     let joint = &model.joints[body - 1];
     let p = &joint.placement;
     match joint.kind {
-        JointKind::Revolute => Se3::new(
-            p.rotation * axis_angle_rotation(&joint.axis, qj),
-            p.translation,
-        ),
+        JointKind::Revolute => match model.bodies[body].aligned_axis {
+            // P · R_i(θ) only mixes the two columns of P orthogonal to axis i.
+            Some(AlignedAxis { index, sign }) => {
+                let (s, c) = (qj * sign).sin_cos();
+                let (a, b) = ((index + 1) % 3, (index + 2) % 3);
+                let (pa, pb) = (p.rotation.column(a), p.rotation.column(b));
+                let mut rotation = p.rotation;
+                rotation.set_column(a, &(pa * c + pb * s));
+                rotation.set_column(b, &(pb * c - pa * s));
+                Se3::new(rotation, p.translation)
+            }
+            None => Se3::new(
+                p.rotation * axis_angle_rotation(&joint.axis, qj),
+                p.translation,
+            ),
+        },
         JointKind::Prismatic => Se3::new(p.rotation, p.translation + p.rotation * joint.axis * qj),
     }
 }
@@ -47,8 +59,17 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &DVector<f64>) {
 
 /// Fills `data.o_m_f` from `data.o_m_i` (call [`forward_kinematics`] first).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
-    for (o_m_f, frame) in data.o_m_f.iter_mut().zip(&model.frames) {
-        *o_m_f = data.o_m_i[frame.body].compose(&frame.placement);
+    for ((o_m_f, frame), &at_origin) in data
+        .o_m_f
+        .iter_mut()
+        .zip(&model.frames)
+        .zip(&model.frame_at_body_origin)
+    {
+        *o_m_f = if at_origin {
+            data.o_m_i[frame.body]
+        } else {
+            data.o_m_i[frame.body].compose(&frame.placement)
+        };
     }
 }
 
@@ -96,5 +117,37 @@ pub(crate) fn propagate_velocities(model: &Model, data: &mut Data, v: &DVector<f
         let parent = model.bodies[k].parent;
         data.v[k] = data.li_m_i[k].act_inv_motion(&data.v[parent])
             + model.bodies[k].motion_subspace * v[Model::dof(k)];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn aligned_axis_transform_equals_general_formula() {
+        let link = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+        let mut urdf = format!(r#"<robot name="axes"><link name="l0">{link}</link>"#);
+        for (i, axis) in ["1 0 0", "0 1 0", "0 0 -1", "0 -1 0"].iter().enumerate() {
+            urdf += &format!(
+                r#"<link name="l{}">{link}</link><joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{}"/><origin xyz="0.1 0.2 0.3" rpy="0.4 -0.5 0.6"/><axis xyz="{axis}"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>"#,
+                i + 1,
+                i + 1
+            );
+        }
+        urdf += "</robot>";
+        let model = Model::from_urdf_str(&urdf).expect("loads");
+        for k in 1..model.n_bodies() {
+            assert!(model.bodies[k].aligned_axis.is_some());
+            let joint = &model.joints[k - 1];
+            let fast = joint_transform(&model, k, 0.83);
+            let general = joint.placement.rotation * axis_angle_rotation(&joint.axis, 0.83);
+            assert!(
+                (fast.rotation - general).amax() < 1e-15,
+                "joint {}",
+                joint.name
+            );
+            assert_eq!(fast.translation, joint.placement.translation);
+        }
     }
 }

@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::spatial::{Inertia, Motion, Se3};
-use super::urdf::{UrdfError, build_model};
+use super::urdf::{LoadOptions, UrdfError, build_model};
 
 /// Gravity in the world frame, m/s² (Z up).
 pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
@@ -80,6 +80,30 @@ pub(crate) struct Body {
     pub inertia: Inertia,
     /// Motion subspace `S` in the body frame (unit twist of the joint); unused for the base.
     pub motion_subspace: Motion,
+    /// One past the last body of this body's subtree: the subtree is `k..subtree_end`, its
+    /// DoFs are contiguous (depth-first numbering).
+    pub subtree_end: usize,
+    /// The joint axis when it is a signed coordinate axis, for the cheaper joint transform.
+    pub aligned_axis: Option<AlignedAxis>,
+}
+
+/// A joint axis equal to `sign · e_index`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AlignedAxis {
+    pub index: usize,
+    pub sign: f64,
+}
+
+impl AlignedAxis {
+    pub fn of(axis: &Vector3<f64>) -> Option<AlignedAxis> {
+        (0..3).find_map(|index| {
+            let others_zero = (0..3).all(|i| i == index || axis[i] == 0.0);
+            (others_zero && axis[index].abs() == 1.0).then_some(AlignedAxis {
+                index,
+                sign: axis[index],
+            })
+        })
+    }
 }
 
 /// An articulated rigid-body tree with a free-flyer base. Immutable once built.
@@ -91,17 +115,33 @@ pub struct Model {
     pub(crate) joint_names: Vec<String>,
     pub(crate) bodies: Vec<Body>,
     pub(crate) frames: Vec<Frame>,
+    /// Per frame: its placement in the body is the identity (joint and link frames of bodies).
+    pub(crate) frame_at_body_origin: Vec<bool>,
     pub(crate) total_mass: f64,
 }
 
 impl Model {
-    /// Builds and validates a model from URDF text.
+    /// Builds and validates a model from URDF text with the default (strict) [`LoadOptions`].
     pub fn from_urdf_str(urdf: &str) -> Result<Model, UrdfError> {
-        build_model(urdf, "<string>")
+        build_model(urdf, "<string>", &LoadOptions::default())
     }
 
-    /// Reads, builds and validates a model from a URDF file; errors name the file.
+    /// Reads, builds and validates a model from a URDF file with the default (strict)
+    /// [`LoadOptions`]; errors name the file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
+        Self::from_urdf_file_with(path, &LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf_str`] with explicit options.
+    pub fn from_urdf_str_with(urdf: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
+        build_model(urdf, "<string>", options)
+    }
+
+    /// [`Model::from_urdf_file`] with explicit options.
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        options: &LoadOptions,
+    ) -> Result<Model, UrdfError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
             source_name: path.display().to_string(),
@@ -109,7 +149,7 @@ impl Model {
                 message: e.to_string(),
             },
         })?;
-        build_model(&text, &path.display().to_string())
+        build_model(&text, &path.display().to_string(), options)
     }
 
     /// Returns the model with the given armature per actuated joint (in joint order).

@@ -1,14 +1,19 @@
 //! URDF → [`Model`]: parsing through urdf-rs, then the checks urdf-rs does not make.
 //!
-//! Every check names the offending link or joint. Order of the checks: XML, duplicate names,
-//! unknown links, joint types, links with two parents, roots and cycles, numbers (finite
-//! origins, axes, limits, masses and inertias), then the merged bodies' mass and inertia.
+//! Every check names the offending link or joint. Order of the checks: element nesting depth,
+//! XML (urdf-rs), duplicate names, unknown links, joint types, links with two parents, roots
+//! and cycles, numbers (finite origins, axes, limits, masses and inertias), then the merged
+//! bodies' mass and inertia.
+//!
+//! Ignored URDF content: visuals, collisions, materials, `<dynamics>` (damping, friction),
+//! `<mimic>` (mimicking joints load as independent joints, as in Pinocchio by default),
+//! `<calibration>`, `<safety_controller>`.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use super::model::{Body, Frame, FrameKind, Joint, JointKind, Model};
+use super::model::{AlignedAxis, Body, Frame, FrameKind, Joint, JointKind, Model};
 use super::spatial::{Inertia, Motion, Se3, rpy_rotation};
 
 /// A URDF that could not become a [`Model`]; `source_name` is the file path (or `<string>`).
@@ -26,6 +31,8 @@ pub enum UrdfErrorKind {
     Io { message: String },
     #[error("malformed URDF XML: {message}")]
     MalformedXml { message: String },
+    #[error("XML elements nest deeper than {limit} levels at line {line} (a URDF needs about 6)")]
+    XmlTooDeep { limit: usize, line: usize },
     #[error("the robot has no <link>")]
     NoLinks,
     #[error("link name `{link}` is used twice")]
@@ -94,21 +101,60 @@ pub enum UrdfErrorKind {
 /// written (a rod's moments satisfy it with equality).
 const TRIANGLE_TOLERANCE: f64 = 1e-6;
 
-pub(crate) fn build_model(text: &str, source_name: &str) -> Result<Model, UrdfError> {
-    build(text).map_err(|kind| UrdfError {
+/// Choices of the loader where URDFs in the wild differ from what a simulator needs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadOptions {
+    /// Accept bodies moved by a joint that have zero mass and zero inertia after merging
+    /// (Pinocchio accepts them; M is then singular). Off by default: this project's robots
+    /// drive a physics plant, which needs every moving body massive. On for loading
+    /// third-party models such as `romeo.urdf`, whose finger links have no `<inertial>`.
+    pub allow_massless_bodies: bool,
+}
+
+pub(crate) fn build_model(
+    text: &str,
+    source_name: &str,
+    options: &LoadOptions,
+) -> Result<Model, UrdfError> {
+    build(text, options).map_err(|kind| UrdfError {
         source_name: source_name.to_owned(),
         kind,
     })
 }
 
-fn build(text: &str) -> Result<Model, UrdfErrorKind> {
+fn build(text: &str, options: &LoadOptions) -> Result<Model, UrdfErrorKind> {
+    check_nesting_depth(text)?;
     let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfErrorKind::MalformedXml {
         message: e.to_string(),
     })?;
     if robot.links.is_empty() {
         return Err(UrdfErrorKind::NoLinks);
     }
+    let tree = check_tree(&robot)?;
+    for joint in &robot.joints {
+        check_joint_numbers(joint)?;
+    }
+    let link_inertias = robot
+        .links
+        .iter()
+        .map(check_link_inertial)
+        .collect::<Result<Vec<_>, _>>()?;
+    assemble(&robot, &tree, &link_inertias, options)
+}
 
+/// The kinematic tree of a URDF, links and joints by their index in the file.
+struct Tree {
+    root: usize,
+    /// Per joint: (parent link, child link).
+    ends: Vec<(usize, usize)>,
+    /// Per link: the joint whose child it is (None for the root).
+    parent_joint: Vec<Option<usize>>,
+    /// Links in depth-first preorder from the root, siblings by joint name.
+    order: Vec<usize>,
+}
+
+/// Names unique and known, joint types supported, one parent per link, one root, no cycle.
+fn check_tree(robot: &urdf_rs::Robot) -> Result<Tree, UrdfErrorKind> {
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     for (i, link) in robot.links.iter().enumerate() {
         if link_index.insert(link.name.as_str(), i).is_some() {
@@ -117,16 +163,14 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
             });
         }
     }
-    let mut joint_seen: HashMap<&str, ()> = HashMap::new();
+    let mut joint_names = HashSet::new();
     for joint in &robot.joints {
-        if joint_seen.insert(joint.name.as_str(), ()).is_some() {
+        if !joint_names.insert(joint.name.as_str()) {
             return Err(UrdfErrorKind::DuplicateJoint {
                 joint: joint.name.clone(),
             });
         }
     }
-
-    // Per joint: (parent link, child link).
     let mut ends = Vec::with_capacity(robot.joints.len());
     for joint in &robot.joints {
         let parent = *link_index.get(joint.parent.link.as_str()).ok_or_else(|| {
@@ -219,24 +263,37 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
                 .clone(),
         });
     }
+    Ok(Tree {
+        root,
+        ends,
+        parent_joint,
+        order,
+    })
+}
 
-    // Numbers.
-    for joint in &robot.joints {
-        check_joint_numbers(joint)?;
-    }
-    let mut link_inertia = Vec::with_capacity(n_links);
-    for link in &robot.links {
-        link_inertia.push(check_link_inertial(link)?);
-    }
-
-    // Assemble bodies, joints and frames in traversal order.
+/// Bodies, joints and frames in traversal order: fixed joints merge their child link into the
+/// parent's body; every moving body must then have mass (unless `options` allow none) and a
+/// positive-definite inertia.
+fn assemble(
+    robot: &urdf_rs::Robot,
+    tree: &Tree,
+    link_inertia: &[Inertia],
+    options: &LoadOptions,
+) -> Result<Model, UrdfErrorKind> {
+    let Tree {
+        root,
+        ends,
+        parent_joint,
+        order,
+    } = tree;
+    let n_links = robot.links.len();
     let mut body_of_link = vec![0usize; n_links];
     let mut placement_in_body = vec![Se3::identity(); n_links];
     let mut bodies: Vec<Body> = Vec::new();
     let mut body_link: Vec<usize> = Vec::new();
     let mut joints: Vec<Joint> = Vec::new();
     let mut frames: Vec<Frame> = Vec::new();
-    for &link in &order {
+    for &link in order {
         let name = &robot.links[link].name;
         match parent_joint[link] {
             None => {
@@ -244,6 +301,8 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
                     parent: 0,
                     inertia: Inertia::zero(),
                     motion_subspace: Motion::zero(),
+                    subtree_end: 1,
+                    aligned_axis: None,
                 });
                 body_link.push(link);
                 body_of_link[link] = 0;
@@ -296,6 +355,8 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
                             parent: parent_body,
                             inertia: Inertia::zero(),
                             motion_subspace,
+                            subtree_end: body + 1,
+                            aligned_axis: AlignedAxis::of(&axis),
                         });
                         body_link.push(link);
                         body_of_link[link] = body;
@@ -344,6 +405,9 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
     // Every moving body (the base included) must be physical after merging.
     for (body, b) in bodies.iter().enumerate() {
         let link = &robot.links[body_link[body]].name;
+        if options.allow_massless_bodies && b.inertia.mass == 0.0 && body > 0 {
+            continue;
+        }
         if !is_positive(b.inertia.mass) {
             return Err(UrdfErrorKind::NonPositiveMass {
                 link: link.clone(),
@@ -359,17 +423,91 @@ fn build(text: &str) -> Result<Model, UrdfErrorKind> {
         }
     }
 
+    for k in (1..bodies.len()).rev() {
+        let (parent, end) = (bodies[k].parent, bodies[k].subtree_end);
+        bodies[parent].subtree_end = bodies[parent].subtree_end.max(end);
+    }
+    let frame_at_body_origin = frames
+        .iter()
+        .map(|f| f.placement == Se3::identity())
+        .collect();
     let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
     let joint_names = joints.iter().map(|j| j.name.clone()).collect();
     Ok(Model {
         name: robot.name.clone(),
-        root_link: robot.links[root].name.clone(),
+        root_link: robot.links[*root].name.clone(),
         joints,
         joint_names,
         bodies,
         frames,
+        frame_at_body_origin,
         total_mass,
     })
+}
+
+/// Deepest element nesting accepted. urdf-rs (its XML printer and serde) recurses per level,
+/// so a document nested 100 000 deep would overflow the stack — an abort, not an error.
+const MAX_XML_DEPTH: usize = 100;
+
+/// Refuses documents whose elements nest deeper than [`MAX_XML_DEPTH`], scanning the text
+/// once without recursion. Comments, CDATA, declarations and quoted attribute values are
+/// skipped; an overestimate is harmless (such text is malformed anyway).
+fn check_nesting_depth(text: &str) -> Result<(), UrdfErrorKind> {
+    let bytes = text.as_bytes();
+    let too_deep = |at: usize| UrdfErrorKind::XmlTooDeep {
+        limit: MAX_XML_DEPTH,
+        line: 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count(),
+    };
+    let find = |from: usize, pattern: &[u8]| -> usize {
+        bytes[from.min(bytes.len())..]
+            .windows(pattern.len())
+            .position(|w| w == pattern)
+            .map_or(bytes.len(), |p| from + p + pattern.len())
+    };
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &bytes[i + 1..];
+        if rest.starts_with(b"!--") {
+            i = find(i + 4, b"-->");
+        } else if rest.starts_with(b"![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if rest.starts_with(b"?") {
+            i = find(i + 2, b"?>");
+        } else if rest.starts_with(b"!") {
+            i = find(i + 2, b">");
+        } else if rest.starts_with(b"/") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            // A start tag: find its end outside quoted attribute values.
+            let start = i;
+            let mut quote = None;
+            i += 1;
+            while i < bytes.len() {
+                match (quote, bytes[i]) {
+                    (None, b'"' | b'\'') => quote = Some(bytes[i]),
+                    (Some(q), b) if b == q => quote = None,
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                i += 1;
+            }
+            let self_closing = i > 0 && i < bytes.len() && bytes[i - 1] == b'/';
+            if !self_closing {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    return Err(too_deep(start));
+                }
+            }
+            i += 1;
+        }
+    }
+    Ok(())
 }
 
 /// Follows parent joints from `start` until a link repeats; that link lies on a cycle.
