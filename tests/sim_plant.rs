@@ -8,8 +8,8 @@ use nalgebra::{DVector, Matrix6xX, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use teleassist::robot::{
-    Data, Force, Model, ReferenceFrame, compute_joint_jacobians, crba, forward_kinematics,
-    frame_jacobian, nonlinear_effects,
+    Data, Force, Model, ReferenceFrame, compute_joint_jacobians, crba, frame_jacobian,
+    frames_forward_kinematics, nonlinear_effects,
 };
 use teleassist::sim::{GripperCommand, Plant, PlantError, RapierConfig, RapierPlant, Side};
 
@@ -82,10 +82,11 @@ fn plant_state_and_link_poses_match_model_forward_kinematics() {
             worst_q = worst_q.max((read_q[i] - expected).abs());
         }
         worst_v = worst_v.max((plant.velocity() - &v).amax());
-        forward_kinematics(&model, &mut data, &q);
-        for k in 0..model.n_bodies() {
-            let ours = data.o_m_i[k].to_isometry();
-            let theirs = plant.body_pose(k);
+        frames_forward_kinematics(&model, &mut data, &q);
+        let bodies = (0..model.n_bodies()).map(|k| (data.o_m_i[k], plant.body_pose(k)));
+        let frames = (0..model.frames().len()).map(|f| (data.o_m_f[f], plant.frame_pose(f)));
+        for (ours, theirs) in bodies.chain(frames) {
+            let ours = ours.to_isometry();
             worst_position =
                 worst_position.max((ours.translation.vector - theirs.translation.vector).norm());
             worst_angle = worst_angle.max(ours.rotation.angle_to(&theirs.rotation));

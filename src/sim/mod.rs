@@ -27,7 +27,7 @@ pub use rapier::{RapierConfig, RapierPlant};
 
 use nalgebra::{DVector, Isometry3};
 
-use crate::robot::{Force, Model};
+use crate::robot::{Force, FrameIndex, Model};
 
 /// Left or right (feet, grippers).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -127,11 +127,17 @@ pub trait Plant {
     /// World pose of body `body` (its URDF link frame).
     fn body_pose(&self, body: usize) -> Isometry3<f64>;
 
+    /// World pose of a model frame (palm, sole, camera …), from its body's pose.
+    fn frame_pose(&self, frame: FrameIndex) -> Isometry3<f64> {
+        let frame = &self.model().frames()[frame];
+        self.body_pose(frame.body) * frame.placement.to_isometry()
+    }
+
     /// Contact of one foot with the environment during the last step.
     fn foot_contact(&self, foot: Side) -> FootContact;
 
-    /// Puts the robot at `(q, v)`, clears contacts history and the tick count; commands are
-    /// kept.
+    /// Puts the robot at `(q, v)` and sets the tick count to 0; commands are kept, the contact
+    /// read-out is cleared until the next step (the backend's own contact cache may persist).
     fn reset(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<(), PlantError>;
 
     /// Commands the joint torques (length n, joint order), held until the next call. Each is

@@ -148,6 +148,8 @@ pub struct RapierPlant {
     links: Vec<usize>,
     /// Generalized-velocity index of each joint's DoF in rapier (body k ↦ `dofs[k - 1]`).
     dofs: Vec<usize>,
+    /// First of the free joint's six generalized-velocity indices.
+    root_dof: usize,
     ground: ColliderHandle,
     feet: [FootSetup; 2],
     tick: u64,
@@ -425,11 +427,19 @@ impl RapierPlant {
             .multibody_joints
             .get_multibody_mut(multibody)
             .expect("the multibody index was just read from the joint set");
-        let mut dofs = Vec::with_capacity(model.n_joints());
-        for &link in &links[1..] {
-            dofs.push(mb.link(link).map(|l| l.assembly_id()).unwrap_or(usize::MAX));
+        let mut assembly = Vec::with_capacity(links.len());
+        for &link in &links {
+            let id = mb.link(link).map(|l| l.assembly_id()).ok_or_else(|| {
+                PlantError::InvalidConfig {
+                    field: "model",
+                    value: model.name().to_string(),
+                    expected: "every body on the multibody",
+                }
+            })?;
+            assembly.push(id);
         }
-        let root_dof = mb.link(links[0]).map(|l| l.assembly_id()).unwrap_or(0);
+        let root_dof = assembly[0];
+        let dofs = assembly[1..].to_vec();
         for i in 0..6 {
             // No viscous drag on the free joint (rapier puts 0.1 on its angular DoFs).
             mb.damping_mut()[root_dof + i] = 0.0;
@@ -491,6 +501,7 @@ impl RapierPlant {
             multibody,
             links,
             dofs,
+            root_dof,
             ground,
             feet,
             tick: 0,
@@ -538,7 +549,7 @@ impl RapierPlant {
         self.q[5] = r.k;
         self.q[6] = r.w;
         let velocity = mb.generalized_velocity();
-        let root = mb.link(self.links[0]).map(|l| l.assembly_id()).unwrap_or(0);
+        let root = self.root_dof;
         let com_velocity = Vector3::new(velocity[root], velocity[root + 1], velocity[root + 2]);
         let angular = Vector3::new(velocity[root + 3], velocity[root + 4], velocity[root + 5]);
         // Base origin velocity from the root's centre-of-mass velocity.
@@ -681,7 +692,7 @@ impl Plant for RapierPlant {
                 link.joint.apply_displacement(&[q[7 + j] - current]);
             }
         }
-        let root = mb.link(self.links[0]).map(|l| l.assembly_id()).unwrap_or(0);
+        let root = self.root_dof;
         let angular = rotation * Vector3::new(v[3], v[4], v[5]);
         // The root's generalized linear velocity is its centre of mass's.
         let linear = rotation * Vector3::new(v[0], v[1], v[2])
