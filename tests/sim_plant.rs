@@ -302,3 +302,101 @@ fn joint_limits_stop_a_joint_driven_at_full_effort() {
         joint.upper_limit
     );
 }
+
+#[test]
+fn unusable_collisions_and_missing_feet_are_reported() {
+    let (model, text) = load();
+    let q = model.neutral_configuration();
+    // A mesh collision on the left foot.
+    let start = text
+        .find("<link name=\"LEFT_FOOT\">")
+        .expect("nadia.urdf has LEFT_FOOT");
+    let collision = start
+        + text[start..]
+            .find("<collision>")
+            .expect("LEFT_FOOT has a collision");
+    let geometry = collision
+        + text[collision..]
+            .find("<geometry>")
+            .expect("the collision has a geometry");
+    let end = geometry
+        + text[geometry..]
+            .find("</geometry>")
+            .expect("closed geometry");
+    let mesh = format!(
+        "{}<geometry><mesh filename=\"foot.stl\"/>{}",
+        &text[..geometry],
+        &text[end..]
+    );
+    match RapierPlant::new(model.clone(), &mesh, RapierConfig::default(), &q) {
+        Err(PlantError::UnsupportedCollision { link, reason }) => {
+            assert_eq!(link, "LEFT_FOOT");
+            assert!(reason.contains("foot.stl"), "{reason}");
+        }
+        other => panic!("expected UnsupportedCollision, got {:?}", other.err()),
+    }
+    let config = RapierConfig {
+        foot_links: ["LEFT_HOOF".into(), "RIGHT_FOOT".into()],
+        ..RapierConfig::default()
+    };
+    match RapierPlant::new(model, &text, config, &q) {
+        Err(PlantError::NoSuchLink { name, .. }) => assert_eq!(name, "LEFT_HOOF"),
+        other => panic!("expected NoSuchLink, got {:?}", other.err()),
+    }
+}
+
+/// In flight every joint sees its lightest load, where explicit PD damping is closest to its
+/// stability limit (DESIGN §6.3): the hold controller's gain rule must still settle a
+/// perturbed posture (±0.1 rad on every joint) without chatter. (Damping sized on the
+/// heavier `M_ii` instead puts an eigenvalue of `dt M⁻¹ K_d` at 3.2, past the limit of 2.)
+#[test]
+fn hold_controller_settles_a_perturbed_posture_in_flight() {
+    use teleassist::sim::{JointHold, JointHoldGains};
+    let (model, text) = load();
+    let config = RapierConfig::default();
+    let mut q_ref = model.neutral_configuration();
+    q_ref[2] = 6.0;
+    let gains = JointHoldGains::from_effort_limits(&model, &q_ref, config.armature, 0.1, 1.0)
+        .expect("valid gain rule");
+    let mut controller = JointHold::new(&model, q_ref.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
+        .expect("the model has both soles");
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut q = q_ref.clone();
+    for (i, joint) in model.joints().iter().enumerate() {
+        q[7 + i] = (q[7 + i] + rng.random_range(-0.1..0.1))
+            .clamp(joint.lower_limit + 0.01, joint.upper_limit - 0.01);
+    }
+    let mut plant = RapierPlant::new(model.clone(), &text, config, &q).expect("builds");
+    let mut worst_limit_ratio = 0.0_f64;
+    let mut late_rate = 0.0_f64;
+    for tick in 0..600 {
+        // The feedforward assumes support by the soles, which flight lacks: PD only here.
+        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+        let mut pd = tau.clone();
+        for i in 0..model.n_joints() {
+            let gains = controller.gains();
+            pd[i] = gains.kp[i] * (q_ref[7 + i] - plant.configuration()[7 + i])
+                - gains.kd[i] * plant.velocity()[6 + i];
+        }
+        plant.set_joint_torques(&pd).expect("finite torques");
+        plant.step();
+        for (i, joint) in model.joints().iter().enumerate() {
+            worst_limit_ratio =
+                worst_limit_ratio.max(plant.velocity()[6 + i].abs() / joint.velocity_limit);
+        }
+        if tick >= 500 {
+            late_rate = late_rate.max(plant.velocity().rows(6, model.n_joints()).amax());
+        }
+    }
+    let error =
+        (plant.configuration().rows(7, model.n_joints()) - q_ref.rows(7, model.n_joints())).amax();
+    assert!(
+        worst_limit_ratio <= 1.0,
+        "a joint reached {worst_limit_ratio} of its velocity limit"
+    );
+    assert!(
+        late_rate < 0.1,
+        "joint rates still reach {late_rate} rad/s after 0.5 s"
+    );
+    assert!(error < 0.005, "posture error {error} rad after 0.6 s");
+}
