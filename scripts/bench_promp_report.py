@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Write the `## ProMP` section of results/bench.md from criterion's and mp_bench.py's output.
+
+Called by scripts/bench_promp.sh. Reads criterion's `<dir>/<bench>/new/estimates.json` (median
+point estimate, ns) and mp_bench.py's JSON (median seconds); replaces only the `## ProMP`
+section of the output file (up to the next `## ` heading), keeping everything else; writes a
+temporary file and renames it.
+"""
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import tempfile
+
+OPS = [
+    # (criterion id, mp_bench key, what)
+    ("learn", "learn", "learn: 20 demos, 7-column pose layout, 20 basis functions, 200 samples each"),
+    ("condition", "condition", "condition: 10 via-points + goal"),
+    ("recognize", "recognize", "recognize: K = 5 ProMPs, n_obs = 20"),
+    ("mean_trajectory", "mean_trajectory", "mean trajectory: 200 samples"),
+]
+CONDITION_TARGET_US = 20.0
+CONDITION_TARGET_RATIO = 50.0
+
+
+def sh(cmd):
+    try:
+        return subprocess.run(cmd, shell=True, check=True, capture_output=True,
+                              text=True).stdout.strip()
+    except subprocess.CalledProcessError:
+        return "unknown"
+
+
+def fmt_time(seconds):
+    if seconds < 1e-3:
+        return f"{seconds * 1e6:.2f} µs"
+    if seconds < 1.0:
+        return f"{seconds * 1e3:.3f} ms"
+    return f"{seconds:.3f} s"
+
+
+def criterion_median(directory, name):
+    path = os.path.join(directory, name, "new", "estimates.json")
+    with open(path) as f:
+        est = json.load(f)
+    m = est["median"]
+    return (m["point_estimate"] * 1e-9, m["confidence_interval"]["lower_bound"] * 1e-9,
+            m["confidence_interval"]["upper_bound"] * 1e-9)
+
+
+def section(args):
+    with open(args.mp) as f:
+        mp = json.load(f)
+    cpu = sh("lscpu | sed -n 's/^Model name:[[:space:]]*//p' | head -1")
+    cores = sh("nproc")
+    rustc = sh("rustc --version")
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+    rows = []
+    cond = None
+    for cid, key, what in OPS:
+        med, lo, hi = criterion_median(args.criterion, cid)
+        base = mp["results"][key]["median_s"]
+        ratio = base / med
+        rows.append(f"| {what} | {fmt_time(med)} [{fmt_time(lo)}, {fmt_time(hi)}] "
+                    f"| {fmt_time(base)} | {ratio:,.0f}× |")
+        if cid == "condition":
+            cond = (med, ratio)
+
+    lines = [
+        "## ProMP",
+        "",
+        f"Measured {now} by `bash scripts/bench_promp.sh` (criterion `benches/promp.rs` and "
+        "`scripts/mp_bench.py` in the same run). Regenerate with the same command after "
+        "`pip install -r scripts/requirements-mp.txt`.",
+        "",
+        f"- Machine: {cpu}, {cores} cores",
+        f"- Rust: {rustc}, `cargo bench` (release profile), single thread",
+        f"- Baseline: movement_primitives {mp['movement_primitives']}, Python {mp['python']}, "
+        f"numpy {mp['numpy']}, BLAS: {'; '.join(mp['blas'])}",
+        "",
+        "| operation | teleassist median [95 % CI] | movement_primitives median | speed-up |",
+        "| --- | --- | --- | --- |",
+        *rows,
+        "",
+    ]
+    med, ratio = cond
+    ok_abs = med * 1e6 <= CONDITION_TARGET_US
+    ok_ratio = ratio >= CONDITION_TARGET_RATIO
+    lines += [
+        f"Target (issue 2): conditioning ≤ {CONDITION_TARGET_US:.0f} µs and ≥ "
+        f"{CONDITION_TARGET_RATIO:.0f}× faster than movement_primitives. Reached: "
+        f"{med * 1e6:.2f} µs ({'met' if ok_abs else 'NOT met'}), {ratio:,.0f}× "
+        f"({'met' if ok_ratio else 'NOT met'}).",
+        "",
+        "How the baseline is timed (see `scripts/mp_bench.py`): median of "
+        f"{mp['results']['condition']['repeats']} `timeit` repeats of ≥ 0.2 s each, per call. "
+        "The Python figures include the interpreter and numpy per-call overhead, which dominates "
+        "at these sizes; that is what a movement_primitives user pays, but it means the ratios "
+        "compare implementations, not only algorithms. Differences in the work done:",
+        "",
+        "- learn: movement_primitives has no orientation support, so it learns the 6-D learned "
+        "space directly (positions + rotation vectors given); teleassist's time also includes "
+        "the quaternion log map, resampling and input checks. Baseline path: `ProMP.weights()` "
+        "per demonstration + numpy mean and 1/D covariance (MP's `imitate()` is an EM "
+        "algorithm, a different and much slower estimator).",
+        "- condition: movement_primitives conditions one via-point at a time "
+        "(`condition_position`, explicit `inv`); teleassist does one batch update (Cholesky).",
+        "- recognize: movement_primitives has no recognition; the baseline is the equivalent "
+        "numpy work (per ProMP: mean and covariance at the 20 observation phases, eq. 4 "
+        "distance, Gaussian log-likelihood by Cholesky, softmax posterior).",
+        "- mean trajectory: `ProMP.mean_trajectory` on 200 phases (6 dimensions, no exp map); "
+        "teleassist's includes mapping orientations back through the exp map if the benchmark "
+        "uses a pose model (see `benches/promp.rs`).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--criterion", required=True)
+    ap.add_argument("--mp", required=True)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+
+    new = section(args)
+    old = ""
+    if os.path.exists(args.out):
+        with open(args.out) as f:
+            old = f.read()
+    if not old.strip():
+        old = "# Benchmarks\n\n"
+    pattern = re.compile(r"^## ProMP\n.*?(?=^## |\Z)", re.S | re.M)
+    if pattern.search(old):
+        text = pattern.sub(lambda _: new, old, count=1)
+    else:
+        text = old.rstrip("\n") + "\n\n" + new
+    text = text.rstrip("\n") + "\n"
+
+    d = os.path.dirname(os.path.abspath(args.out))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".bench.", suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.chmod(tmp, 0o644)
+    os.replace(tmp, args.out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
