@@ -25,6 +25,7 @@ What is computed with movement_primitives (DFKI, `movement_primitives.promp.ProM
   `y_cov` is the full n_dims x n_dims observation covariance of that via-point. MP's module-level
   `via_points()` helper is not used: in 0.9.1 it fails for n_dims > 1 with covariance matrices
   (it indexes the covariance array as `y_conditional_cov[[idx]]`, which adds an axis).
+* the normalised 1-D basis on that grid: `ProMP._rbfs_1d_sequence(grid)` (m x n_grid).
 * mean trajectories on a phase grid: `ProMP.mean_trajectory(grid)` with grid = linspace(0, 1, n).
   Note: MP divides its time argument by max(T) *in place*, so copies are passed.
 
@@ -177,6 +178,8 @@ def make_problem(rng, index, n_dims):
             for v in via
         ],
         "phase_grid": grid.tolist(),
+        # MP's normalised 1-D basis on the grid, rows = basis functions, columns = phases
+        "basis_on_grid": promp._rbfs_1d_sequence(grid.copy(), OVERLAP).tolist(),
         "prior_mean_trajectory": prior_mean.tolist(),
         "conditioned_weight_mean": conditioned.weight_mean.tolist(),
         "conditioned_weight_cov": conditioned.weight_cov.tolist(),
