@@ -72,11 +72,7 @@ pub fn so3_log(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     let s = v.norm();
     let angle = 2.0 * s.atan2(w);
     // θ / sin(θ/2); below s = 1e-8 it equals 2/w to double precision.
-    let k = if s < 1e-8 {
-        2.0 / w
-    } else {
-        angle / s
-    };
+    let k = if s < 1e-8 { 2.0 / w } else { angle / s };
     v * k
 }
 

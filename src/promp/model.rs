@@ -1,0 +1,547 @@
+//! The ProMP weight distribution and its learning from demonstrations (paper eqs. 1–3).
+//!
+//! A trajectory of `n` dimensions is `y(z) = Φ(z) w + ε` with `w ~ N(μ_w, Σ_w)` (paper eq. 1),
+//! `Φ(z)` block-diagonal with the same `m` basis functions per dimension; weights are stored
+//! dimension-major, `w[d * m + i]`, and `Σ_w` is the full `nm × nm` cross-dimension covariance.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::basis::Basis;
+use super::error::PrompError;
+
+/// Ridge factor λ of paper eq. 2.
+pub const DEFAULT_RIDGE: f64 = 1e-12;
+
+/// Sample period assumed for demonstrations without timestamps (IHMC's CSV files have none).
+pub const DEFAULT_SAMPLE_PERIOD: f64 = 0.1;
+
+/// Relative tolerance on `Σ_w`'s symmetry and smallest eigenvalue accepted by
+/// [`ProMP::from_weight_distribution`].
+pub const COVARIANCE_TOLERANCE: f64 = 1e-9;
+
+/// How demonstrations of different lengths are put on a common phase axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PhaseAlignment {
+    /// DESIGN §5.1 and IHMC (the default): resample every demonstration by linear
+    /// interpolation in phase to the mean length, then fit at `linspace(0, 1, mean length)`.
+    #[default]
+    ResampleToMeanLength,
+    /// movement_primitives: fit each demonstration at its own phases `linspace(0, 1, T_i)`.
+    OwnPhases,
+}
+
+/// Parameters of [`ProMP::learn`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnOptions {
+    pub basis: Basis,
+    /// Ridge factor λ (paper eq. 2).
+    pub ridge: f64,
+    pub alignment: PhaseAlignment,
+    /// Seconds between samples of the demonstrations.
+    pub sample_period: f64,
+}
+
+impl Default for LearnOptions {
+    fn default() -> Self {
+        Self {
+            basis: Basis::default(),
+            ridge: DEFAULT_RIDGE,
+            alignment: PhaseAlignment::default(),
+            sample_period: DEFAULT_SAMPLE_PERIOD,
+        }
+    }
+}
+
+/// A learned ProMP together with the per-demonstration weights `w_i` of paper eq. 2.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learned {
+    pub promp: ProMP,
+    pub demonstration_weights: Vec<DVector<f64>>,
+}
+
+/// A probabilistic movement primitive: the Gaussian `N(μ_w, Σ_w)` over basis weights, its
+/// basis, and the timing of the demonstrations it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProMP {
+    basis: Basis,
+    dims: usize,
+    mean_weights: DVector<f64>,
+    weight_covariance: DMatrix<f64>,
+    mean_length: usize,
+    sample_period: f64,
+}
+
+/// `linspace(0, 1, len)`: the phase of each sample of a trajectory of `len` samples
+/// (`[0]` for a single sample).
+pub fn linspace_phases(len: usize) -> Vec<f64> {
+    match len {
+        0 => Vec::new(),
+        1 => vec![0.0],
+        _ => (0..len).map(|j| j as f64 / (len - 1) as f64).collect(),
+    }
+}
+
+/// Resamples the rows of `values` (samples at `linspace(0, 1, T)`) to `len` samples at
+/// `linspace(0, 1, len)` by linear interpolation in phase. `values` needs ≥ 2 rows.
+pub fn resample_linear(values: &DMatrix<f64>, len: usize) -> DMatrix<f64> {
+    let rows = values.nrows();
+    let mut out = DMatrix::zeros(len, values.ncols());
+    for (k, z) in linspace_phases(len).into_iter().enumerate() {
+        let position = z * (rows - 1) as f64;
+        let lower = (position.floor() as usize).min(rows - 2);
+        let fraction = position - lower as f64;
+        for d in 0..values.ncols() {
+            out[(k, d)] = (1.0 - fraction) * values[(lower, d)] + fraction * values[(lower + 1, d)];
+        }
+    }
+    out
+}
+
+/// Ridge-regression weights of one demonstration, paper eq. 2:
+/// `w = (ΦᵀΦ + λI)⁻¹ Φᵀ ξ`, per dimension, by a Cholesky solve (no inverse formed).
+/// `values` is `T × n` with row `t` observed at `phases[t]`; returns `w[d * m + i]`.
+pub fn fit_weights(
+    basis: &Basis,
+    phases: &[f64],
+    values: &DMatrix<f64>,
+    ridge: f64,
+) -> Result<DVector<f64>, PrompError> {
+    if phases.len() != values.nrows() {
+        return Err(PrompError::InvalidArgument {
+            what: "phases".into(),
+            reason: format!("{} phases for {} samples", phases.len(), values.nrows()),
+        });
+    }
+    if !(ridge.is_finite() && ridge >= 0.0) {
+        return Err(PrompError::InvalidArgument {
+            what: "ridge".into(),
+            reason: format!("{ridge} must be finite and ≥ 0"),
+        });
+    }
+    let phi = basis.phi(phases);
+    let mut gram = phi.tr_mul(&phi);
+    for i in 0..gram.nrows() {
+        gram[(i, i)] += ridge;
+    }
+    let rhs = phi.tr_mul(values); // m × n
+    let cholesky = gram
+        .cholesky()
+        .ok_or_else(|| PrompError::NotPositiveDefinite {
+            what: "ΦᵀΦ + λI (too few samples for the basis; raise the ridge factor)".into(),
+        })?;
+    let w = cholesky.solve(&rhs); // m × n, column d = weights of dimension d
+    // Column-major storage of the m × n solution is exactly the dimension-major layout.
+    Ok(DVector::from_column_slice(w.as_slice()))
+}
+
+impl ProMP {
+    /// Learns a ProMP from demonstrations (`T_i × n` matrices, one sample per row, each
+    /// spanning phase 0 to 1): per-demonstration ridge weights (paper eq. 2), then the
+    /// maximum-likelihood mean and covariance with `1/D` (paper eq. 3). The mean length is the
+    /// rounded mean of the `T_i`.
+    pub fn learn(
+        demonstrations: &[DMatrix<f64>],
+        options: &LearnOptions,
+    ) -> Result<Learned, PrompError> {
+        let first = demonstrations.first().ok_or(PrompError::NoDemonstrations)?;
+        let dims = first.ncols();
+        if dims == 0 {
+            return Err(PrompError::DimensionMismatch {
+                index: 0,
+                expected: 1,
+                got: 0,
+            });
+        }
+        if !(options.sample_period.is_finite() && options.sample_period > 0.0) {
+            return Err(PrompError::InvalidArgument {
+                what: "sample period".into(),
+                reason: format!("{} must be finite and positive", options.sample_period),
+            });
+        }
+        for (index, demo) in demonstrations.iter().enumerate() {
+            if demo.ncols() != dims {
+                return Err(PrompError::DimensionMismatch {
+                    index,
+                    expected: dims,
+                    got: demo.ncols(),
+                });
+            }
+            if demo.nrows() < 2 {
+                return Err(PrompError::DemonstrationTooShort {
+                    index,
+                    samples: demo.nrows(),
+                });
+            }
+            if demo.iter().any(|v| !v.is_finite()) {
+                return Err(PrompError::NonFinite {
+                    what: format!("demonstration {index}"),
+                });
+            }
+        }
+        let total: usize = demonstrations.iter().map(|d| d.nrows()).sum();
+        let mean_length = (total as f64 / demonstrations.len() as f64).round() as usize;
+
+        let basis = &options.basis;
+        let demonstration_weights = match options.alignment {
+            PhaseAlignment::ResampleToMeanLength => {
+                let phases = linspace_phases(mean_length);
+                demonstrations
+                    .iter()
+                    .map(|demo| {
+                        fit_weights(
+                            basis,
+                            &phases,
+                            &resample_linear(demo, mean_length),
+                            options.ridge,
+                        )
+                    })
+                    .collect::<Result<Vec<_>, _>>()?
+            }
+            PhaseAlignment::OwnPhases => demonstrations
+                .iter()
+                .map(|demo| fit_weights(basis, &linspace_phases(demo.nrows()), demo, options.ridge))
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+
+        let (mean_weights, weight_covariance) = weight_statistics(&demonstration_weights);
+        Ok(Learned {
+            promp: Self {
+                basis: basis.clone(),
+                dims,
+                mean_weights,
+                weight_covariance,
+                mean_length,
+                sample_period: options.sample_period,
+            },
+            demonstration_weights,
+        })
+    }
+
+    /// A ProMP from an explicit weight distribution, validated: sizes `n·m`, finite numbers,
+    /// `Σ_w` symmetric and positive semi-definite within [`COVARIANCE_TOLERANCE`] (relative to
+    /// its largest diagonal entry), `mean_length ≥ 2`, positive sample period.
+    /// The stored covariance is the exact symmetric part of the one given.
+    pub fn from_weight_distribution(
+        basis: Basis,
+        dims: usize,
+        mean_weights: DVector<f64>,
+        weight_covariance: DMatrix<f64>,
+        mean_length: usize,
+        sample_period: f64,
+    ) -> Result<Self, PrompError> {
+        let invalid = |field: &str, reason: String| {
+            Err(PrompError::InvalidModel {
+                field: field.into(),
+                reason,
+            })
+        };
+        let size = dims * basis.count();
+        if dims == 0 {
+            return invalid("dims", "must be at least 1".into());
+        }
+        if mean_weights.len() != size {
+            return invalid(
+                "mean_weights",
+                format!(
+                    "{} entries, expected dims × basis count = {dims} × {} = {size}",
+                    mean_weights.len(),
+                    basis.count()
+                ),
+            );
+        }
+        if weight_covariance.shape() != (size, size) {
+            return invalid(
+                "weight_covariance",
+                format!(
+                    "{} × {}, expected {size} × {size}",
+                    weight_covariance.nrows(),
+                    weight_covariance.ncols()
+                ),
+            );
+        }
+        if mean_weights.iter().any(|v| !v.is_finite()) {
+            return invalid("mean_weights", "non-finite entry".into());
+        }
+        if weight_covariance.iter().any(|v| !v.is_finite()) {
+            return invalid("weight_covariance", "non-finite entry".into());
+        }
+        if mean_length < 2 {
+            return invalid("mean_length", format!("{mean_length} must be at least 2"));
+        }
+        if !(sample_period.is_finite() && sample_period > 0.0) {
+            return invalid(
+                "sample_period",
+                format!("{sample_period} must be finite and positive"),
+            );
+        }
+        let scale = weight_covariance
+            .diagonal()
+            .iter()
+            .fold(0.0_f64, |a, &b| a.max(b.abs()))
+            .max(f64::MIN_POSITIVE);
+        let asymmetry = (&weight_covariance - weight_covariance.transpose()).amax();
+        if asymmetry > COVARIANCE_TOLERANCE * scale {
+            return invalid(
+                "weight_covariance",
+                format!("not symmetric (largest |Σ - Σᵀ| = {asymmetry:e})"),
+            );
+        }
+        let symmetric = symmetric_part(&weight_covariance);
+        let smallest = symmetric
+            .clone()
+            .symmetric_eigenvalues()
+            .iter()
+            .fold(f64::INFINITY, |a, &b| a.min(b));
+        if smallest < -COVARIANCE_TOLERANCE * scale {
+            return invalid(
+                "weight_covariance",
+                format!("not positive semi-definite (smallest eigenvalue {smallest:e})"),
+            );
+        }
+        Ok(Self {
+            basis,
+            dims,
+            mean_weights,
+            weight_covariance: symmetric,
+            mean_length,
+            sample_period,
+        })
+    }
+
+    /// The basis shared by all dimensions.
+    pub fn basis(&self) -> &Basis {
+        &self.basis
+    }
+
+    /// Number of trajectory dimensions `n`.
+    pub fn dims(&self) -> usize {
+        self.dims
+    }
+
+    /// `μ_w`, length `n·m`, dimension-major.
+    pub fn mean_weights(&self) -> &DVector<f64> {
+        &self.mean_weights
+    }
+
+    /// `Σ_w`, `n·m × n·m`, symmetric PSD.
+    pub fn weight_covariance(&self) -> &DMatrix<f64> {
+        &self.weight_covariance
+    }
+
+    /// Mean number of samples of the demonstrations.
+    pub fn mean_length(&self) -> usize {
+        self.mean_length
+    }
+
+    /// Seconds between samples.
+    pub fn sample_period(&self) -> f64 {
+        self.sample_period
+    }
+
+    /// Seconds from phase 0 to phase 1 at the demonstrated pace: `(mean_length − 1) ×
+    /// sample_period`, since sample `j` of `T` sits at phase `j / (T − 1)`.
+    pub fn mean_duration(&self) -> f64 {
+        (self.mean_length - 1) as f64 * self.sample_period
+    }
+
+    /// Mean `Φ(z) μ_w` at one phase.
+    pub fn mean_at(&self, z: f64) -> DVector<f64> {
+        let phi = self.basis.values(z);
+        let m = self.basis.count();
+        DVector::from_fn(self.dims, |d, _| {
+            phi.iter()
+                .zip(&self.mean_weights.as_slice()[d * m..(d + 1) * m])
+                .map(|(a, b)| a * b)
+                .sum()
+        })
+    }
+
+    /// Covariance `Φ(z) Σ_w Φ(z)ᵀ` (`n × n`) of the trajectory at one phase.
+    pub fn covariance_at(&self, z: f64) -> DMatrix<f64> {
+        let (_, covariance) = self.predictive_distribution(&[z]);
+        covariance
+    }
+
+    /// Mean trajectory, `T × n`, row `t` at `phases[t]`.
+    pub fn mean_trajectory(&self, phases: &[f64]) -> DMatrix<f64> {
+        let phi = self.basis.phi(phases);
+        let m = self.basis.count();
+        let weights = DMatrix::from_column_slice(m, self.dims, self.mean_weights.as_slice());
+        phi * weights
+    }
+
+    /// Derivative of the mean trajectory with respect to phase, `dΦ/dz μ_w`, `T × n`.
+    /// Divide by the duration (in seconds) for a velocity.
+    pub fn mean_phase_velocity(&self, phases: &[f64]) -> DMatrix<f64> {
+        let dphi = self.basis.phi_derivative(phases);
+        let m = self.basis.count();
+        let weights = DMatrix::from_column_slice(m, self.dims, self.mean_weights.as_slice());
+        dphi * weights
+    }
+
+    /// Standard deviation of each dimension at each phase, `T × n`.
+    pub fn std_trajectory(&self, phases: &[f64]) -> DMatrix<f64> {
+        let m = self.basis.count();
+        let mut out = DMatrix::zeros(phases.len(), self.dims);
+        let mut phi = vec![0.0; m];
+        for (t, &z) in phases.iter().enumerate() {
+            self.basis.values_into(z, &mut phi);
+            for d in 0..self.dims {
+                let block = self.weight_covariance.view((d * m, d * m), (m, m));
+                let mut variance = 0.0;
+                for i in 0..m {
+                    for j in 0..m {
+                        variance += phi[i] * block[(i, j)] * phi[j];
+                    }
+                }
+                out[(t, d)] = variance.max(0.0).sqrt();
+            }
+        }
+        out
+    }
+
+    /// Joint Gaussian of the trajectory at `phases`, stacked sample-major (`index = t·n + d`):
+    /// mean `H μ_w` and covariance `H Σ_w Hᵀ`, with `H` the stacked block rows `Φ(z_t)`.
+    pub fn predictive_distribution(&self, phases: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        let h = self.observation_matrix(phases);
+        let mean = &h * &self.mean_weights;
+        let sigma_ht = &self.weight_covariance * h.transpose();
+        let mut covariance = &h * sigma_ht;
+        symmetrize(&mut covariance);
+        (mean, covariance)
+    }
+
+    /// The stacked observation matrix `H` (`T·n × n·m`): row `t·n + d` holds `φ(z_t)` in the
+    /// columns of dimension `d`.
+    pub fn observation_matrix(&self, phases: &[f64]) -> DMatrix<f64> {
+        let m = self.basis.count();
+        let n = self.dims;
+        let mut h = DMatrix::zeros(phases.len() * n, n * m);
+        let mut phi = vec![0.0; m];
+        for (t, &z) in phases.iter().enumerate() {
+            self.basis.values_into(z, &mut phi);
+            for d in 0..n {
+                for (i, &b) in phi.iter().enumerate() {
+                    h[(t * n + d, d * m + i)] = b;
+                }
+            }
+        }
+        h
+    }
+
+    /// Replaces the weight distribution (used by conditioning, which keeps it valid).
+    pub(crate) fn with_weight_distribution(
+        &self,
+        mean_weights: DVector<f64>,
+        weight_covariance: DMatrix<f64>,
+    ) -> Self {
+        Self {
+            mean_weights,
+            weight_covariance,
+            ..self.clone()
+        }
+    }
+
+    /// Same ProMP with another sample period (e.g. to replay it at another rate).
+    pub fn with_sample_period(&self, sample_period: f64) -> Result<Self, PrompError> {
+        if !(sample_period.is_finite() && sample_period > 0.0) {
+            return Err(PrompError::InvalidArgument {
+                what: "sample period".into(),
+                reason: format!("{sample_period} must be finite and positive"),
+            });
+        }
+        Ok(Self {
+            sample_period,
+            ..self.clone()
+        })
+    }
+}
+
+/// Paper eq. 3: `μ_w = (1/D) Σ w_i`, `Σ_w = (1/D) Σ (w_i − μ_w)(w_i − μ_w)ᵀ`, symmetrized.
+pub fn weight_statistics(weights: &[DVector<f64>]) -> (DVector<f64>, DMatrix<f64>) {
+    let size = weights.first().map_or(0, |w| w.len());
+    let count = weights.len().max(1) as f64;
+    let mut mean = DVector::zeros(size);
+    for w in weights {
+        mean += w;
+    }
+    mean /= count;
+    let mut covariance = DMatrix::zeros(size, size);
+    for w in weights {
+        let centred = w - &mean;
+        covariance.ger(1.0 / count, &centred, &centred, 1.0);
+    }
+    symmetrize(&mut covariance);
+    (mean, covariance)
+}
+
+/// `A ← (A + Aᵀ)/2`, in place.
+pub(crate) fn symmetrize(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let s = 0.5 * (a[(i, j)] + a[(j, i)]);
+            a[(i, j)] = s;
+            a[(j, i)] = s;
+        }
+    }
+}
+
+fn symmetric_part(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut s = a.clone();
+    symmetrize(&mut s);
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(len: usize, slope: f64) -> DMatrix<f64> {
+        DMatrix::from_fn(len, 2, |t, d| {
+            slope * t as f64 / (len - 1) as f64 + d as f64
+        })
+    }
+
+    #[test]
+    fn resampling_keeps_end_points_and_linear_paths() {
+        let path = line(7, 2.0);
+        let resampled = resample_linear(&path, 13);
+        assert_eq!(resampled.nrows(), 13);
+        assert!((resampled - line(13, 2.0)).amax() < 1e-14);
+    }
+
+    #[test]
+    fn identical_demonstrations_give_zero_covariance() {
+        // A path in the span of the basis is fitted exactly.
+        let basis = Basis::default();
+        let weights = DMatrix::from_fn(basis.count(), 2, |i, d| (i as f64 * 0.3 + d as f64).sin());
+        let path = basis.phi(&linspace_phases(30)) * weights;
+        let demos = vec![path.clone(), path.clone()];
+        let learned = ProMP::learn(&demos, &LearnOptions::default()).unwrap();
+        assert!(learned.promp.weight_covariance().amax() < 1e-20);
+        let mean = learned.promp.mean_trajectory(&linspace_phases(30));
+        assert!((mean - path).amax() < 1e-6);
+    }
+
+    #[test]
+    fn mean_length_and_duration() {
+        let demos = vec![line(30, 1.0), line(41, 1.0)];
+        let learned = ProMP::learn(&demos, &LearnOptions::default()).unwrap();
+        assert_eq!(learned.promp.mean_length(), 36);
+        assert!((learned.promp.mean_duration() - 3.5).abs() < 1e-12);
+        assert_eq!(learned.demonstration_weights.len(), 2);
+    }
+
+    #[test]
+    fn non_psd_covariance_is_refused() {
+        let basis = Basis::ihmc(3).unwrap();
+        let mut cov = DMatrix::identity(3, 3);
+        cov[(0, 0)] = -1.0;
+        let err =
+            ProMP::from_weight_distribution(basis, 1, DVector::zeros(3), cov, 10, 0.1).unwrap_err();
+        assert!(
+            matches!(err, PrompError::InvalidModel { field, .. } if field == "weight_covariance")
+        );
+    }
+}
