@@ -1,5 +1,636 @@
 //! The `teleassist` command line.
+//!
+//! Errors are printed as one line naming the file, option or field, with a non-zero exit
+//! status; nothing is written when a command fails.
 
-fn main() {
-    println!("teleassist");
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::{DMatrix, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
+use teleassist::promp::evaluation::{
+    LeaveOneOutOptions, leave_one_out, mean_errors, render_markdown,
+};
+use teleassist::promp::io::{
+    DemoLayout, SavedModel, load_model, read_demonstrations, read_observations_csv, save_model,
+    trajectory_csv, write_atomically,
+};
+use teleassist::promp::model::{DEFAULT_RIDGE, DEFAULT_SAMPLE_PERIOD, linspace_phases};
+use teleassist::promp::recognize::{
+    DEFAULT_AMBIGUITY_MARGIN, DEFAULT_RECOGNITION_VARIANCE, recognize_each,
+};
+use teleassist::promp::synthetic::{ReachSpec, reach_demonstrations};
+use teleassist::promp::{
+    Basis, BasisPreset, DataError, Decision, LearnOptions, MotionStartDetector, ObservedPrefix,
+    PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
+};
+
+#[derive(Parser)]
+#[command(
+    name = "teleassist",
+    version,
+    about = "Teleoperation-assistance testbed (Penco et al., RA-L 2024)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BasisArg {
+    Ihmc,
+    Dfki,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Learn a ProMP from demonstration CSV files and save it as JSON.
+    Train {
+        /// Demonstration files, or directories whose *.csv files are all used.
+        #[arg(long, num_args = 1.., required = true)]
+        demos: Vec<PathBuf>,
+        /// Column layout of the files: plain, pose, ihmc-left or ihmc-right.
+        #[arg(long)]
+        layout: DemoLayout,
+        /// Output model file.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "ihmc")]
+        basis: BasisArg,
+        /// Basis functions per dimension.
+        #[arg(long, default_value_t = 20)]
+        basis_count: usize,
+        /// Seconds between samples (the files have no timestamps).
+        #[arg(long, default_value_t = DEFAULT_SAMPLE_PERIOD)]
+        sample_period: f64,
+        /// Ridge factor λ of the weight regression.
+        #[arg(long, default_value_t = DEFAULT_RIDGE)]
+        ridge: f64,
+        /// Fit each demonstration at its own phases instead of resampling to the mean length.
+        #[arg(long)]
+        own_phases: bool,
+    },
+    /// Condition a model on via-points and a goal; write the mean and std trajectory as CSV.
+    Condition {
+        model: PathBuf,
+        /// "z,v1,...,vn": phase in [0,1] and values in the model's layout (pose: x,y,z,qx,qy,qz,qw).
+        #[arg(long, allow_hyphen_values = true)]
+        via: Vec<String>,
+        /// "v1,...,vn": values at phase 1.
+        #[arg(long, allow_hyphen_values = true)]
+        goal: Option<String>,
+        /// Observation variance per learned coordinate.
+        #[arg(long, default_value_t = DEFAULT_VIA_POINT_VARIANCE)]
+        via_noise: f64,
+        /// Rows of the output (default: the model's mean length).
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Map via-points farther than K standard deviations onto the K-σ ellipsoid first.
+        #[arg(long)]
+        outlier_sigmas: Option<f64>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Recognize which model an observed prefix belongs to (paper eq. 4, likelihood, posterior).
+    Recognize {
+        #[arg(required = true)]
+        models: Vec<PathBuf>,
+        /// Observations, in the layout the models were trained from, from motion start.
+        #[arg(long)]
+        obs: PathBuf,
+        /// Seconds between observation rows (default: the first model's sample period).
+        #[arg(long)]
+        obs_period: Option<f64>,
+        /// Observation noise variance of the likelihood.
+        #[arg(long, default_value_t = DEFAULT_RECOGNITION_VARIANCE)]
+        variance: f64,
+        /// Minimum log posterior ratio of the best two models for a decision.
+        #[arg(long, default_value_t = DEFAULT_AMBIGUITY_MARGIN)]
+        margin: f64,
+        /// Speed factor of the ProMP timing.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Drop the rows before motion start (displacement > 0.04 m; pose layouts only).
+        #[arg(long)]
+        detect_start: bool,
+    },
+    /// Leave-one-out on IHMC's ReachHandle demonstrations (right hand); writes a markdown report.
+    PrompRealData {
+        #[arg(long, default_value = "../shared/data/ihmc-promp-demos")]
+        data: PathBuf,
+        #[arg(long, default_value = "results/promp-real-data.md")]
+        out: PathBuf,
+    },
+    /// Leave-one-out on seeded synthetic door-handle reaches; writes a markdown report.
+    PrompDemo {
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value = "results/promp-demo.md")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error("{option} {value:?}: {reason}")]
+    Argument {
+        option: String,
+        value: String,
+        reason: String,
+    },
+    #[error("{option} {value:?}: {source}")]
+    Promp {
+        option: String,
+        value: String,
+        #[source]
+        source: PrompError,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Train {
+            demos,
+            layout,
+            out,
+            basis,
+            basis_count,
+            sample_period,
+            ridge,
+            own_phases,
+        } => train(
+            &demos,
+            layout,
+            &out,
+            basis,
+            basis_count,
+            sample_period,
+            ridge,
+            own_phases,
+        ),
+        Command::Condition {
+            model,
+            via,
+            goal,
+            via_noise,
+            samples,
+            outlier_sigmas,
+            out,
+        } => condition(
+            &model,
+            &via,
+            goal.as_deref(),
+            via_noise,
+            samples,
+            outlier_sigmas,
+            &out,
+        ),
+        Command::Recognize {
+            models,
+            obs,
+            obs_period,
+            variance,
+            margin,
+            speed,
+            detect_start,
+        } => recognize(
+            &models,
+            &obs,
+            obs_period,
+            variance,
+            margin,
+            speed,
+            detect_start,
+        ),
+        Command::PrompRealData { data, out } => promp_real_data(&data, &out),
+        Command::PrompDemo { seed, out } => promp_demo(seed, &out),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn argument_error(option: &str, value: impl ToString, reason: impl ToString) -> CliError {
+    CliError::Argument {
+        option: option.into(),
+        value: value.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn train(
+    inputs: &[PathBuf],
+    layout: DemoLayout,
+    out: &Path,
+    basis: BasisArg,
+    basis_count: usize,
+    sample_period: f64,
+    ridge: f64,
+    own_phases: bool,
+) -> Result<(), CliError> {
+    let preset = match basis {
+        BasisArg::Ihmc => BasisPreset::Ihmc,
+        BasisArg::Dfki => BasisPreset::Dfki,
+    };
+    let basis = Basis::from_preset(preset, basis_count)
+        .map_err(|e| argument_error("--basis-count", basis_count, e))?;
+    if !(sample_period.is_finite() && sample_period > 0.0) {
+        return Err(argument_error(
+            "--sample-period",
+            sample_period,
+            "must be positive",
+        ));
+    }
+    if !(ridge.is_finite() && ridge >= 0.0) {
+        return Err(argument_error("--ridge", ridge, "must be finite and ≥ 0"));
+    }
+    let demonstrations = read_demonstrations(inputs, layout)?;
+    let value_layout = layout.value_layout(demonstrations[0].values.ncols());
+    let options = LearnOptions {
+        basis,
+        ridge,
+        alignment: if own_phases {
+            PhaseAlignment::OwnPhases
+        } else {
+            PhaseAlignment::ResampleToMeanLength
+        },
+        sample_period,
+    };
+    let values: Vec<DMatrix<f64>> = demonstrations.iter().map(|d| d.values.clone()).collect();
+    let learned = PoseProMP::learn(value_layout, &values, &options).map_err(|source| {
+        let index = match &source {
+            PrompError::DemonstrationTooShort { index, .. }
+            | PrompError::DimensionMismatch { index, .. } => *index,
+            _ => 0,
+        };
+        DataError::Promp {
+            path: demonstrations[index].path.clone(),
+            source,
+        }
+    })?;
+    let model = learned.model;
+    save_model(
+        out,
+        &SavedModel {
+            demo_layout: layout,
+            model: model.clone(),
+        },
+    )?;
+    let promp = model.promp();
+    println!(
+        "wrote {}: {} demonstrations, layout {layout}, {} learned dimensions × {} basis functions, mean length {} samples ({:.2} s)",
+        out.display(),
+        demonstrations.len(),
+        promp.dims(),
+        promp.basis().count(),
+        promp.mean_length(),
+        promp.mean_duration()
+    );
+    Ok(())
+}
+
+fn parse_numbers(option: &str, text: &str) -> Result<Vec<f64>, CliError> {
+    text.split(',')
+        .map(|cell| {
+            let cell = cell.trim();
+            match cell.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                Ok(_) => Err(argument_error(
+                    option,
+                    text,
+                    format!("{cell:?} is not finite"),
+                )),
+                Err(_) => Err(argument_error(
+                    option,
+                    text,
+                    format!("{cell:?} is not a number"),
+                )),
+            }
+        })
+        .collect()
+}
+
+fn condition(
+    model_path: &Path,
+    vias: &[String],
+    goal: Option<&str>,
+    via_noise: f64,
+    samples: Option<usize>,
+    outlier_sigmas: Option<f64>,
+    out: &Path,
+) -> Result<(), CliError> {
+    let saved = load_model(model_path)?;
+    let model = saved.model;
+    let width = model.layout().value_width();
+    let mut via_points: Vec<ViaPoint> = Vec::with_capacity(vias.len() + 1);
+    for text in vias {
+        let numbers = parse_numbers("--via", text)?;
+        if numbers.len() != width + 1 {
+            return Err(CliError::Promp {
+                option: "--via".into(),
+                value: text.clone(),
+                source: PrompError::ViaPointLength {
+                    index: via_points.len(),
+                    expected: width,
+                    got: numbers.len().saturating_sub(1),
+                },
+            });
+        }
+        let via = model
+            .via_point(numbers[0], &numbers[1..], via_noise)
+            .and_then(|v| {
+                v.validate(via_points.len(), model.promp().dims())
+                    .map(|()| v)
+            })
+            .map_err(|source| CliError::Promp {
+                option: "--via".into(),
+                value: text.clone(),
+                source,
+            })?;
+        via_points.push(via);
+    }
+    if let Some(text) = goal {
+        let numbers = parse_numbers("--goal", text)?;
+        let via = model
+            .via_point(1.0, &numbers, via_noise)
+            .and_then(|v| {
+                v.validate(via_points.len(), model.promp().dims())
+                    .map(|()| v)
+            })
+            .map_err(|source| CliError::Promp {
+                option: "--goal".into(),
+                value: text.into(),
+                source,
+            })?;
+        via_points.push(via);
+    }
+    if let Some(k) = outlier_sigmas {
+        let report = model
+            .promp()
+            .map_outlier_via_points(&via_points, k)
+            .map_err(|source| CliError::Promp {
+                option: "--outlier-sigmas".into(),
+                value: k.to_string(),
+                source,
+            })?;
+        let moved = report.moved.iter().filter(|m| **m).count();
+        eprintln!(
+            "outlier check: {moved} of {} via-points mapped onto the {k}-σ ellipsoid",
+            via_points.len()
+        );
+        via_points = report.via_points;
+    }
+    let samples = samples.unwrap_or(model.promp().mean_length());
+    if samples < 2 {
+        return Err(argument_error("--samples", samples, "must be at least 2"));
+    }
+    let posterior = model
+        .condition_on_via_points(&via_points)
+        .map_err(|source| DataError::Promp {
+            path: model_path.to_owned(),
+            source,
+        })?;
+    write_atomically(
+        out,
+        trajectory_csv(&posterior, &linspace_phases(samples)).as_bytes(),
+    )?;
+    println!(
+        "wrote {}: {samples} samples conditioned on {} via-points",
+        out.display(),
+        via_points.len()
+    );
+    Ok(())
+}
+
+fn recognize(
+    model_paths: &[PathBuf],
+    obs: &Path,
+    obs_period: Option<f64>,
+    variance: f64,
+    margin: f64,
+    speed: f64,
+    detect_start: bool,
+) -> Result<(), CliError> {
+    let saved: Vec<SavedModel> = model_paths
+        .iter()
+        .map(|p| load_model(p))
+        .collect::<Result<_, _>>()?;
+    let period = obs_period.unwrap_or(saved[0].model.promp().sample_period());
+    if !(period.is_finite() && period > 0.0) {
+        return Err(argument_error("--obs-period", period, "must be positive"));
+    }
+    let mut prefixes = Vec::with_capacity(saved.len());
+    for (path, s) in model_paths.iter().zip(&saved) {
+        let mut values = read_observations_csv(obs, s.demo_layout)?;
+        if detect_start {
+            if s.model.layout() != ValueLayout::Pose {
+                return Err(argument_error(
+                    "--detect-start",
+                    path.display(),
+                    "motion start needs a pose model",
+                ));
+            }
+            let positions: Vec<Vector3<f64>> = (0..values.nrows())
+                .map(|t| Vector3::new(values[(t, 0)], values[(t, 1)], values[(t, 2)]))
+                .collect();
+            let start = MotionStartDetector::default()
+                .first_moving_sample(&positions, period)
+                .ok_or_else(|| {
+                    argument_error(
+                        "--obs",
+                        obs.display(),
+                        "the hand never moves 0.04 m from its first position",
+                    )
+                })?;
+            values = values.rows(start, values.nrows() - start).into_owned();
+        }
+        let learned = s
+            .model
+            .to_learned_rows(&values)
+            .map_err(|source| DataError::Promp {
+                path: obs.to_owned(),
+                source,
+            })?;
+        prefixes.push(ObservedPrefix::uniform(learned, period));
+    }
+    let pairs: Vec<(&ProMP, &ObservedPrefix)> = saved
+        .iter()
+        .zip(&prefixes)
+        .map(|(s, p)| (s.model.promp(), p))
+        .collect();
+    let options = RecognitionOptions {
+        observation_variance: variance,
+        ambiguity_margin: margin,
+        speed,
+    };
+    let result = recognize_each(&pairs, &options).map_err(|source| DataError::Promp {
+        path: obs.to_owned(),
+        source,
+    })?;
+    println!(
+        "{:<40} {:>14} {:>16} {:>10}",
+        "model", "eq4_distance", "log_likelihood", "posterior"
+    );
+    for (path, score) in model_paths.iter().zip(&result.scores) {
+        println!(
+            "{:<40} {:>14.6} {:>16.3} {:>10.6}",
+            path.display().to_string(),
+            score.distance,
+            score.log_likelihood,
+            score.posterior
+        );
+    }
+    println!(
+        "nearest mean (eq. 4): {}",
+        model_paths[result.nearest_mean].display()
+    );
+    match result.decision {
+        Decision::Task(k) => println!("decision: {}", model_paths[k].display()),
+        Decision::Ambiguous { best, runner_up } => println!(
+            "decision: ambiguous ({} vs {})",
+            model_paths[best].display(),
+            model_paths[runner_up].display()
+        ),
+    }
+    Ok(())
+}
+
+fn progress_bar(len: usize) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} folds") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+fn write_report(out: &Path, report: &str) -> Result<(), CliError> {
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|source| DataError::Io {
+            path: parent.to_owned(),
+            source,
+        })?;
+    }
+    write_atomically(out, report.as_bytes())?;
+    Ok(())
+}
+
+fn print_summary(out: &Path, folds: &[teleassist::promp::evaluation::FoldResult]) {
+    let prior = mean_errors(folds, |f| f.prior);
+    let conditioned = mean_errors(folds, |f| f.conditioned);
+    println!(
+        "wrote {}: {} folds; mean position RMS {:.2} cm (prior {:.2} cm), orientation RMS {:.3} rad (prior {:.3} rad)",
+        out.display(),
+        folds.len(),
+        100.0 * conditioned.position_rms,
+        100.0 * prior.position_rms,
+        conditioned.orientation_rms,
+        prior.orientation_rms
+    );
+}
+
+fn promp_real_data(data: &Path, out: &Path) -> Result<(), CliError> {
+    let dir = data.join("ReachHandle");
+    if !dir.is_dir() {
+        println!(
+            "skipping promp-real-data: {} not found (the IHMC demonstrations live in ../shared/data)",
+            dir.display()
+        );
+        return Ok(());
+    }
+    let demonstrations = read_demonstrations(std::slice::from_ref(&dir), DemoLayout::IhmcRight)?;
+    let named: Vec<(String, DMatrix<f64>)> = demonstrations
+        .iter()
+        .map(|d| {
+            let name = d.path.file_name().map_or_else(
+                || d.path.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            (name, d.values.clone())
+        })
+        .collect();
+    let options = LeaveOneOutOptions::default();
+    let bar = progress_bar(named.len());
+    bar.set_message("ReachHandle leave-one-out");
+    let folds =
+        leave_one_out(&named, &options, |_| bar.inc(1)).map_err(|source| DataError::Promp {
+            path: dir.clone(),
+            source,
+        })?;
+    bar.finish_and_clear();
+    let preamble = format!(
+        "IHMC ReachHandle demonstrations (right hand, handle frame; layout `ihmc-right`), {} files. \
+         Leave-one-out: learn a pose ProMP (position + rotation vector around the Karcher mean, \
+         `ihmc` basis, m = {}, resampled to the mean length) on the others, condition on the \
+         first third of the held-out demonstration plus its final pose (via-point variance {:e}). \
+         Sample period {} s assumed (the files have no timestamps). Regenerate: \
+         `cargo run --release -- promp-real-data`.",
+        named.len(),
+        options.learn.basis.count(),
+        options.via_variance,
+        options.learn.sample_period,
+    );
+    let report = render_markdown(
+        "ProMP conditioning on real demonstrations",
+        &preamble,
+        &folds,
+    );
+    write_report(out, &report)?;
+    print_summary(out, &folds);
+    Ok(())
+}
+
+fn promp_demo(seed: u64, out: &Path) -> Result<(), CliError> {
+    let spec = ReachSpec::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let demonstrations = reach_demonstrations(&spec, &mut rng);
+    let named: Vec<(String, DMatrix<f64>)> = demonstrations
+        .into_iter()
+        .enumerate()
+        .map(|(i, d)| (format!("synthetic-{i:02}"), d))
+        .collect();
+    let options = LeaveOneOutOptions {
+        learn: LearnOptions {
+            sample_period: spec.sample_period,
+            ..LearnOptions::default()
+        },
+        ..LeaveOneOutOptions::default()
+    };
+    let bar = progress_bar(named.len());
+    bar.set_message("synthetic leave-one-out");
+    let folds = leave_one_out(&named, &options, |_| bar.inc(1))
+        .map_err(|source| argument_error("--seed", seed, source))?;
+    bar.finish_and_clear();
+    let preamble = format!(
+        "Synthetic door-handle reaches in the handle frame (seed {seed}, ChaCha8): {} demonstrations, \
+         minimum-jerk position from varied start poses with a sideways arc, orientation slerp with \
+         the same timing, durations {}–{} s sampled every {} s, tracking noise {} m and {} rad. \
+         Leave-one-out: learn a pose ProMP on the others (`ihmc` basis, m = {}), condition on the \
+         first third of the held-out reach plus its final pose (via-point variance {:e}). \
+         Regenerate: `cargo run --release -- promp-demo --seed {seed}`.",
+        spec.count,
+        spec.min_duration,
+        spec.max_duration,
+        spec.sample_period,
+        spec.position_noise,
+        spec.orientation_noise,
+        options.learn.basis.count(),
+        options.via_variance,
+    );
+    let report = render_markdown("ProMP conditioning on synthetic reaches", &preamble, &folds);
+    write_report(out, &report)?;
+    print_summary(out, &folds);
+    Ok(())
 }

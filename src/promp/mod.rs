@@ -8,6 +8,8 @@
 //! - [`outlier`]: Mahalanobis outlier check and mapping onto the k-σ ellipsoid.
 //! - [`pose`]: pose/orientation ProMPs through the SO(3) log map; body-part sets.
 //! - [`io`]: demonstration CSV, model JSON, trajectory CSV.
+//! - [`evaluation`]: leave-one-out evaluation of conditioning (the two report jobs).
+//! - [`synthetic`]: seeded synthetic door-handle reach demonstrations.
 //! - [`error`]: error enums.
 //!
 //! Weight vectors are dimension-major, `w[d * m + i]`.
@@ -15,12 +17,14 @@
 pub mod basis;
 pub mod condition;
 pub mod error;
+pub mod evaluation;
 pub mod io;
 pub mod model;
 pub mod outlier;
 pub mod phase;
 pub mod pose;
 pub mod recognize;
+pub mod synthetic;
 
 pub use basis::{Basis, BasisPreset};
 pub use condition::{ObservationNoise, ViaPoint};

@@ -4,11 +4,12 @@
 //! Timing (paper §II-C): an observation `t` seconds after motion start sits at phase
 //! `t / mean_duration` of each ProMP (times a speed factor, 1 by default).
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use super::error::PrompError;
 use super::model::ProMP;
 use super::phase::{ObservedPrefix, phases_at_times};
+use super::pose::PoseProMP;
 
 /// Default observation noise variance per coordinate in the likelihood (1 cm standard
 /// deviation for positions).
@@ -143,6 +144,16 @@ pub fn recognize(
     prefix: &ObservedPrefix,
     options: &RecognitionOptions,
 ) -> Result<Recognition, PrompError> {
+    let pairs: Vec<(&ProMP, &ObservedPrefix)> = candidates.iter().map(|c| (*c, prefix)).collect();
+    recognize_each(&pairs, options)
+}
+
+/// [`recognize`] when each candidate sees the observations in its own learned space (pose
+/// ProMPs with different reference orientations): one prefix per candidate.
+pub fn recognize_each(
+    candidates: &[(&ProMP, &ObservedPrefix)],
+    options: &RecognitionOptions,
+) -> Result<Recognition, PrompError> {
     if candidates.is_empty() {
         return Err(PrompError::InvalidArgument {
             what: "candidates".into(),
@@ -156,7 +167,7 @@ pub fn recognize(
         });
     }
     let mut scores = Vec::with_capacity(candidates.len());
-    for promp in candidates {
+    for (promp, prefix) in candidates {
         scores.push(TaskScore {
             distance: eq4_distance(promp, prefix, options.speed)?,
             log_likelihood: log_likelihood(
@@ -168,7 +179,7 @@ pub fn recognize(
             posterior: 0.0,
         });
     }
-    // Softmax of the log-likelihoods, shifted by the maximum.
+    // Softmax of the log-likelihoods (uniform prior), shifted by the maximum.
     let max = scores
         .iter()
         .map(|s| s.log_likelihood)
@@ -203,11 +214,35 @@ pub fn recognize(
     })
 }
 
+/// [`recognize_each`] for pose ProMPs, with the observations given in each model's layout
+/// (`T × value_width`, rows every `sample_period` seconds from motion start).
+pub fn recognize_in_layout(
+    models: &[&PoseProMP],
+    values: &DMatrix<f64>,
+    sample_period: f64,
+    options: &RecognitionOptions,
+) -> Result<Recognition, PrompError> {
+    let prefixes: Vec<ObservedPrefix> = models
+        .iter()
+        .map(|m| {
+            Ok(ObservedPrefix::uniform(
+                m.to_learned_rows(values)?,
+                sample_period,
+            ))
+        })
+        .collect::<Result<_, PrompError>>()?;
+    let pairs: Vec<(&ProMP, &ObservedPrefix)> = models
+        .iter()
+        .zip(&prefixes)
+        .map(|(m, p)| (m.promp(), p))
+        .collect();
+    recognize_each(&pairs, options)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::promp::model::{LearnOptions, linspace_phases};
-    use nalgebra::DMatrix;
 
     fn task(offset: f64) -> ProMP {
         let demos: Vec<DMatrix<f64>> = (0..4)

@@ -1,0 +1,240 @@
+//! Leave-one-out evaluation of pose ProMP conditioning, shared by the `promp-real-data` and
+//! `promp-demo` jobs: learn on all demonstrations but one, condition on the first part of the
+//! held-out one plus its final pose, and measure how far the conditioned mean is from it.
+
+use nalgebra::{DMatrix, UnitQuaternion, Vector3};
+
+use super::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
+use super::error::PrompError;
+use super::model::{LearnOptions, linspace_phases};
+use super::phase::{
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
+    phases_at_times,
+};
+use super::pose::{PoseProMP, ValueLayout};
+use crate::pose::{geodesic_angle, quaternion_from_xyzw};
+
+/// Parameters of [`leave_one_out`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeaveOneOutOptions {
+    pub learn: LearnOptions,
+    /// Fraction of the held-out demonstration observed before conditioning.
+    pub observation_fraction: f64,
+    /// Via-point noise variance per learned coordinate.
+    pub via_variance: f64,
+}
+
+impl Default for LeaveOneOutOptions {
+    fn default() -> Self {
+        Self {
+            learn: LearnOptions::default(),
+            observation_fraction: DEFAULT_OBSERVATION_FRACTION,
+            via_variance: DEFAULT_VIA_POINT_VARIANCE,
+        }
+    }
+}
+
+/// Position RMS (metres) and orientation RMS (radians, geodesic) of a predicted trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TrajectoryError {
+    pub position_rms: f64,
+    pub orientation_rms: f64,
+}
+
+/// One fold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FoldResult {
+    pub name: String,
+    pub samples: usize,
+    pub observed: usize,
+    /// The learned (unconditioned) mean.
+    pub prior: TrajectoryError,
+    /// Conditioned with the observations at the held-out demonstration's own phases
+    /// `j / (T − 1)` (its duration known).
+    pub conditioned: TrajectoryError,
+    /// Conditioned with the observations timed to the model's mean duration (paper §II-C).
+    pub conditioned_mean_timing: TrajectoryError,
+    /// Conditioned with the observations timed by the speed estimated from the prefix.
+    pub conditioned_estimated_speed: TrajectoryError,
+    pub estimated_speed: f64,
+    /// The held-out duration over the model's mean duration (the speed an oracle would use).
+    pub true_speed: f64,
+}
+
+/// Leave-one-out over pose demonstrations (`T × 7`, `x, y, z, qx, qy, qz, qw`), one fold per
+/// demonstration. Errors are measured at the held-out demonstration's samples, the predicted
+/// trajectories being evaluated at its phases `linspace(0, 1, T)`.
+pub fn leave_one_out(
+    demonstrations: &[(String, DMatrix<f64>)],
+    options: &LeaveOneOutOptions,
+    mut on_fold: impl FnMut(usize),
+) -> Result<Vec<FoldResult>, PrompError> {
+    if demonstrations.len() < 3 {
+        return Err(PrompError::InvalidArgument {
+            what: "leave-one-out".into(),
+            reason: format!(
+                "{} demonstrations; at least 3 are needed",
+                demonstrations.len()
+            ),
+        });
+    }
+    let mut folds = Vec::with_capacity(demonstrations.len());
+    for (held_out, (name, target)) in demonstrations.iter().enumerate() {
+        let training: Vec<DMatrix<f64>> = demonstrations
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != held_out)
+            .map(|(_, (_, d))| d.clone())
+            .collect();
+        let model = PoseProMP::learn(ValueLayout::Pose, &training, &options.learn)?.model;
+        let samples = target.nrows();
+        let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
+        let own_phases = linspace_phases(samples);
+        let learned_target = model.to_learned_rows(target)?;
+        let goal = ViaPoint::new(
+            1.0,
+            learned_target.row(samples - 1).transpose(),
+            options.via_variance,
+        );
+        let condition_at = |phases: &[f64]| -> Result<PoseProMP, PrompError> {
+            let mut via: Vec<ViaPoint> = (0..observed)
+                .map(|j| {
+                    ViaPoint::new(
+                        phases[j],
+                        learned_target.row(j).transpose(),
+                        options.via_variance,
+                    )
+                })
+                .collect();
+            via.push(goal.clone());
+            model.condition_on_via_points(&via)
+        };
+
+        let prior = trajectory_error(&model, target, &own_phases)?;
+        let conditioned = trajectory_error(&condition_at(&own_phases)?, target, &own_phases)?;
+
+        let period = model.promp().sample_period();
+        let prefix = ObservedPrefix::uniform(learned_target.rows(0, observed).into_owned(), period);
+        let duration = model.promp().mean_duration();
+        let mean_timing = phases_at_times(&prefix.times, duration, 1.0);
+        let conditioned_mean_timing =
+            trajectory_error(&condition_at(&mean_timing)?, target, &own_phases)?;
+        let estimate = estimate_speed(model.promp(), &prefix, &SpeedSearch::default())?;
+        let estimated_timing = phases_at_times(&prefix.times, duration, estimate.speed);
+        let conditioned_estimated_speed =
+            trajectory_error(&condition_at(&estimated_timing)?, target, &own_phases)?;
+
+        folds.push(FoldResult {
+            name: name.clone(),
+            samples,
+            observed,
+            prior,
+            conditioned,
+            conditioned_mean_timing,
+            conditioned_estimated_speed,
+            estimated_speed: estimate.speed,
+            true_speed: duration / ((samples - 1) as f64 * period),
+        });
+        on_fold(held_out);
+    }
+    Ok(folds)
+}
+
+/// Errors of the model's mean at `phases` against `target` rows (pose layout).
+pub fn trajectory_error(
+    model: &PoseProMP,
+    target: &DMatrix<f64>,
+    phases: &[f64],
+) -> Result<TrajectoryError, PrompError> {
+    let predicted = model.mean_values(phases);
+    let mut position = 0.0;
+    let mut orientation = 0.0;
+    for t in 0..target.nrows() {
+        let p = |m: &DMatrix<f64>| Vector3::new(m[(t, 0)], m[(t, 1)], m[(t, 2)]);
+        position += (p(&predicted) - p(target)).norm_squared();
+        let q = |m: &DMatrix<f64>| -> Result<UnitQuaternion<f64>, PrompError> {
+            quaternion_from_xyzw([m[(t, 3)], m[(t, 4)], m[(t, 5)], m[(t, 6)]])
+                .map_err(|source| PrompError::InvalidQuaternion { row: t, source })
+        };
+        orientation += geodesic_angle(&q(&predicted)?, &q(target)?).powi(2);
+    }
+    let count = target.nrows() as f64;
+    Ok(TrajectoryError {
+        position_rms: (position / count).sqrt(),
+        orientation_rms: (orientation / count).sqrt(),
+    })
+}
+
+/// Mean of each error over the folds.
+pub fn mean_errors(
+    folds: &[FoldResult],
+    pick: fn(&FoldResult) -> TrajectoryError,
+) -> TrajectoryError {
+    let count = folds.len().max(1) as f64;
+    let sum = folds
+        .iter()
+        .map(pick)
+        .fold(TrajectoryError::default(), |a, b| TrajectoryError {
+            position_rms: a.position_rms + b.position_rms,
+            orientation_rms: a.orientation_rms + b.orientation_rms,
+        });
+    TrajectoryError {
+        position_rms: sum.position_rms / count,
+        orientation_rms: sum.orientation_rms / count,
+    }
+}
+
+/// Markdown tables of the folds (fixed float formatting, no timing, deterministic).
+pub fn render_markdown(title: &str, preamble: &str, folds: &[FoldResult]) -> String {
+    let mut out = format!("# {title}\n\n{preamble}\n\n");
+    out.push_str(
+        "Position RMS in cm, orientation RMS in rad (geodesic), over all samples of the \
+         held-out demonstration.\n\n",
+    );
+    out.push_str(
+        "| fold | samples | observed | prior pos | prior rot | cond. pos | cond. rot | \
+         mean-timing pos | mean-timing rot | est.-speed pos | est.-speed rot | speed est. / true |\n",
+    );
+    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for f in folds {
+        out.push_str(&format!(
+            "| {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} / {:.2} |\n",
+            f.name,
+            f.samples,
+            f.observed,
+            100.0 * f.prior.position_rms,
+            f.prior.orientation_rms,
+            100.0 * f.conditioned.position_rms,
+            f.conditioned.orientation_rms,
+            100.0 * f.conditioned_mean_timing.position_rms,
+            f.conditioned_mean_timing.orientation_rms,
+            100.0 * f.conditioned_estimated_speed.position_rms,
+            f.conditioned_estimated_speed.orientation_rms,
+            f.estimated_speed,
+            f.true_speed,
+        ));
+    }
+    let prior = mean_errors(folds, |f| f.prior);
+    let conditioned = mean_errors(folds, |f| f.conditioned);
+    let timed = mean_errors(folds, |f| f.conditioned_mean_timing);
+    let speed = mean_errors(folds, |f| f.conditioned_estimated_speed);
+    out.push_str(&format!(
+        "| **mean** | | | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | |\n",
+        100.0 * prior.position_rms,
+        prior.orientation_rms,
+        100.0 * conditioned.position_rms,
+        conditioned.orientation_rms,
+        100.0 * timed.position_rms,
+        timed.orientation_rms,
+        100.0 * speed.position_rms,
+        speed.orientation_rms,
+    ));
+    out.push_str(
+        "\nColumns: *prior* is the learned mean; *cond.* conditions on the first third of the \
+         held-out demonstration at its own phases j/(T-1) plus its final pose at phase 1; \
+         *mean-timing* places the same observations at t / mean duration (paper §II-C); \
+         *est.-speed* at s·t / mean duration with s estimated from the observed prefix by \
+         maximum likelihood (true s = mean duration / held-out duration).\n",
+    );
+    out
+}
