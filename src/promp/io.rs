@@ -341,7 +341,6 @@ impl ModelFile {
                 ),
             ));
         }
-        let size = self.mean_weights.len();
         if let Some((i, row)) = self
             .weight_covariance
             .iter()
@@ -371,7 +370,6 @@ impl ModelFile {
             PrompError::InvalidModel { field, reason } => field_error(&field, reason),
             other => field_error("model", other.to_string()),
         })?;
-        let _ = size;
         let model = PoseProMP::from_parts(self.layout, reference, promp)
             .map_err(|e| field_error("dims", e.to_string()))?;
         Ok(SavedModel {
