@@ -16,6 +16,12 @@ python3 -c "import movement_primitives, numpy" 2>/dev/null || {
     exit 1
 }
 
+load() { cut -d' ' -f1 /proc/loadavg; }
+
+echo "== building the benchmark" >&2
+cargo bench --bench promp --no-run >&2
+load_before=$(load)
+
 echo "== criterion: cargo bench --bench promp" >&2
 rm -rf target/criterion/promp
 cargo bench --bench promp 2>&1 | tee "$out_json/criterion.log" >&2
@@ -26,5 +32,6 @@ python3 scripts/mp_bench.py --json "$out_json/mp.json"
 python3 scripts/bench_promp_report.py \
     --criterion target/criterion/promp \
     --mp "$out_json/mp.json" \
-    --out results/bench.md
+    --out results/bench.md \
+    --load-before "$load_before" --load-after "$(load)"
 echo "wrote results/bench.md (## ProMP)" >&2

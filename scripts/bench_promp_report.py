@@ -22,7 +22,10 @@ OPS = [
     ("learn", "learn", "learn: 20 demos, 7-column pose layout, 20 basis functions, 200 samples each"),
     ("condition", "condition", "condition: 10 via-points + goal"),
     ("recognize", "recognize", "recognize: K = 5 ProMPs, n_obs = 20"),
-    ("mean_trajectory", "mean_trajectory", "mean trajectory: 200 samples"),
+    ("mean_trajectory", "mean_trajectory",
+     "mean trajectory: 200 samples, pose layout (incl. exp map to quaternions)"),
+    ("mean_trajectory_learned", "mean_trajectory",
+     "mean trajectory: 200 samples, 6-D learned space"),
 ]
 CONDITION_TARGET_US = 20.0
 CONDITION_TARGET_RATIO = 50.0
@@ -81,6 +84,9 @@ def section(args):
         "",
         f"- Machine: {cpu}, {cores} cores",
         f"- Rust: {rustc}, `cargo bench` (release profile), single thread",
+        f"- Load average (1 min) before / after the run: {args.load_before} / "
+        f"{args.load_after} — anything above ~0.5 means other processes shared the 2 cores "
+        "and the figures are pessimistic for both sides",
         f"- Baseline: movement_primitives {mp['movement_primitives']}, Python {mp['python']}, "
         f"numpy {mp['numpy']}, BLAS: {'; '.join(mp['blas'])}",
         "",
@@ -114,9 +120,9 @@ def section(args):
         "- recognize: movement_primitives has no recognition; the baseline is the equivalent "
         "numpy work (per ProMP: mean and covariance at the 20 observation phases, eq. 4 "
         "distance, Gaussian log-likelihood by Cholesky, softmax posterior).",
-        "- mean trajectory: `ProMP.mean_trajectory` on 200 phases (6 dimensions, no exp map); "
-        "teleassist's includes mapping orientations back through the exp map if the benchmark "
-        "uses a pose model (see `benches/promp.rs`).",
+        "- mean trajectory: `ProMP.mean_trajectory` on 200 phases (6 dimensions, no exp map) "
+        "is the baseline of both rows; teleassist's first row also maps the orientations back "
+        "to quaternions through the exp map.",
         "",
     ]
     return "\n".join(lines)
@@ -127,6 +133,10 @@ def main():
     ap.add_argument("--criterion", required=True)
     ap.add_argument("--mp", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--load-before", default="unknown",
+                    help="1-minute load average before the run")
+    ap.add_argument("--load-after", default="unknown",
+                    help="1-minute load average after the run")
     args = ap.parse_args()
 
     new = section(args)

@@ -24,6 +24,10 @@ The workloads mirror benches/promp.rs:
   log-likelihood of the observations (numpy Cholesky), then a softmax posterior.
 * mean trajectory: `ProMP.mean_trajectory` on 200 phases.
 
+numpy's BLAS is limited to one thread by default (`--blas-threads`), like the Rust side; on
+this 2-core machine two BLAS threads were no faster at these sizes and much slower whenever
+another process was running.
+
 Everything here is Python calling numpy; for small matrices the interpreter and numpy call
 overhead (microseconds per call) dominates, which is part of what a user of MP pays.
 """
@@ -48,7 +52,8 @@ K_TASKS = 5
 N_OBS = 20
 N_TRAJ = 200
 LAMBDA = 1e-12
-VIA_NOISE = 1e-5  # IHMC's default observation variance per coordinate
+VIA_NOISE = 1e-5  # IHMC's default via-point variance per coordinate (teleassist's default)
+RECOGNITION_NOISE = 1e-4  # teleassist's default observation variance in the likelihood
 
 
 def demos(rng, n_demos, scale=1.0):
@@ -109,7 +114,13 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--json", help="write the medians (seconds) to this file")
     ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--blas-threads", type=int, default=1,
+                    help="BLAS threads for numpy (default 1, like the single-threaded Rust side; "
+                         "0 = numpy's default)")
     args = ap.parse_args()
+    if args.blas_threads > 0:
+        from threadpoolctl import threadpool_limits
+        threadpool_limits(limits=args.blas_threads)
 
     rng = np.random.default_rng(7)
     ds = demos(rng, N_DEMOS)
@@ -128,7 +139,7 @@ def main():
     ops = {
         "learn": lambda: learn(ds),
         "condition": lambda: condition(model, phases, values, noise),
-        "recognize": lambda: recognize(promps, durations, obs_times, obs, VIA_NOISE),
+        "recognize": lambda: recognize(promps, durations, obs_times, obs, RECOGNITION_NOISE),
         "mean_trajectory": lambda: model.mean_trajectory(grid.copy()),
     }
     results = {}
@@ -137,16 +148,12 @@ def main():
         results[name] = {"median_s": med, "loops_per_repeat": number, "repeats": args.repeat}
         print(f"{name:16s} {med * 1e6:12.1f} us  ({args.repeat} x {number} loops)", file=sys.stderr)
 
-    try:
-        from threadpoolctl import threadpool_info
-        blas = [
-            f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')}, "
-            f"{i.get('num_threads')} threads)" for i in threadpool_info()
-        ]
-    except ImportError:
-        cfg = np.show_config(mode="dicts")
-        b = cfg.get("Build Dependencies", {}).get("blas", {})
-        blas = [f"{b.get('name')} {b.get('version')}"]
+    from threadpoolctl import threadpool_info
+    blas = [
+        f"{i.get('internal_api')} {i.get('version')} ({i.get('architecture')}, "
+        f"{i.get('num_threads')} thread{'s' if i.get('num_threads') != 1 else ''})"
+        for i in threadpool_info()
+    ]
     out = {
         "python": platform.python_version(),
         "numpy": np.__version__,
