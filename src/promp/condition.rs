@@ -111,73 +111,17 @@ impl ProMP {
     /// rank-deficient `Σ_w` it is not, and a jitter of `1e-14 · trace(S)/p` (then ×100, twice)
     /// is added to its diagonal before giving up with [`PrompError::NotPositiveDefinite`].
     pub fn condition_on_via_points(&self, via_points: &[ViaPoint]) -> Result<ProMP, PrompError> {
-        let n = self.dims();
-        for (index, via) in via_points.iter().enumerate() {
-            via.validate(index, n)?;
-        }
         if via_points.is_empty() {
             return Ok(self.clone());
         }
-        let m = self.basis().count();
-        let size = n * m;
-        let p = via_points.len() * n;
-        let sigma = self.weight_covariance();
-        let mu = self.mean_weights();
-
-        // Basis rows φ(z_j), k × m.
-        let phases: Vec<f64> = via_points.iter().map(|v| v.phase).collect();
-        let phi = self.basis().phi(&phases);
-
-        // A = Σ Hᵀ (size × p): column j·n + d is Σ[:, block d] φ(z_j).
-        let mut a = DMatrix::zeros(size, p);
-        for j in 0..via_points.len() {
-            let phi_j = phi.row(j).transpose();
-            for d in 0..n {
-                let column = sigma.columns(d * m, m) * &phi_j;
-                a.set_column(j * n + d, &column);
-            }
-        }
-
-        // S = H A + R and the innovation y* − H μ.
-        let mut s = DMatrix::zeros(p, p);
-        let mut innovation = DVector::zeros(p);
-        for (j, via) in via_points.iter().enumerate() {
-            let phi_j = phi.row(j);
-            for d in 0..n {
-                let r = j * n + d;
-                let rows = a.rows(d * m, m);
-                for c in 0..p {
-                    s[(r, c)] = (phi_j * rows.column(c))[(0, 0)];
-                }
-                let predicted = (phi_j * mu.rows(d * m, m))[(0, 0)];
-                innovation[r] = via.value[d] - predicted;
-            }
-            match &via.noise {
-                ObservationNoise::Variance(v) => {
-                    for d in 0..n {
-                        s[(j * n + d, j * n + d)] += v;
-                    }
-                }
-                ObservationNoise::Covariance(c) => {
-                    let mut block = s.view_mut((j * n, j * n), (n, n));
-                    block += c;
-                }
-            }
-        }
-        symmetrize(&mut s);
-
-        let cholesky = factorize_with_jitter(s)?;
-        let l = cholesky.l_dirty();
-        // B = C⁻¹ Aᵀ (p × size) and v = C⁻¹ (y* − H μ).
-        let mut b = a.transpose();
-        let mut v = innovation;
-        if !(l.solve_lower_triangular_mut(&mut b) && l.solve_lower_triangular_mut(&mut v)) {
-            return Err(PrompError::NotPositiveDefinite {
-                what: "innovation covariance S".into(),
-            });
-        }
-        let mean = mu + b.tr_mul(&v);
-        let mut covariance = sigma - b.tr_mul(&b);
+        let gain = self.innovation_factor(via_points)?;
+        let (b, v) = (&gain.whitened_cross_covariance, &gain.whitened_innovation);
+        // μ̂ = μ + Bᵀ v (eq. 8).
+        let mut mean = self.mean_weights().clone();
+        mean.gemv_tr(1.0, b, v, 1.0);
+        // Σ̂ = Σ − BᵀB (eq. 8); the product goes through the blocked GEMM kernel.
+        let mut covariance = self.weight_covariance().clone();
+        covariance.gemm(-1.0, &b.transpose(), b, 1.0);
         symmetrize(&mut covariance);
         if mean.iter().chain(covariance.iter()).any(|x| !x.is_finite()) {
             return Err(PrompError::NonFinite {
@@ -185,6 +129,99 @@ impl ProMP {
             });
         }
         Ok(self.with_weight_distribution(mean, covariance))
+    }
+
+    /// Only the posterior mean weights `μ̂` of [`ProMP::condition_on_via_points`], skipping the
+    /// `O((nm)² p)` covariance update: for replanning loops that only replay the mean.
+    pub fn conditioned_mean_weights(
+        &self,
+        via_points: &[ViaPoint],
+    ) -> Result<DVector<f64>, PrompError> {
+        let mut mean = self.mean_weights().clone();
+        if via_points.is_empty() {
+            return Ok(mean);
+        }
+        let gain = self.innovation_factor(via_points)?;
+        mean.gemv_tr(
+            1.0,
+            &gain.whitened_cross_covariance,
+            &gain.whitened_innovation,
+            1.0,
+        );
+        Ok(mean)
+    }
+
+    /// `B = C⁻¹ H Σ` and `v = C⁻¹ (y* − H μ)` with `S = C Cᵀ`.
+    ///
+    /// The stacked observation index is dimension-major, `d·k + j` for dimension `d` of
+    /// via-point `j`, so that `A = Σ Hᵀ` and `S = H A` are built from `n` dense products with
+    /// the `k × m` basis matrix `Φ` each.
+    fn innovation_factor(&self, via_points: &[ViaPoint]) -> Result<InnovationFactor, PrompError> {
+        let n = self.dims();
+        for (index, via) in via_points.iter().enumerate() {
+            via.validate(index, n)?;
+        }
+        let m = self.basis().count();
+        let k = via_points.len();
+        let p = n * k;
+        let sigma = self.weight_covariance();
+        let mu = self.mean_weights();
+        let phases: Vec<f64> = via_points.iter().map(|v| v.phase).collect();
+        let phi = self.basis().phi(&phases); // k × m
+        let phi_t = phi.transpose(); // m × k
+
+        // A = Σ Hᵀ: the columns of dimension e are Σ[:, block e] Φᵀ.
+        let mut a = DMatrix::zeros(n * m, p);
+        for e in 0..n {
+            a.columns_mut(e * k, k)
+                .gemm(1.0, &sigma.columns(e * m, m), &phi_t, 0.0);
+        }
+        // S = H A + R, built from Aᵀ (which is also the right-hand side of the solve below):
+        // the columns of dimension d of S = H Σ Hᵀ are Aᵀ[:, block d] Φᵀ.
+        let mut b = a.transpose();
+        let mut s = DMatrix::zeros(p, p);
+        for d in 0..n {
+            s.columns_mut(d * k, k)
+                .gemm(1.0, &b.columns(d * m, m), &phi_t, 0.0);
+        }
+        for (j, via) in via_points.iter().enumerate() {
+            match &via.noise {
+                ObservationNoise::Variance(v) => {
+                    for d in 0..n {
+                        s[(d * k + j, d * k + j)] += v;
+                    }
+                }
+                ObservationNoise::Covariance(c) => {
+                    for d in 0..n {
+                        for e in 0..n {
+                            s[(d * k + j, e * k + j)] += c[(d, e)];
+                        }
+                    }
+                }
+            }
+        }
+        symmetrize(&mut s);
+        // Innovation y* − H μ.
+        let mut innovation = DVector::zeros(p);
+        for d in 0..n {
+            let predicted = &phi * mu.rows(d * m, m);
+            for (j, via) in via_points.iter().enumerate() {
+                innovation[d * k + j] = via.value[d] - predicted[j];
+            }
+        }
+
+        let cholesky = factorize_with_jitter(s)?;
+        let l = cholesky.l_dirty();
+        let mut v = innovation;
+        if !(solve_lower_triangular_blocked(l, &mut b) && l.solve_lower_triangular_mut(&mut v)) {
+            return Err(PrompError::NotPositiveDefinite {
+                what: "innovation covariance S".into(),
+            });
+        }
+        Ok(InnovationFactor {
+            whitened_cross_covariance: b,
+            whitened_innovation: v,
+        })
     }
 
     /// Posterior ProMP given one via-point.
@@ -200,6 +237,43 @@ impl ProMP {
     ) -> Result<ProMP, PrompError> {
         self.condition_on_via_point(&ViaPoint::new(1.0, goal, variance))
     }
+}
+
+/// The Cholesky-whitened quantities of one conditioning step.
+struct InnovationFactor {
+    /// `B = C⁻¹ H Σ` (`p × nm`).
+    whitened_cross_covariance: DMatrix<f64>,
+    /// `v = C⁻¹ (y* − H μ)` (`p`).
+    whitened_innovation: DVector<f64>,
+}
+
+/// Solves `L X = B` in place for lower-triangular `L` (its upper part is ignored), by blocks
+/// of rows: substitution within each diagonal block, then one GEMM update of the rows below
+/// (the level-3 form of forward substitution; several times faster than column-by-column
+/// substitution for the `p × nm` right-hand side of conditioning). `false` on a zero pivot.
+fn solve_lower_triangular_blocked(l: &DMatrix<f64>, b: &mut DMatrix<f64>) -> bool {
+    const BLOCK: usize = 16;
+    let p = l.nrows();
+    let mut start = 0;
+    while start < p {
+        let size = BLOCK.min(p - start);
+        let diagonal = l.view((start, start), (size, size));
+        if !diagonal.solve_lower_triangular_mut(&mut b.rows_mut(start, size)) {
+            return false;
+        }
+        let below = p - start - size;
+        if below > 0 {
+            let (solved, mut rest) = b.rows_range_pair_mut(start..start + size, start + size..);
+            rest.gemm(
+                -1.0,
+                &l.view((start + size, start), (below, size)),
+                &solved,
+                1.0,
+            );
+        }
+        start += size;
+    }
+    true
 }
 
 fn factorize_with_jitter(
@@ -253,6 +327,18 @@ mod tests {
         let goal = prior.mean_at(1.0) + DVector::from_vec(vec![0.02, -0.03]);
         let posterior = prior.condition_on_goal(goal.clone(), 1e-12).unwrap();
         assert!((posterior.mean_at(1.0) - goal).amax() < 1e-6);
+    }
+
+    #[test]
+    fn mean_only_update_equals_full_update() {
+        let prior = promp();
+        let via = vec![
+            ViaPoint::new(0.2, prior.mean_at(0.2).add_scalar(0.05), 1e-6),
+            ViaPoint::new(1.0, prior.mean_at(1.0).add_scalar(-0.02), 1e-6),
+        ];
+        let full = prior.condition_on_via_points(&via).unwrap();
+        let mean = prior.conditioned_mean_weights(&via).unwrap();
+        assert_eq!(&mean, full.mean_weights());
     }
 
     #[test]
