@@ -14,7 +14,8 @@ use rand_chacha::ChaCha8Rng;
 
 use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
 use teleassist::promp::evaluation::{
-    LeaveOneOutOptions, leave_one_out, mean_errors, render_markdown,
+    LeaveOneOutOptions, added_variance_sweep, leave_one_out, mean_errors, render_markdown,
+    render_sweep_markdown,
 };
 use teleassist::promp::io::{
     DemoLayout, SavedModel, load_model, read_demonstrations, read_observations_csv, save_model,
@@ -93,6 +94,9 @@ enum Command {
         /// Map via-points farther than K standard deviations onto the K-σ ellipsoid first.
         #[arg(long)]
         outlier_sigmas: Option<f64>,
+        /// Add κ to the diagonal of Σ_w before conditioning (0: the learned model as is).
+        #[arg(long, default_value_t = 0.0)]
+        added_weight_variance: f64,
         #[arg(long)]
         out: PathBuf,
     },
@@ -183,6 +187,7 @@ fn main() -> ExitCode {
             via_noise,
             samples,
             outlier_sigmas,
+            added_weight_variance,
             out,
         } => condition(
             &model,
@@ -191,6 +196,7 @@ fn main() -> ExitCode {
             via_noise,
             samples,
             outlier_sigmas,
+            added_weight_variance,
             &out,
         ),
         Command::Recognize {
@@ -323,6 +329,7 @@ fn parse_numbers(option: &str, text: &str) -> Result<Vec<f64>, CliError> {
         .collect()
 }
 
+#[allow(clippy::too_many_arguments)]
 fn condition(
     model_path: &Path,
     vias: &[String],
@@ -330,10 +337,18 @@ fn condition(
     via_noise: f64,
     samples: Option<usize>,
     outlier_sigmas: Option<f64>,
+    added_weight_variance: f64,
     out: &Path,
 ) -> Result<(), CliError> {
     let saved = load_model(model_path)?;
-    let model = saved.model;
+    let model = saved
+        .model
+        .with_added_weight_variance(added_weight_variance)
+        .map_err(|source| CliError::Promp {
+            option: "--added-weight-variance".into(),
+            value: added_weight_variance.to_string(),
+            source,
+        })?;
     let width = model.layout().value_width();
     let mut via_points: Vec<ViaPoint> = Vec::with_capacity(vias.len() + 1);
     for text in vias {
@@ -508,6 +523,9 @@ fn recognize(
     Ok(())
 }
 
+/// Added weight variances of the sensitivity table in the reports.
+const SWEEP_KAPPAS: [f64; 5] = [0.0, 1e-6, 1e-5, 1e-4, 1e-3];
+
 fn progress_bar(len: usize) -> ProgressBar {
     let bar = ProgressBar::new(len as u64);
     if let Ok(style) = ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} folds") {
@@ -582,11 +600,17 @@ fn promp_real_data(data: &Path, out: &Path) -> Result<(), CliError> {
         options.via_variance,
         options.learn.sample_period,
     );
+    let sweep = added_variance_sweep(&named, &options, &SWEEP_KAPPAS).map_err(|source| {
+        DataError::Promp {
+            path: dir.clone(),
+            source,
+        }
+    })?;
     let report = render_markdown(
         "ProMP conditioning on real demonstrations",
         &preamble,
         &folds,
-    );
+    ) + &render_sweep_markdown(&sweep);
     write_report(out, &report)?;
     print_summary(out, &folds);
     Ok(())
@@ -629,7 +653,10 @@ fn promp_demo(seed: u64, out: &Path) -> Result<(), CliError> {
         options.learn.basis.count(),
         options.via_variance,
     );
-    let report = render_markdown("ProMP conditioning on synthetic reaches", &preamble, &folds);
+    let sweep = added_variance_sweep(&named, &options, &SWEEP_KAPPAS)
+        .map_err(|source| argument_error("--seed", seed, source))?;
+    let report = render_markdown("ProMP conditioning on synthetic reaches", &preamble, &folds)
+        + &render_sweep_markdown(&sweep);
     write_report(out, &report)?;
     print_summary(out, &folds);
     Ok(())

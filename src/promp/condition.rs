@@ -330,6 +330,28 @@ mod tests {
     }
 
     #[test]
+    fn added_weight_variance_lets_conditioning_leave_the_demonstrations_span() {
+        // Two demonstrations: Σ_w has rank 1, so a 2-D via-point off that line is unreachable.
+        let demos: Vec<DMatrix<f64>> = (0..2)
+            .map(|k| {
+                DMatrix::from_fn(30, 2, |t, d| {
+                    (t as f64 / 29.0) * (1.0 + k as f64 + d as f64)
+                })
+            })
+            .collect();
+        let prior = ProMP::learn(&demos, &LearnOptions::default())
+            .unwrap()
+            .promp;
+        let target = prior.mean_at(0.5) + DVector::from_vec(vec![0.1, -0.1]);
+        let via = ViaPoint::new(0.5, target.clone(), 1e-10);
+        let miss = (prior.condition_on_via_point(&via).unwrap().mean_at(0.5) - &target).amax();
+        assert!(miss > 1e-2, "rank-1 prior reached the point: {miss}");
+        let widened = prior.with_added_weight_variance(1e-4).unwrap();
+        let hit = (widened.condition_on_via_point(&via).unwrap().mean_at(0.5) - &target).amax();
+        assert!(hit < 1e-5, "{hit}");
+    }
+
+    #[test]
     fn mean_only_update_equals_full_update() {
         let prior = promp();
         let via = vec![

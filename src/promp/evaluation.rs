@@ -22,6 +22,9 @@ pub struct LeaveOneOutOptions {
     pub observation_fraction: f64,
     /// Via-point noise variance per learned coordinate.
     pub via_variance: f64,
+    /// `κ` added to the diagonal of the learned `Σ_w` before conditioning
+    /// ([`PoseProMP::with_added_weight_variance`]); 0 is the paper's model.
+    pub added_weight_variance: f64,
 }
 
 impl Default for LeaveOneOutOptions {
@@ -30,6 +33,7 @@ impl Default for LeaveOneOutOptions {
             learn: LearnOptions::default(),
             observation_fraction: DEFAULT_OBSERVATION_FRACTION,
             via_variance: DEFAULT_VIA_POINT_VARIANCE,
+            added_weight_variance: 0.0,
         }
     }
 }
@@ -86,7 +90,9 @@ pub fn leave_one_out(
             .filter(|(i, _)| *i != held_out)
             .map(|(_, (_, d))| d.clone())
             .collect();
-        let model = PoseProMP::learn(ValueLayout::Pose, &training, &options.learn)?.model;
+        let model = PoseProMP::learn(ValueLayout::Pose, &training, &options.learn)?
+            .model
+            .with_added_weight_variance(options.added_weight_variance)?;
         let samples = target.nrows();
         let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
         let own_phases = linspace_phases(samples);
@@ -138,6 +144,52 @@ pub fn leave_one_out(
         on_fold(held_out);
     }
     Ok(folds)
+}
+
+/// Mean conditioned error (observations at the held-out demonstration's own phases) for each
+/// added weight variance `κ`: a sensitivity study, evaluated on the same folds.
+pub fn added_variance_sweep(
+    demonstrations: &[(String, DMatrix<f64>)],
+    options: &LeaveOneOutOptions,
+    kappas: &[f64],
+) -> Result<Vec<(f64, TrajectoryError)>, PrompError> {
+    kappas
+        .iter()
+        .map(|&kappa| {
+            let options = LeaveOneOutOptions {
+                added_weight_variance: kappa,
+                ..options.clone()
+            };
+            let folds = leave_one_out(demonstrations, &options, |_| {})?;
+            Ok((kappa, mean_errors(&folds, |f| f.conditioned)))
+        })
+        .collect()
+}
+
+/// Markdown table of [`added_variance_sweep`].
+pub fn render_sweep_markdown(sweep: &[(f64, TrajectoryError)]) -> String {
+    let mut out = String::from(
+        "\n## Sensitivity to an added weight variance κ\n\n\
+         With D training demonstrations the learned Σ_w has rank at most D − 1, so the \
+         conditioned mean can only move within their span and cannot follow the observations \
+         exactly. Adding κ I to Σ_w (`condition --added-weight-variance κ`) removes that limit. \
+         Mean conditioned error (own-phase timing) over the same folds for several κ; this is \
+         a sensitivity study on the evaluation data, not a held-out choice of κ.\n\n\
+         | κ | cond. pos (cm) | cond. rot (rad) |\n|---:|---:|---:|\n",
+    );
+    for (kappa, e) in sweep {
+        let kappa = if *kappa == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{kappa:e}")
+        };
+        out.push_str(&format!(
+            "| {kappa} | {:.2} | {:.3} |\n",
+            100.0 * e.position_rms,
+            e.orientation_rms
+        ));
+    }
+    out
 }
 
 /// Errors of the model's mean at `phases` against `target` rows (pose layout).

@@ -442,6 +442,26 @@ impl ProMP {
         }
     }
 
+    /// Same ProMP with `κ I` added to `Σ_w`: a weight-space prior variance that lets
+    /// conditioning reach values outside the span of the demonstrations (with `D`
+    /// demonstrations the learned `Σ_w` has rank at most `D − 1`). `κ = 0` is the paper's model.
+    pub fn with_added_weight_variance(&self, kappa: f64) -> Result<Self, PrompError> {
+        if !(kappa.is_finite() && kappa >= 0.0) {
+            return Err(PrompError::InvalidArgument {
+                what: "added weight variance".into(),
+                reason: format!("{kappa} must be finite and ≥ 0"),
+            });
+        }
+        let mut weight_covariance = self.weight_covariance.clone();
+        for i in 0..weight_covariance.nrows() {
+            weight_covariance[(i, i)] += kappa;
+        }
+        Ok(Self {
+            weight_covariance,
+            ..self.clone()
+        })
+    }
+
     /// Same ProMP with another sample period (e.g. to replay it at another rate).
     pub fn with_sample_period(&self, sample_period: f64) -> Result<Self, PrompError> {
         if !(sample_period.is_finite() && sample_period > 0.0) {

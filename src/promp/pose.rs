@@ -242,6 +242,15 @@ impl PoseProMP {
         Ok(ViaPoint::new(phase, self.to_learned(values)?, variance))
     }
 
+    /// Same model with `κ I` added to the weight covariance (see
+    /// [`ProMP::with_added_weight_variance`]).
+    pub fn with_added_weight_variance(&self, kappa: f64) -> Result<Self, PrompError> {
+        Ok(Self {
+            promp: self.promp.with_added_weight_variance(kappa)?,
+            ..self.clone()
+        })
+    }
+
     /// Posterior given via-points in the learned space (see [`ProMP::condition_on_via_points`]).
     pub fn condition_on_via_points(&self, via_points: &[ViaPoint]) -> Result<Self, PrompError> {
         Ok(Self {
