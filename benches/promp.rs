@@ -105,6 +105,16 @@ fn bench_promp(c: &mut Criterion) {
         })
     });
 
+    // the posterior mean alone (no Σ̂), for loops that only replay the mean
+    group.bench_function("condition_mean_only", |b| {
+        b.iter(|| {
+            model
+                .promp()
+                .conditioned_mean_weights(black_box(&via_points))
+                .expect("conditioning succeeds")
+        })
+    });
+
     // recognize: K = 5 ProMPs, the first 20 samples of a held-out demonstration of task 2
     let candidates: Vec<PoseProMP> = (0..TASKS).map(learn).collect();
     let observed = pose_demo(2, DEMOS + 1).rows(0, OBSERVATIONS).into_owned();

@@ -20,7 +20,9 @@ import tempfile
 OPS = [
     # (criterion id, mp_bench key, what)
     ("learn", "learn", "learn: 20 demos, 7-column pose layout, 20 basis functions, 200 samples each"),
-    ("condition", "condition", "condition: 10 via-points + goal"),
+    ("condition", "condition", "condition: 10 via-points + goal (posterior μ̂ and Σ̂)"),
+    ("condition_mean_only", "condition",
+     "condition: 10 via-points + goal, posterior mean μ̂ only"),
     ("recognize", "recognize", "recognize: K = 5 ProMPs, n_obs = 20"),
     ("mean_trajectory", "mean_trajectory",
      "mean trajectory: 200 samples, pose layout (incl. exp map to quaternions)"),
@@ -116,7 +118,11 @@ def section(args):
         "per demonstration + numpy mean and 1/D covariance (MP's `imitate()` is an EM "
         "algorithm, a different and much slower estimator).",
         "- condition: movement_primitives conditions one via-point at a time "
-        "(`condition_position`, explicit `inv`); teleassist does one batch update (Cholesky).",
+        "(`condition_position`, explicit `inv`), always updating the covariance (each step "
+        "needs it); teleassist does one batch update (Cholesky). Both condition rows are "
+        "compared with that same full movement_primitives conditioning; the mean-only row "
+        "does less work than the baseline and is labelled so. The target above is judged on "
+        "the full posterior (first condition row).",
         "- recognize: movement_primitives has no recognition; the baseline is the equivalent "
         "numpy work (per ProMP: mean and covariance at the 20 observation phases, eq. 4 "
         "distance, Gaussian log-likelihood by Cholesky, softmax posterior).",

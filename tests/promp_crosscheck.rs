@@ -334,7 +334,7 @@ fn conditioned_mean_trajectory_matches_movement_primitives() {
 /// learning difference cannot hide or cause a conditioning difference.
 #[test]
 fn conditioning_the_reference_prior_matches_movement_primitives() {
-    let mut errors = Vec::new();
+    let (mut errors, mut mean_only_errors) = (Vec::new(), Vec::new());
     for p in &fixture().problems {
         let prior = ProMP::from_weight_distribution(
             Basis::dfki(p.n_basis).expect("dfki basis"),
@@ -354,6 +354,20 @@ fn conditioning_the_reference_prior_matches_movement_primitives() {
             &row_major(&posterior.mean_trajectory(&p.phase_grid)),
             &flatten(&p.conditioned_mean_trajectory),
         ));
+        // the mean-only path must give the same μ̂
+        let mean_only = prior
+            .conditioned_mean_weights(&via_points(p))
+            .unwrap_or_else(|e| panic!("{}: mean-only conditioning failed: {e}", p.name));
+        mean_only_errors.push(check(
+            p,
+            "mean-only conditioned μ_w from the reference prior",
+            mean_only.as_slice(),
+            &p.conditioned_weight_mean,
+        ));
     }
     report("conditioned mean trajectory (reference prior)", &errors);
+    report(
+        "mean-only conditioned μ_w (reference prior)",
+        &mean_only_errors,
+    );
 }
