@@ -24,9 +24,10 @@ The workloads mirror benches/promp.rs:
   log-likelihood of the observations (numpy Cholesky), then a softmax posterior.
 * mean trajectory: `ProMP.mean_trajectory` on 200 phases.
 
-numpy's BLAS is limited to one thread by default (`--blas-threads`), like the Rust side; on
-this 2-core machine two BLAS threads were no faster at these sizes and much slower whenever
-another process was running.
+numpy's BLAS is limited to one thread by default (`--blas-threads`), like the single-threaded
+Rust side. On this 2-core machine, with other processes running, numpy's default two threads
+made movement_primitives several times slower (learn 600 ms vs 88 ms with one thread), so one
+thread is the fairer baseline; `--blas-threads 0` measures numpy's default.
 
 Everything here is Python calling numpy; for small matrices the interpreter and numpy call
 overhead (microseconds per call) dominates, which is part of what a user of MP pays.
