@@ -8,7 +8,9 @@
 //! Agreement is measured as the relative error of a whole array,
 //! `rel(a, b) = max_i |a_i − b_i| / max(max_i |b_i|, f64::MIN_POSITIVE)`, with `b` the
 //! movement_primitives value. The ∞-norm of the reference is the scale: entry-wise relative
-//! errors would be meaningless for covariance entries that are zero up to rounding.
+//! errors would be meaningless for covariance entries that are zero up to rounding. The fixture
+//! holds Python `repr` floats (shortest round-trip decimals); serde_json without its
+//! `float_roundtrip` feature may misround one by an ulp (1e-16 relative), far below 1e-8.
 //!
 //! Conventions, checked rather than assumed (they agree with teleassist's):
 //! - weight layout dimension-major, `w[d * m + i]`, in both;
