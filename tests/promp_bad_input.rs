@@ -7,10 +7,11 @@ use std::process::Command;
 use nalgebra::{DMatrix, DVector};
 use teleassist::pose::QuaternionError;
 use teleassist::promp::io::{
-    DemoLayout, SavedModel, load_model, read_demonstration_csv, read_demonstrations, save_model,
+    DemoLayout, SavedModel, load_body_part_set, load_model, read_demonstration_csv,
+    read_demonstrations, save_body_part_set, save_model,
 };
 use teleassist::promp::{
-    DataError, LearnOptions, PoseProMP, ProMP, PrompError, ValueLayout, ViaPoint,
+    BodyPartSet, DataError, LearnOptions, PoseProMP, ProMP, PrompError, ValueLayout, ViaPoint,
 };
 
 fn write(dir: &Path, name: &str, contents: &str) -> PathBuf {
@@ -272,6 +273,28 @@ fn model_round_trips_through_json() {
         "model changed in the round trip"
     );
     assert_eq!(loaded.model.reference(), saved.model.reference());
+}
+
+#[test]
+fn body_part_set_round_trips_and_names_the_bad_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, saved) = pose_model(dir.path());
+    let mut set = BodyPartSet::default();
+    set.parts.insert("left_hand".into(), saved.model.clone());
+    set.parts.insert("right_hand".into(), saved.model);
+    let path = dir.path().join("set.json");
+    save_body_part_set(&path, &set, DemoLayout::Pose).unwrap();
+    assert!(load_body_part_set(&path).unwrap() == set);
+
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    json["parts"]["right_hand"]["reference_xyzw"] = serde_json::json!([0.0, 0.0, 0.0, 0.0]);
+    std::fs::write(&path, json.to_string()).unwrap();
+    let err = load_body_part_set(&path).unwrap_err();
+    assert!(
+        matches!(&err, DataError::ModelField { field, .. } if field == "parts.right_hand.reference_xyzw"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -247,6 +247,42 @@ mod tests {
     }
 
     #[test]
+    fn speed_of_a_time_scaled_mean_is_recovered() {
+        use crate::promp::model::LearnOptions;
+        use crate::promp::synthetic::{ReachSpec, reach_demonstrations};
+        use crate::promp::{PoseProMP, ValueLayout};
+        use rand::SeedableRng;
+
+        let spec = ReachSpec::default();
+        let demos = reach_demonstrations(&spec, &mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
+        let options = LearnOptions {
+            sample_period: spec.sample_period,
+            ..LearnOptions::default()
+        };
+        let model = PoseProMP::learn(ValueLayout::Pose, &demos, &options)
+            .unwrap()
+            .model;
+        let promp = model.promp();
+        for speed in [0.7, 1.0, 1.3, 1.8] {
+            let observed = observation_count(samples_at_speed(promp, speed), 0.4);
+            let times: Vec<f64> = (0..observed)
+                .map(|j| j as f64 * promp.sample_period())
+                .collect();
+            let phases = phases_at_times(&times, promp.mean_duration(), speed);
+            let prefix = ObservedPrefix {
+                values: promp.mean_trajectory(&phases),
+                times,
+            };
+            let estimate = estimate_speed(promp, &prefix, &SpeedSearch::default()).unwrap();
+            assert!(
+                (estimate.speed / speed - 1.0).abs() < 0.02,
+                "speed {speed}: estimated {}",
+                estimate.speed
+            );
+        }
+    }
+
+    #[test]
     fn observation_count_is_a_third_by_default() {
         assert_eq!(observation_count(48, DEFAULT_OBSERVATION_FRACTION), 16);
         assert_eq!(observation_count(1, 0.1), 1);

@@ -405,6 +405,38 @@ mod tests {
     }
 
     #[test]
+    fn body_part_set_conditions_only_the_named_part() {
+        let hand: Vec<DMatrix<f64>> = (0..3)
+            .map(|k| pose_demo(0.4 + 0.1 * k as f64, 30))
+            .collect();
+        let chest: Vec<DMatrix<f64>> = hand.iter().map(|d| d.columns(3, 4).into_owned()).collect();
+        let mut parts = BTreeMap::new();
+        parts.insert("right_hand".to_string(), (ValueLayout::Pose, hand));
+        parts.insert("chest".to_string(), (ValueLayout::Orientation, chest));
+        let set = BodyPartSet::learn(&parts, &LearnOptions::default()).unwrap();
+        assert_eq!(set.parts["chest"].promp().dims(), 3);
+        let goal = set.parts["right_hand"]
+            .via_point(
+                1.0,
+                &pose_demo(0.45, 30)
+                    .row(29)
+                    .iter()
+                    .copied()
+                    .collect::<Vec<_>>(),
+                1e-8,
+            )
+            .unwrap();
+        let mut via = BTreeMap::new();
+        via.insert("right_hand".to_string(), vec![goal]);
+        let conditioned = set.condition(&via).unwrap();
+        assert_eq!(conditioned.parts["chest"], set.parts["chest"]);
+        assert_ne!(conditioned.parts["right_hand"], set.parts["right_hand"]);
+        let mut unknown = BTreeMap::new();
+        unknown.insert("left_foot".to_string(), Vec::new());
+        assert!(set.condition(&unknown).is_err());
+    }
+
+    #[test]
     fn zero_quaternion_is_refused() {
         let mut demo = pose_demo(0.4, 10);
         for c in 3..7 {
