@@ -164,26 +164,11 @@ impl ProMP {
         let m = self.basis().count();
         let k = via_points.len();
         let p = n * k;
-        let sigma = self.weight_covariance();
         let mu = self.mean_weights();
         let phases: Vec<f64> = via_points.iter().map(|v| v.phase).collect();
-        let phi = self.basis().phi(&phases); // k × m
-        let phi_t = phi.transpose(); // m × k
-
-        // A = Σ Hᵀ: the columns of dimension e are Σ[:, block e] Φᵀ.
-        let mut a = DMatrix::zeros(n * m, p);
-        for e in 0..n {
-            a.columns_mut(e * k, k)
-                .gemm(1.0, &sigma.columns(e * m, m), &phi_t, 0.0);
-        }
-        // S = H A + R, built from Aᵀ (which is also the right-hand side of the solve below):
-        // the columns of dimension d of S = H Σ Hᵀ are Aᵀ[:, block d] Φᵀ.
-        let mut b = a.transpose();
-        let mut s = DMatrix::zeros(p, p);
-        for d in 0..n {
-            s.columns_mut(d * k, k)
-                .gemm(1.0, &b.columns(d * m, m), &phi_t, 0.0);
-        }
+        let phi = self.basis().phi(&phases);
+        // B starts as Aᵀ = H Σ and is whitened in place below; S = H Σ Hᵀ + R.
+        let (mut b, mut s) = self.project_covariance(&phi);
         for (j, via) in via_points.iter().enumerate() {
             match &via.noise {
                 ObservationNoise::Variance(v) => {

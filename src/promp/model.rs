@@ -403,12 +403,49 @@ impl ProMP {
     /// Joint Gaussian of the trajectory at `phases`, stacked sample-major (`index = t·n + d`):
     /// mean `H μ_w` and covariance `H Σ_w Hᵀ`, with `H` the stacked block rows `Φ(z_t)`.
     pub fn predictive_distribution(&self, phases: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
-        let h = self.observation_matrix(phases);
-        let mean = &h * &self.mean_weights;
-        let sigma_ht = &self.weight_covariance * h.transpose();
-        let mut covariance = &h * sigma_ht;
+        let (n, m, k) = (self.dims, self.basis.count(), phases.len());
+        let phi = self.basis.phi(phases);
+        let (_, projected) = self.project_covariance(&phi);
+        // Dimension-major `d·k + t` to sample-major `t·n + d`.
+        let mut covariance = DMatrix::from_fn(n * k, n * k, |r, c| {
+            projected[((r % n) * k + r / n, (c % n) * k + c / n)]
+        });
         symmetrize(&mut covariance);
+        let mut mean = DVector::zeros(n * k);
+        for d in 0..n {
+            let block = &phi * self.mean_weights.rows(d * m, m);
+            for t in 0..k {
+                mean[t * n + d] = block[t];
+            }
+        }
         (mean, covariance)
+    }
+
+    /// For the `k × m` basis rows `Φ` of `k` phases: `Aᵀ = H Σ_w` (`nk × nm`) and
+    /// `H Σ_w Hᵀ` (`nk × nk`), stacked dimension-major (`d·k + t`), each from `n` dense
+    /// products with `Φ` instead of products with the mostly-zero `H`.
+    pub(crate) fn project_covariance(&self, phi: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (n, m, k) = (self.dims, self.basis.count(), phi.nrows());
+        let phi_t = phi.transpose();
+        // A = Σ Hᵀ: the columns of dimension e are Σ[:, block e] Φᵀ.
+        let mut a = DMatrix::zeros(n * m, n * k);
+        for e in 0..n {
+            a.columns_mut(e * k, k).gemm(
+                1.0,
+                &self.weight_covariance.columns(e * m, m),
+                &phi_t,
+                0.0,
+            );
+        }
+        // H Σ Hᵀ: the columns of dimension d are Aᵀ[:, block d] Φᵀ.
+        let a_t = a.transpose();
+        let mut projected = DMatrix::zeros(n * k, n * k);
+        for d in 0..n {
+            projected
+                .columns_mut(d * k, k)
+                .gemm(1.0, &a_t.columns(d * m, m), &phi_t, 0.0);
+        }
+        (a_t, projected)
     }
 
     /// The stacked observation matrix `H` (`T·n × n·m`): row `t·n + d` holds `φ(z_t)` in the
@@ -551,6 +588,22 @@ mod tests {
         assert_eq!(learned.promp.mean_length(), 36);
         assert!((learned.promp.mean_duration() - 3.5).abs() < 1e-12);
         assert_eq!(learned.demonstration_weights.len(), 2);
+    }
+
+    #[test]
+    fn predictive_distribution_equals_explicit_h_sigma_ht() {
+        let demos: Vec<DMatrix<f64>> = (0..5)
+            .map(|k| DMatrix::from_fn(25, 3, |t, d| ((t * (d + 1)) as f64 * 0.1 + k as f64).sin()))
+            .collect();
+        let promp = ProMP::learn(&demos, &LearnOptions::default())
+            .unwrap()
+            .promp;
+        let phases = [0.0, 0.3, 0.31, 1.0];
+        let (mean, covariance) = promp.predictive_distribution(&phases);
+        let h = promp.observation_matrix(&phases);
+        assert!((mean - &h * promp.mean_weights()).amax() < 1e-12);
+        let explicit = &h * promp.weight_covariance() * h.transpose();
+        assert!((covariance - explicit).amax() < 1e-12);
     }
 
     #[test]
