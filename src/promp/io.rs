@@ -513,3 +513,48 @@ pub fn trajectory_csv(model: &PoseProMP, phases: &[f64]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ihmc_layouts_pick_one_hand_and_reorder_to_pose() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ihmc.csv");
+        // left: q = (0, 0, 0, 1), p = (1, 2, 3); right: q = (0, 0, 1, 0), p = (4, 5, 6).
+        let row = "0,0,0,1,1,2,3,0,0,1,0,4,5,6\n";
+        std::fs::write(&path, row.repeat(2)).unwrap();
+        let left = read_demonstration_csv(&path, DemoLayout::IhmcLeft).unwrap();
+        assert_eq!(
+            left.row(0).iter().copied().collect::<Vec<_>>(),
+            [1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]
+        );
+        let right = read_demonstration_csv(&path, DemoLayout::IhmcRight).unwrap();
+        assert_eq!(
+            right.row(1).iter().copied().collect::<Vec<_>>(),
+            [4.0, 5.0, 6.0, 0.0, 0.0, 1.0, 0.0]
+        );
+    }
+
+    #[test]
+    fn header_line_is_optional_and_blank_lines_are_skipped() {
+        let dir = tempfile::tempdir().unwrap();
+        let with = dir.path().join("with.csv");
+        let without = dir.path().join("without.csv");
+        std::fs::write(&with, "a,b\n1,2\n\n3,4\n").unwrap();
+        std::fs::write(&without, "1,2\n3,4\n").unwrap();
+        assert_eq!(
+            read_demonstration_csv(&with, DemoLayout::Plain).unwrap(),
+            read_demonstration_csv(&without, DemoLayout::Plain).unwrap()
+        );
+    }
+
+    #[test]
+    fn failed_write_leaves_no_temporary_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("no-such-dir").join("out.csv");
+        assert!(write_atomically(&missing, b"x").is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+}

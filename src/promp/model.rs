@@ -356,6 +356,20 @@ impl ProMP {
         })
     }
 
+    /// Mean `Φ(z) μ_w` into `out` (length `n`) without allocating, for per-tick playback;
+    /// `basis_scratch` must hold `m` values.
+    pub fn mean_at_into(&self, z: f64, basis_scratch: &mut [f64], out: &mut [f64]) {
+        let m = self.basis.count();
+        self.basis.values_into(z, basis_scratch);
+        for (d, o) in out.iter_mut().enumerate() {
+            *o = basis_scratch
+                .iter()
+                .zip(&self.mean_weights.as_slice()[d * m..(d + 1) * m])
+                .map(|(a, b)| a * b)
+                .sum();
+        }
+    }
+
     /// Covariance `Φ(z) Σ_w Φ(z)ᵀ` (`n × n`) of the trajectory at one phase.
     pub fn covariance_at(&self, z: f64) -> DMatrix<f64> {
         let (_, covariance) = self.predictive_distribution(&[z]);
@@ -604,6 +618,20 @@ mod tests {
         assert!((mean - &h * promp.mean_weights()).amax() < 1e-12);
         let explicit = &h * promp.weight_covariance() * h.transpose();
         assert!((covariance - explicit).amax() < 1e-12);
+    }
+
+    #[test]
+    fn allocation_free_mean_equals_mean_at() {
+        let demos = vec![line(20, 1.0), line(26, 2.0)];
+        let promp = ProMP::learn(&demos, &LearnOptions::default())
+            .unwrap()
+            .promp;
+        let mut scratch = vec![0.0; promp.basis().count()];
+        let mut out = [0.0; 2];
+        for z in [0.0, 0.37, 1.0] {
+            promp.mean_at_into(z, &mut scratch, &mut out);
+            assert_eq!(out.as_slice(), promp.mean_at(z).as_slice());
+        }
     }
 
     #[test]

@@ -13,7 +13,10 @@ use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use super::condition::ViaPoint;
 use super::error::PrompError;
 use super::model::{LearnOptions, ProMP};
-use crate::pose::{make_sign_continuous, mean_orientation, quaternion_from_xyzw, so3_exp, so3_log};
+use crate::pose::{
+    Pose, make_sign_continuous, mean_orientation, pose_from_parts, quaternion_from_xyzw, so3_exp,
+    so3_log,
+};
 
 /// The values of one sample, as written in files and given on the command line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -227,6 +230,21 @@ impl PoseProMP {
         out
     }
 
+    /// Mean pose at phase `z` for per-tick playback, without allocating: `scratch` holds `m`
+    /// basis values. `None` unless the layout is [`ValueLayout::Pose`].
+    pub fn mean_pose_at(&self, z: f64, scratch: &mut [f64]) -> Option<Pose> {
+        if self.layout != ValueLayout::Pose {
+            return None;
+        }
+        let mut learned = [0.0; 6];
+        self.promp.mean_at_into(z, scratch, &mut learned);
+        let rotation = self.reference * so3_exp(&Vector3::new(learned[3], learned[4], learned[5]));
+        Some(pose_from_parts(
+            Vector3::new(learned[0], learned[1], learned[2]),
+            rotation,
+        ))
+    }
+
     /// Standard deviation per learned coordinate, `T × learned_dims`.
     pub fn std_learned(&self, phases: &[f64]) -> DMatrix<f64> {
         self.promp.std_trajectory(phases)
@@ -434,6 +452,31 @@ mod tests {
         let mut unknown = BTreeMap::new();
         unknown.insert("left_foot".to_string(), Vec::new());
         assert!(set.condition(&unknown).is_err());
+    }
+
+    #[test]
+    fn mean_pose_matches_mean_values() {
+        let demos = vec![pose_demo(0.4, 30), pose_demo(0.6, 34)];
+        let model = PoseProMP::learn(ValueLayout::Pose, &demos, &LearnOptions::default())
+            .unwrap()
+            .model;
+        let mut scratch = vec![0.0; model.promp().basis().count()];
+        let values = model.mean_values(&[0.42]);
+        let pose = model.mean_pose_at(0.42, &mut scratch).unwrap();
+        let q = quaternion_from_xyzw([
+            values[(0, 3)],
+            values[(0, 4)],
+            values[(0, 5)],
+            values[(0, 6)],
+        ])
+        .unwrap();
+        assert!(
+            (pose.translation.vector
+                - Vector3::new(values[(0, 0)], values[(0, 1)], values[(0, 2)]))
+            .norm()
+                < 1e-15
+        );
+        assert!(geodesic_angle(&pose.rotation, &q) < 1e-12);
     }
 
     #[test]
