@@ -337,6 +337,39 @@ mod tests {
     }
 
     #[test]
+    fn zero_noise_conditioning_is_exact_and_finite() {
+        // More constraints (3 × 2) than the rank of Σ_w (4 demonstrations → 3), all consistent:
+        // S is singular without noise, the jitter fallback keeps the update finite and exact.
+        let learned = ProMP::learn(
+            &(0..4)
+                .map(|k| {
+                    DMatrix::from_fn(40, 2, |t, d| {
+                        let z = t as f64 / 39.0;
+                        (1.0 + 0.2 * k as f64) * (2.0 * z + d as f64).sin() + 0.1 * (k * k) as f64
+                    })
+                })
+                .collect::<Vec<_>>(),
+            &LearnOptions::default(),
+        )
+        .unwrap();
+        let prior = &learned.promp;
+        let w = &learned.demonstration_weights[2];
+        let m = prior.basis().count();
+        let value_at = |z: f64| {
+            let phi = prior.basis().values(z);
+            DVector::from_fn(2, |d, _| (0..m).map(|i| phi[i] * w[d * m + i]).sum())
+        };
+        let via: Vec<ViaPoint> = [0.0, 0.5, 1.0]
+            .iter()
+            .map(|&z| ViaPoint::new(z, value_at(z), 0.0))
+            .collect();
+        let posterior = prior.condition_on_via_points(&via).unwrap();
+        for v in &via {
+            assert!((posterior.mean_at(v.phase) - &v.value).amax() < 1e-8);
+        }
+    }
+
+    #[test]
     fn mean_only_update_equals_full_update() {
         let prior = promp();
         let via = vec![

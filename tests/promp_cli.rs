@@ -1,0 +1,126 @@
+//! The command-line forms of issue 2 end to end: `train`, `condition`, `recognize`.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn teleassist(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_teleassist"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn ok(output: Output) -> String {
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8(output.stdout).unwrap()
+}
+
+/// Plain 2-D demonstrations of a reach from `start` to `goal`, with per-file variations of
+/// the path and of the end point (in two independent directions).
+fn write_task(dir: &Path, start: [f64; 2], goal: [f64; 2]) {
+    std::fs::create_dir_all(dir).unwrap();
+    for k in 0..5 {
+        let samples = 30 + 3 * k;
+        let mut text = String::from("x,y\n");
+        for t in 0..samples {
+            let s = t as f64 / (samples - 1) as f64;
+            let s = s * s * (3.0 - 2.0 * s);
+            let wobble = 0.01 * k as f64 * (std::f64::consts::PI * s).sin();
+            let end = [goal[0] + 0.05 * k as f64, goal[1] + 0.03 * (k % 2) as f64];
+            let x = start[0] + (end[0] - start[0]) * s + wobble;
+            let y = start[1] + (end[1] - start[1]) * s - wobble;
+            text.push_str(&format!("{x},{y}\n"));
+        }
+        std::fs::write(dir.join(format!("{k}.csv")), text).unwrap();
+    }
+}
+
+#[test]
+fn train_condition_recognize_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    write_task(&root.join("left"), [0.0, 0.0], [-1.0, 1.0]);
+    write_task(&root.join("right"), [0.0, 0.0], [1.0, 1.0]);
+    let path = |name: &str| root.join(name).to_str().unwrap().to_string();
+
+    for task in ["left", "right"] {
+        let out = ok(teleassist(&[
+            "train",
+            "--demos",
+            &path(task),
+            "--layout",
+            "plain",
+            "--out",
+            &path(&format!("{task}.json")),
+            "--basis",
+            "dfki",
+            "--basis-count",
+            "12",
+        ]));
+        assert!(out.contains("5 demonstrations"), "{out}");
+    }
+
+    // Condition the right reach on a via-point and a shifted goal.
+    ok(teleassist(&[
+        "condition",
+        &path("right.json"),
+        "--via",
+        "0,0,0",
+        "--goal",
+        "1.05,1.02",
+        "--via-noise",
+        "1e-8",
+        "--samples",
+        "21",
+        "--out",
+        &path("traj.csv"),
+    ]));
+    let traj = std::fs::read_to_string(path("traj.csv")).unwrap();
+    let lines: Vec<&str> = traj.lines().collect();
+    assert_eq!(lines[0], "z,v0,v1,std_v0,std_v1");
+    assert_eq!(lines.len(), 22);
+    let last: Vec<f64> = lines[21].split(',').map(|c| c.parse().unwrap()).collect();
+    assert_eq!(last[0], 1.0);
+    // The demonstrated end points vary in both coordinates, so the goal is reachable.
+    assert!(
+        (last[1] - 1.05).abs() < 1e-3 && (last[2] - 1.02).abs() < 1e-3,
+        "{}",
+        lines[21]
+    );
+
+    // A prefix of a left reach is recognized as left.
+    let left = std::fs::read_to_string(root.join("left/2.csv")).unwrap();
+    let prefix: String = left.lines().take(12).map(|l| format!("{l}\n")).collect();
+    std::fs::write(path("prefix.csv"), prefix).unwrap();
+    let out = ok(teleassist(&[
+        "recognize",
+        &path("left.json"),
+        &path("right.json"),
+        "--obs",
+        &path("prefix.csv"),
+    ]));
+    let decision = out.lines().last().unwrap();
+    assert!(
+        decision.starts_with("decision: ") && decision.ends_with("left.json"),
+        "{out}"
+    );
+    assert_eq!(
+        out.lines().filter(|l| l.contains(".json ")).count(),
+        2,
+        "{out}"
+    );
+
+    // The same model twice is ambiguous.
+    let out = ok(teleassist(&[
+        "recognize",
+        &path("left.json"),
+        &path("left.json"),
+        "--obs",
+        &path("prefix.csv"),
+    ]));
+    assert!(out.contains("decision: ambiguous"), "{out}");
+}
