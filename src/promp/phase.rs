@@ -228,6 +228,20 @@ pub fn samples_at_speed(promp: &ProMP, speed: f64) -> usize {
     ((promp.mean_length() - 1) as f64 / speed).round() as usize + 1
 }
 
+/// Mean trajectory replayed at speed factor `speed` with the ProMP's sample period:
+/// [`samples_at_speed`] rows at phases `linspace(0, 1, ·)`, i.e. lasting
+/// `mean_duration / speed` seconds (up to rounding to whole samples).
+pub fn modulated_mean_trajectory(promp: &ProMP, speed: f64) -> Result<DMatrix<f64>, PrompError> {
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(PrompError::InvalidArgument {
+            what: "speed factor".into(),
+            reason: format!("{speed} must be finite and positive"),
+        });
+    }
+    let samples = samples_at_speed(promp, speed).max(2);
+    Ok(promp.mean_trajectory(&super::model::linspace_phases(samples)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -280,6 +294,24 @@ mod tests {
                 estimate.speed
             );
         }
+    }
+
+    #[test]
+    fn faster_replay_has_fewer_samples_and_the_same_end_points() {
+        use crate::promp::model::LearnOptions;
+        let demos: Vec<DMatrix<f64>> = (0..3)
+            .map(|k| DMatrix::from_fn(41, 1, |t, _| (t as f64 / 40.0).powi(2) + 0.01 * k as f64))
+            .collect();
+        let promp = ProMP::learn(&demos, &LearnOptions::default())
+            .unwrap()
+            .promp;
+        let normal = modulated_mean_trajectory(&promp, 1.0).unwrap();
+        let fast = modulated_mean_trajectory(&promp, 2.0).unwrap();
+        assert_eq!(normal.nrows(), 41);
+        assert_eq!(fast.nrows(), 21);
+        assert_eq!(fast[(0, 0)], normal[(0, 0)]);
+        assert_eq!(fast[(20, 0)], normal[(40, 0)]);
+        assert!(modulated_mean_trajectory(&promp, 0.0).is_err());
     }
 
     #[test]
