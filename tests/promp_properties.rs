@@ -121,6 +121,13 @@ proptest! {
 
     /// (a) With via-noise 1e-10 the conditioned mean passes through every via-point within
     /// 1e-6 of the trajectory's scale (via-points taken on a demonstration, hence reachable).
+    ///
+    /// In exact arithmetic the posterior misses the stacked via-points by `σ² S⁻¹ (y* − H μ)`
+    /// with `S = H Σ_w Hᵀ + σ² I`; checked first, for every case. That miss is below 1e-6 only
+    /// when no eigenvalue of `H Σ_w Hᵀ` is small but non-zero: with few demonstrations two
+    /// via-points can constrain a direction the demonstrations barely span (a miss of 1.3e-6
+    /// was found at an eigenvalue of 3.6e-9). The bound is checked on the cases
+    /// without eigenvalues in `(1e-12, 1e-3) · λ_max`.
     #[test]
     fn a_noise_free_conditioning_passes_through_via_points(
         p in problem(),
@@ -128,16 +135,32 @@ proptest! {
         which in any::<prop::sample::Index>(),
     ) {
         let learned = p.learn();
+        let prior = &learned.promp;
         let w = &learned.demonstration_weights[which.index(learned.demonstration_weights.len())];
+        let noise = 1e-10;
         let via: Vec<ViaPoint> = phases
             .iter()
-            .map(|&z| ViaPoint::new(z, fitted_value(&learned.promp, w, z), 1e-10))
+            .map(|&z| ViaPoint::new(z, fitted_value(prior, w, z), noise))
             .collect();
-        let posterior = learned.promp.condition_on_via_points(&via).unwrap();
+        let posterior = prior.condition_on_via_points(&via).unwrap();
+        let n = prior.dims();
         let scale = p.scale();
-        for v in &via {
-            let error = (posterior.mean_at(v.phase) - &v.value).amax();
-            prop_assert!(error <= 1e-6 * scale, "error {error:e} at z = {}", v.phase);
+        let miss = DVector::from_fn(via.len() * n, |i, _| {
+            via[i / n].value[i % n] - posterior.mean_at(via[i / n].phase)[i % n]
+        });
+
+        // The exact miss σ² S⁻¹ (y* − H μ), by an independent LU solve.
+        let (predicted, projected) = prior.predictive_distribution(&phases);
+        let observed = DVector::from_fn(via.len() * n, |i, _| via[i / n].value[i % n]);
+        let s = &projected + DMatrix::identity(projected.nrows(), projected.ncols()) * noise;
+        let exact = s.lu().solve(&(observed - predicted)).unwrap() * noise;
+        prop_assert!((&miss - &exact).amax() <= 1e-7 * scale, "miss {:e} vs exact {:e}", miss.amax(), exact.amax());
+
+        let eigenvalues = projected.symmetric_eigenvalues();
+        let largest = eigenvalues.amax();
+        let ill_posed = eigenvalues.iter().any(|&l| l > 1e-12 * largest && l < 1e-3 * largest);
+        if !ill_posed {
+            prop_assert!(miss.amax() <= 1e-6 * scale, "miss {:e}", miss.amax());
         }
     }
 
