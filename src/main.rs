@@ -277,17 +277,31 @@ fn train(
     };
     let values: Vec<DMatrix<f64>> = demonstrations.iter().map(|d| d.values.clone()).collect();
     let learned = PoseProMP::learn(value_layout, &values, &options).map_err(|source| {
-        let index = match &source {
+        // Name the demonstration at fault when the error says which, else the first input.
+        let path = match &source {
             PrompError::DemonstrationTooShort { index, .. }
-            | PrompError::DimensionMismatch { index, .. } => *index,
-            _ => 0,
+            | PrompError::DimensionMismatch { index, .. } => demonstrations[*index].path.clone(),
+            _ => inputs[0].clone(),
         };
-        DataError::Promp {
-            path: demonstrations[index].path.clone(),
-            source,
-        }
+        DataError::Promp { path, source }
     })?;
     let model = learned.model;
+    // Samples each weight fit sees: the mean length after resampling, else each own length.
+    let fitted_samples = if own_phases {
+        demonstrations
+            .iter()
+            .map(|d| d.values.nrows())
+            .min()
+            .unwrap_or(0)
+    } else {
+        model.promp().mean_length()
+    };
+    if fitted_samples < basis_count {
+        eprintln!(
+            "warning: weights fitted on {fitted_samples} samples with {basis_count} basis \
+             functions; the ridge factor, not the data, fixes part of them"
+        );
+    }
     save_model(
         out,
         &SavedModel {
