@@ -49,6 +49,10 @@ def fmt_time(seconds):
     return f"{seconds:.3f} s"
 
 
+def fmt_ratio(ratio):
+    return f"{ratio:.1f}×" if ratio < 10 else f"{ratio:,.0f}×"
+
+
 def criterion_median(directory, name):
     path = os.path.join(directory, name, "new", "estimates.json")
     with open(path) as f:
@@ -73,7 +77,7 @@ def section(args):
         base = mp["results"][key]["median_s"]
         ratio = base / med
         rows.append(f"| {what} | {fmt_time(med)} [{fmt_time(lo)}, {fmt_time(hi)}] "
-                    f"| {fmt_time(base)} | {ratio:,.0f}× |")
+                    f"| {fmt_time(base)} | {fmt_ratio(ratio)} |")
         if cid == "condition":
             cond = (med, ratio)
 
@@ -103,7 +107,7 @@ def section(args):
     lines += [
         f"Target (issue 2): conditioning ≤ {CONDITION_TARGET_US:.0f} µs and ≥ "
         f"{CONDITION_TARGET_RATIO:.0f}× faster than movement_primitives. Reached: "
-        f"{med * 1e6:.2f} µs ({'met' if ok_abs else 'NOT met'}), {ratio:,.0f}× "
+        f"{med * 1e6:.2f} µs ({'met' if ok_abs else 'NOT met'}), {fmt_ratio(ratio)} "
         f"({'met' if ok_ratio else 'NOT met'}).",
         "",
         "How the baseline is timed (see `scripts/mp_bench.py`): median of "
