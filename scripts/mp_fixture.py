@@ -128,7 +128,7 @@ def make_problem(rng, index, n_dims):
     prior_std = np.sqrt(np.maximum(promp.var_trajectory(grid.copy()).max(axis=0), 1e-12))
     noise_kind = ["scalar", "full"][index % 2]
     via = []
-    for k, z in enumerate(phases):
+    for z in phases:
         # value: the prior mean there, moved by up to ~2 prior standard deviations
         # MP normalises a time vector by its maximum, so query [z, 1] to get phase z
         mean_at = promp.mean_trajectory(np.array([z, 1.0]))[0]
