@@ -29,8 +29,11 @@ pub enum ObservationNoise {
 /// An observation `y*` of the trajectory at phase `z ∈ [0, 1]` with its noise.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ViaPoint {
+    /// Phase `z ∈ [0, 1]`.
     pub phase: f64,
+    /// Observed value `y*` (length `n`).
     pub value: DVector<f64>,
+    /// Noise `Σ*_y`.
     pub noise: ObservationNoise,
 }
 

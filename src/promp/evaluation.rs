@@ -17,6 +17,7 @@ use crate::pose::{geodesic_angle, quaternion_from_xyzw};
 /// Parameters of [`leave_one_out`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LeaveOneOutOptions {
+    /// Learning parameters of every fold.
     pub learn: LearnOptions,
     /// Fraction of the held-out demonstration observed before conditioning.
     pub observation_fraction: f64,
@@ -41,15 +42,20 @@ impl Default for LeaveOneOutOptions {
 /// Position RMS (metres) and orientation RMS (radians, geodesic) of a predicted trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TrajectoryError {
+    /// Root mean square of the position error, metres.
     pub position_rms: f64,
+    /// Root mean square of the geodesic orientation error, radians.
     pub orientation_rms: f64,
 }
 
 /// One fold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FoldResult {
+    /// Name of the held-out demonstration.
     pub name: String,
+    /// Its number of samples `T`.
     pub samples: usize,
+    /// Number of its first samples used as via-points.
     pub observed: usize,
     /// The learned (unconditioned) mean.
     pub prior: TrajectoryError,
@@ -60,6 +66,7 @@ pub struct FoldResult {
     pub conditioned_mean_timing: TrajectoryError,
     /// Conditioned with the observations timed by the speed estimated from the prefix.
     pub conditioned_estimated_speed: TrajectoryError,
+    /// Speed factor estimated from the observed prefix.
     pub estimated_speed: f64,
     /// The held-out duration over the model's mean duration (the speed an oracle would use).
     pub true_speed: f64,

@@ -90,7 +90,9 @@ impl fmt::Display for DemoLayout {
 /// One demonstration read from a file: `values` is `T × value_width` in the value layout.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Demonstration {
+    /// The file it was read from.
     pub path: PathBuf,
+    /// `T × value_width` samples.
     pub values: DMatrix<f64>,
 }
 
@@ -247,7 +249,9 @@ pub fn read_demonstrations(
 /// read observation files in the same layout).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SavedModel {
+    /// File layout of the training demonstrations.
     pub demo_layout: DemoLayout,
+    /// The model.
     pub model: PoseProMP,
 }
 

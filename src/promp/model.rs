@@ -33,9 +33,11 @@ pub enum PhaseAlignment {
 /// Parameters of [`ProMP::learn`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnOptions {
+    /// Basis shared by all dimensions.
     pub basis: Basis,
     /// Ridge factor λ (paper eq. 2).
     pub ridge: f64,
+    /// Resampling to the mean length (default) or fitting at each demonstration's phases.
     pub alignment: PhaseAlignment,
     /// Seconds between samples of the demonstrations.
     pub sample_period: f64,
@@ -55,7 +57,9 @@ impl Default for LearnOptions {
 /// A learned ProMP together with the per-demonstration weights `w_i` of paper eq. 2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Learned {
+    /// The learned weight distribution.
     pub promp: ProMP,
+    /// `w_i` of each demonstration, in input order (dimension-major).
     pub demonstration_weights: Vec<DVector<f64>>,
 }
 

@@ -20,7 +20,9 @@ pub const DEFAULT_OBSERVATION_FRACTION: f64 = 1.0 / 3.0;
 /// learned space) and `times[t]` the seconds since motion start of row `t`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObservedPrefix {
+    /// Seconds since motion start of each row.
     pub times: Vec<f64>,
+    /// `T × n` observed values.
     pub values: DMatrix<f64>,
 }
 
@@ -96,7 +98,9 @@ pub fn observation_count(mean_length: usize, fraction: f64) -> usize {
 /// speed exceeds it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionStartDetector {
+    /// Metres from the first observed position.
     pub displacement_threshold: f64,
+    /// Optional minimum speed, metres per second.
     pub velocity_threshold: Option<f64>,
 }
 
@@ -154,7 +158,9 @@ impl Default for SpeedSearch {
 /// The speed factor that best explains an observed prefix.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpeedEstimate {
+    /// Speed factor (1 = the demonstrated mean pace).
     pub speed: f64,
+    /// Log-likelihood of the prefix at that speed.
     pub log_likelihood: f64,
 }
 

@@ -23,7 +23,10 @@ use crate::pose::{
 #[serde(rename_all = "kebab-case", tag = "kind")]
 pub enum ValueLayout {
     /// `dims` independent coordinates, learned as they are.
-    Plain { dims: usize },
+    Plain {
+        /// Number of coordinates.
+        dims: usize,
+    },
     /// `x, y, z, qx, qy, qz, qw`, learned as position + rotation vector (6-D).
     Pose,
     /// `qx, qy, qz, qw`, learned as a rotation vector (3-D).
@@ -92,7 +95,9 @@ pub struct PoseProMP {
 /// A learned [`PoseProMP`] with the per-demonstration weights (in the learned space).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnedPose {
+    /// The learned model.
     pub model: PoseProMP,
+    /// `w_i` of each demonstration in the learned space.
     pub demonstration_weights: Vec<DVector<f64>>,
 }
 
@@ -162,6 +167,7 @@ impl PoseProMP {
         })
     }
 
+    /// The value layout.
     pub fn layout(&self) -> ValueLayout {
         self.layout
     }
@@ -332,6 +338,7 @@ fn learned_rows(
 /// orientation, `chest` orientation), keyed by part name in a deterministic order.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct BodyPartSet {
+    /// Model of each body part, by name.
     pub parts: BTreeMap<String, PoseProMP>,
 }
 

@@ -113,6 +113,7 @@ impl Default for RecognitionOptions {
 pub struct TaskScore {
     /// Paper eq. 4 distance.
     pub distance: f64,
+    /// [`log_likelihood`] of the prefix.
     pub log_likelihood: f64,
     /// Posterior probability with a uniform prior over the candidates.
     pub posterior: f64,
@@ -124,12 +125,18 @@ pub enum Decision {
     /// The task with the highest posterior, clear by the margin.
     Task(usize),
     /// The best two tasks are within the margin.
-    Ambiguous { best: usize, runner_up: usize },
+    Ambiguous {
+        /// Highest posterior.
+        best: usize,
+        /// Second highest.
+        runner_up: usize,
+    },
 }
 
 /// Scores and decision over the candidates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recognition {
+    /// Scores, in candidate order.
     pub scores: Vec<TaskScore>,
     /// `argmin_k` of the eq. 4 distance: the paper's choice.
     pub nearest_mean: usize,

@@ -13,10 +13,13 @@ use crate::pose::{so3_exp, so3_log};
 /// Parameters of [`reach_demonstrations`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReachSpec {
+    /// Number of demonstrations.
     pub count: usize,
+    /// Seconds between samples.
     pub sample_period: f64,
-    /// Duration range, seconds.
+    /// Shortest duration, seconds.
     pub min_duration: f64,
+    /// Longest duration, seconds.
     pub max_duration: f64,
     /// Standard deviation of the tracking noise on positions, metres.
     pub position_noise: f64,
