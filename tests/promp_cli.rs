@@ -124,3 +124,68 @@ fn train_condition_recognize_round_trip() {
     ]));
     assert!(out.contains("decision: ambiguous"), "{out}");
 }
+
+#[test]
+fn recognize_with_motion_start_on_pose_models() {
+    use rand::SeedableRng;
+    use teleassist::promp::synthetic::{ReachSpec, reach_demonstrations};
+
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path();
+    let demos = reach_demonstrations(
+        &ReachSpec::default(),
+        &mut rand_chacha::ChaCha8Rng::seed_from_u64(11),
+    );
+    let row = |d: &nalgebra::DMatrix<f64>, t: usize| {
+        (0..7)
+            .map(|c| d[(t, c)].to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    std::fs::create_dir_all(root.join("reach")).unwrap();
+    for (i, d) in demos.iter().enumerate() {
+        let text: String = (0..d.nrows()).map(|t| row(d, t) + "\n").collect();
+        std::fs::write(root.join(format!("reach/{i:02}.csv")), text).unwrap();
+    }
+    let path = |name: &str| root.join(name).to_str().unwrap().to_string();
+    ok(teleassist(&[
+        "train",
+        "--demos",
+        &path("reach"),
+        "--layout",
+        "pose",
+        "--sample-period",
+        "0.05",
+        "--out",
+        &path("reach.json"),
+    ]));
+
+    // Five still samples, then the first third of a reach.
+    let d = &demos[3];
+    let mut prefix: String = (0..5).map(|_| row(d, 0) + "\n").collect();
+    prefix.extend((0..d.nrows() / 3).map(|t| row(d, t) + "\n"));
+    std::fs::write(path("prefix.csv"), &prefix).unwrap();
+    let out = ok(teleassist(&[
+        "recognize",
+        &path("reach.json"),
+        "--obs",
+        &path("prefix.csv"),
+        "--detect-start",
+    ]));
+    assert!(out.lines().last().unwrap().ends_with("reach.json"), "{out}");
+
+    // A hand that never moves has no motion start: one error line, non-zero exit.
+    let still: String = (0..10).map(|_| row(d, 0) + "\n").collect();
+    std::fs::write(path("still.csv"), still).unwrap();
+    let output = teleassist(&[
+        "recognize",
+        &path("reach.json"),
+        "--obs",
+        &path("still.csv"),
+        "--detect-start",
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(stderr.trim_end().lines().count(), 1);
+    assert!(stderr.contains("never moves"), "{stderr}");
+}
