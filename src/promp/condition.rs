@@ -2,8 +2,8 @@
 //!
 //! With the via-points stacked into `y*` (`p = k·n` values), the observation matrix `H` (rows
 //! `Φ(z_j)`), and the block-diagonal noise `R = Σ*_y`:
-//! `S = R + H Σ Hᵀ` (innovation covariance), `L = Σ Hᵀ S⁻¹` (eq. 7),
-//! `μ̂ = μ + L (y* − H μ)` (eq. 8), `Σ̂ = Σ − L H Σ` (eq. 8).
+//! `S = R + H Σ Hᵀ` (innovation covariance), `L = Σ Hᵀ S⁻¹` (eq. 8),
+//! `μ̂ = μ + L (y* − H μ)` (eq. 6), `Σ̂ = Σ − L H Σ` (eq. 7); eq. 5 is the Bayes rule they solve.
 //! `S` is only `p × p`; it is factorized by Cholesky, `S = C Cᵀ`, and with `B = C⁻¹ H Σ` the
 //! update is `μ̂ = μ + Bᵀ C⁻¹ (y* − H μ)`, `Σ̂ = Σ − BᵀB`: no inverse is formed, `Σ̂` is
 //! symmetric by construction and the subtracted term is PSD. Conditioning on several
@@ -119,10 +119,10 @@ impl ProMP {
         }
         let gain = self.innovation_factor(via_points)?;
         let (b, v) = (&gain.whitened_cross_covariance, &gain.whitened_innovation);
-        // μ̂ = μ + Bᵀ v (eq. 8).
+        // μ̂ = μ + Bᵀ v (eq. 6).
         let mut mean = self.mean_weights().clone();
         mean.gemv_tr(1.0, b, v, 1.0);
-        // Σ̂ = Σ − BᵀB (eq. 8); the product goes through the blocked GEMM kernel.
+        // Σ̂ = Σ − BᵀB (eq. 7); the product goes through the blocked GEMM kernel.
         let mut covariance = self.weight_covariance().clone();
         covariance.gemm(-1.0, &b.transpose(), b, 1.0);
         symmetrize(&mut covariance);
