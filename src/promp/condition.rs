@@ -134,8 +134,10 @@ impl ProMP {
         Ok(self.with_weight_distribution(mean, covariance))
     }
 
-    /// Only the posterior mean weights `μ̂` of [`ProMP::condition_on_via_points`], skipping the
-    /// `O((nm)² p)` covariance update: for replanning loops that only replay the mean.
+    /// Only the posterior mean weights `μ̂` of [`ProMP::condition_on_via_points`]:
+    /// `μ̂ = μ + A S⁻¹ (y* − H μ)` with `A = Σ Hᵀ`, by one Cholesky solve with a vector
+    /// right-hand side, skipping the `O((nm)² p)` covariance update and the `O(p² nm)`
+    /// whitening of `A`: for replanning loops that only replay the mean.
     pub fn conditioned_mean_weights(
         &self,
         via_points: &[ViaPoint],
@@ -144,22 +146,19 @@ impl ProMP {
         if via_points.is_empty() {
             return Ok(mean);
         }
-        let gain = self.innovation_factor(via_points)?;
-        mean.gemv_tr(
-            1.0,
-            &gain.whitened_cross_covariance,
-            &gain.whitened_innovation,
-            1.0,
-        );
+        let system = self.innovation_system(via_points)?;
+        let cholesky = factorize_with_jitter(system.innovation_covariance)?;
+        let gain_input = cholesky.solve(&system.innovation); // S⁻¹ (y* − H μ)
+        mean.gemv_tr(1.0, &system.cross_covariance_t, &gain_input, 1.0);
         Ok(mean)
     }
 
-    /// `B = C⁻¹ H Σ` and `v = C⁻¹ (y* − H μ)` with `S = C Cᵀ`.
+    /// `Aᵀ = H Σ`, `S = H Σ Hᵀ + R` and `y* − H μ` for the via-points, validated.
     ///
     /// The stacked observation index is dimension-major, `d·k + j` for dimension `d` of
     /// via-point `j`, so that `A = Σ Hᵀ` and `S = H A` are built from `n` dense products with
     /// the `k × m` basis matrix `Φ` each.
-    fn innovation_factor(&self, via_points: &[ViaPoint]) -> Result<InnovationFactor, PrompError> {
+    fn innovation_system(&self, via_points: &[ViaPoint]) -> Result<InnovationSystem, PrompError> {
         let n = self.dims();
         for (index, via) in via_points.iter().enumerate() {
             via.validate(index, n)?;
@@ -170,8 +169,7 @@ impl ProMP {
         let mu = self.mean_weights();
         let phases: Vec<f64> = via_points.iter().map(|v| v.phase).collect();
         let phi = self.basis().phi(&phases);
-        // B starts as Aᵀ = H Σ and is whitened in place below; S = H Σ Hᵀ + R.
-        let (mut b, mut s) = self.project_covariance(&phi);
+        let (cross_covariance_t, mut s) = self.project_covariance(&phi);
         for (j, via) in via_points.iter().enumerate() {
             match &via.noise {
                 ObservationNoise::Variance(v) => {
@@ -198,9 +196,20 @@ impl ProMP {
             }
         }
 
-        let cholesky = factorize_with_jitter(s)?;
+        Ok(InnovationSystem {
+            cross_covariance_t,
+            innovation_covariance: s,
+            innovation,
+        })
+    }
+
+    /// `B = C⁻¹ H Σ` and `v = C⁻¹ (y* − H μ)` with `S = C Cᵀ`.
+    fn innovation_factor(&self, via_points: &[ViaPoint]) -> Result<InnovationFactor, PrompError> {
+        let system = self.innovation_system(via_points)?;
+        let cholesky = factorize_with_jitter(system.innovation_covariance)?;
         let l = cholesky.l_dirty();
-        let mut v = innovation;
+        let mut b = system.cross_covariance_t;
+        let mut v = system.innovation;
         if !(solve_lower_triangular_blocked(l, &mut b) && l.solve_lower_triangular_mut(&mut v)) {
             return Err(PrompError::NotPositiveDefinite {
                 what: "innovation covariance S".into(),
@@ -225,6 +234,16 @@ impl ProMP {
     ) -> Result<ProMP, PrompError> {
         self.condition_on_via_point(&ViaPoint::new(1.0, goal, variance))
     }
+}
+
+/// The linear system of one conditioning step.
+struct InnovationSystem {
+    /// `Aᵀ = H Σ` (`p × nm`).
+    cross_covariance_t: DMatrix<f64>,
+    /// `S = H Σ Hᵀ + R` (`p × p`).
+    innovation_covariance: DMatrix<f64>,
+    /// `y* − H μ` (`p`).
+    innovation: DVector<f64>,
 }
 
 /// The Cholesky-whitened quantities of one conditioning step.
@@ -381,7 +400,8 @@ mod tests {
         ];
         let full = prior.condition_on_via_points(&via).unwrap();
         let mean = prior.conditioned_mean_weights(&via).unwrap();
-        assert_eq!(&mean, full.mean_weights());
+        let scale = full.mean_weights().amax();
+        assert!((mean - full.mean_weights()).amax() < 1e-12 * scale);
     }
 
     #[test]
