@@ -125,22 +125,42 @@ impl Basis {
         self.first_centre + t * (self.last_centre - self.first_centre)
     }
 
-    /// `φ(z)` into `out` (length `m`). The exponents are shifted by their maximum before
-    /// `exp`, so the normalization never divides zero by zero, whatever `z`.
+    /// `φ(z)` into `out` (length `m`), without allocating.
+    ///
+    /// For evenly spaced centres the ratio of neighbouring Gaussians is itself geometric:
+    /// `b_{i+1}/b_i = exp(−Δ(Δ + 2(c_i − z))/(2h))` and consecutive ratios differ by the
+    /// constant factor `exp(−Δ²/h)`. Starting from the centre nearest to `z` (the largest
+    /// `b_i`, set to 1) the values follow by multiplications in both directions: three `exp`
+    /// per phase instead of `m`, every factor ≤ 1 so nothing overflows, and the normalizing sum
+    /// is ≥ 1 whatever `z`.
     pub fn values_into(&self, z: f64, out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.count);
+        if self.count == 1 {
+            out[0] = 1.0;
+            return;
+        }
+        let spacing = (self.last_centre - self.first_centre) / (self.count - 1) as f64;
+        let last = (self.count - 1) as f64;
+        let nearest = ((z - self.first_centre) / spacing).round().clamp(0.0, last) as usize;
+        let offset = self.centre(nearest) - z;
         let inv_two_h = 0.5 / self.width;
-        let mut max_exponent = f64::NEG_INFINITY;
-        for (i, o) in out.iter_mut().enumerate() {
-            let d = z - self.centre(i);
-            *o = -d * d * inv_two_h;
-            max_exponent = max_exponent.max(*o);
+        let step = (-spacing * spacing / self.width).exp();
+        out[nearest] = 1.0;
+        let mut ratio = (-spacing * (spacing + 2.0 * offset) * inv_two_h).exp();
+        let mut value = 1.0;
+        for o in out[nearest + 1..].iter_mut() {
+            value *= ratio;
+            *o = value;
+            ratio *= step;
         }
-        let mut sum = 0.0;
-        for o in out.iter_mut() {
-            *o = (*o - max_exponent).exp();
-            sum += *o;
+        let mut ratio = (-spacing * (spacing - 2.0 * offset) * inv_two_h).exp();
+        let mut value = 1.0;
+        for o in out[..nearest].iter_mut().rev() {
+            value *= ratio;
+            *o = value;
+            ratio *= step;
         }
+        let sum: f64 = out.iter().sum();
         for o in out.iter_mut() {
             *o /= sum;
         }
@@ -210,6 +230,36 @@ mod tests {
             for z in [0.0, 0.13, 0.5, 1.0, 3.0, -5.0] {
                 let s: f64 = basis.values(z).iter().sum();
                 assert!((s - 1.0).abs() < 1e-14, "z = {z}: {s}");
+            }
+        }
+    }
+
+    /// The defining formula, one `exp` per function.
+    fn direct_values(basis: &Basis, z: f64) -> Vec<f64> {
+        let b: Vec<f64> = (0..basis.count())
+            .map(|i| (-(z - basis.centre(i)).powi(2) / (2.0 * basis.width())).exp())
+            .collect();
+        let sum: f64 = b.iter().sum();
+        b.iter().map(|v| v / sum).collect()
+    }
+
+    /// Relative 1e-12: deep in the tails (values ~1e-106 at an exponent of ~240) the formula
+    /// itself is only good to ~240 ε.
+    #[test]
+    fn recurrence_matches_the_defining_formula() {
+        for count in [1, 2, 5, 20, 30] {
+            for basis in [Basis::ihmc(count).unwrap(), Basis::dfki(count).unwrap()] {
+                for k in 0..=240 {
+                    let z = -0.1 + 1.2 * k as f64 / 240.0;
+                    let fast = basis.values(z);
+                    let direct = direct_values(&basis, z);
+                    for (f, d) in fast.iter().zip(&direct) {
+                        assert!(
+                            (f - d).abs() <= 1e-12 * d.max(1e-290),
+                            "m = {count}, z = {z}: {f:e} vs {d:e}"
+                        );
+                    }
+                }
             }
         }
     }
