@@ -71,9 +71,12 @@ def random_spd(rng, n, scale):
     return scale * (a @ a.T / n + 0.5 * np.eye(n))
 
 
-def make_problem(rng, index, n_dims):
-    n_basis = int(rng.integers(5, 21))
-    n_demos = int(rng.integers(3, 13))
+def make_problem(rng, index, n_dims, n_basis=None, n_demos=None):
+    """One random problem; `n_basis`/`n_demos` fix those instead of drawing them."""
+    drawn_basis = int(rng.integers(5, 21))
+    drawn_demos = int(rng.integers(3, 13))
+    n_basis = drawn_basis if n_basis is None else n_basis
+    n_demos = drawn_demos if n_demos is None else n_demos
     base = [
         (
             rng.uniform(0.2, 1.5),  # amplitude
@@ -197,6 +200,10 @@ def main():
     rng = np.random.default_rng(args.seed)
     dims = rng.permutation([1, 2, 3, 4])  # every dimension count 1-4 appears once
     problems = [make_problem(rng, i, int(d)) for i, d in enumerate(dims)]
+    # an edge case: the issue's largest basis (30) and the fewest demonstrations (2, so Sigma_w
+    # has rank 1 and conditioning leans entirely on the via-point noise)
+    problems.append(make_problem(rng, len(problems), int(rng.integers(1, 5)), n_basis=30,
+                                 n_demos=2))
 
     fixture = {
         "description": "ProMP cross-check fixture computed with movement_primitives "
