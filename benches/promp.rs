@@ -16,10 +16,8 @@ use nalgebra::{DMatrix, Vector3};
 use teleassist::pose::so3_exp;
 use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
 use teleassist::promp::model::linspace_phases;
-use teleassist::promp::recognize::recognize;
-use teleassist::promp::{
-    LearnOptions, ObservedPrefix, PoseProMP, RecognitionOptions, ValueLayout, ViaPoint,
-};
+use teleassist::promp::recognize::recognize_in_layout;
+use teleassist::promp::{LearnOptions, PoseProMP, RecognitionOptions, ValueLayout, ViaPoint};
 
 const DEMOS: usize = 20;
 const SAMPLES: usize = 200;
@@ -115,25 +113,20 @@ fn bench_promp(c: &mut Criterion) {
         })
     });
 
-    // recognize: K = 5 ProMPs, the first 20 samples of a held-out demonstration of task 2
+    // recognize: K = 5 pose ProMPs, the first 20 samples of a held-out demonstration of task 2,
+    // given as poses; each candidate maps them through its own log map
     let candidates: Vec<PoseProMP> = (0..TASKS).map(learn).collect();
+    let models: Vec<&PoseProMP> = candidates.iter().collect();
     let observed = pose_demo(2, DEMOS + 1).rows(0, OBSERVATIONS).into_owned();
-    // recognize() takes one prefix in the learned space; it is mapped there (log map) inside
-    // the timed loop. The candidates' reference orientations differ by a few degrees, and the
-    // engine has no pose-level recognize yet that maps the prefix per candidate (requested in
-    // notes/request-from-crosscheck.md); that would add 4 more 20-sample log maps (< 1 µs).
-    let promps: Vec<_> = candidates.iter().map(|m| m.promp()).collect();
     let options = RecognitionOptions::default();
     let period = candidates[0].promp().sample_period();
+    // the timed work must be meaningful: the generating task is the one recognized
+    let check = recognize_in_layout(&models, &observed, period, &options).expect("recognition");
+    assert_eq!(check.nearest_mean, 2, "benchmark tasks are not told apart");
     group.bench_function("recognize", |b| {
         b.iter(|| {
-            let prefix = ObservedPrefix::uniform(
-                candidates[0]
-                    .to_learned_rows(black_box(&observed))
-                    .expect("valid observations"),
-                period,
-            );
-            recognize(&promps, &prefix, &options).expect("recognition succeeds")
+            recognize_in_layout(&models, black_box(&observed), period, &options)
+                .expect("recognition succeeds")
         })
     });
 
