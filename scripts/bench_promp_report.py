@@ -68,6 +68,8 @@ def section(args):
     cpu = sh("lscpu | sed -n 's/^Model name:[[:space:]]*//p' | head -1")
     cores = sh("nproc")
     rustc = sh("rustc --version")
+    commit = sh("git rev-parse --short HEAD")
+    dirty = sh("git status --porcelain --untracked-files=no -- src benches Cargo.toml Cargo.lock")
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
 
     rows = []
@@ -88,6 +90,8 @@ def section(args):
         "`scripts/mp_bench.py` in the same run). Regenerate with the same command after "
         "`pip install -r scripts/requirements-mp.txt`.",
         "",
+        f"- Code: commit {commit}"
+        + (" with uncommitted changes to src/, benches/ or Cargo files" if dirty else ""),
         f"- Machine: {cpu}, {cores} cores",
         f"- Rust: {rustc}, `cargo bench` (release profile), single thread",
         f"- Load average (1 min) before / after the run: {args.load_before} / "
