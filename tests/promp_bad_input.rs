@@ -442,3 +442,61 @@ fn cli_recognize_with_bad_model_fails_cleanly() {
     ]);
     assert_fails_cleanly(&output, "broken.json", &dir.path().join("nothing"));
 }
+
+#[test]
+fn model_with_inconsistent_covariance_factor_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, saved) = pose_model(dir.path());
+    assert!(saved.model.promp().weight_covariance_factor().is_some());
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let entry = json["weight_covariance_factor"][0][0].as_f64().unwrap();
+    json["weight_covariance_factor"][0][0] = (entry + 0.1).into();
+    let bad = dir.path().join("factor.json");
+    std::fs::write(&bad, json.to_string()).unwrap();
+    let err = load_model(&bad).unwrap_err();
+    assert!(
+        matches!(&err, DataError::ModelField { field, reason, .. }
+            if field == "weight_covariance_factor" && reason.contains("differs")),
+        "{err}"
+    );
+}
+
+#[test]
+fn version_1_model_file_without_factor_loads_as_a_dense_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, saved) = pose_model(dir.path());
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    json["version"] = 1.into();
+    json.as_object_mut()
+        .unwrap()
+        .remove("weight_covariance_factor");
+    let old = dir.path().join("v1.json");
+    std::fs::write(&old, json.to_string()).unwrap();
+    let loaded = load_model(&old).unwrap();
+    let (dense, factored) = (loaded.model.promp(), saved.model.promp());
+    assert!(dense.weight_covariance_factor().is_none());
+    assert_eq!(dense.weight_covariance(), factored.weight_covariance());
+    // Same posterior through the dense and the factored update.
+    let via = [ViaPoint::new(
+        0.5,
+        factored.mean_at(0.5).add_scalar(0.01),
+        1e-5,
+    )];
+    let (a, b) = (
+        dense.condition_on_via_points(&via).unwrap(),
+        factored.condition_on_via_points(&via).unwrap(),
+    );
+    assert!((a.mean_weights() - b.mean_weights()).amax() < 1e-9);
+    assert!((a.weight_covariance() - b.weight_covariance()).amax() < 1e-12);
+
+    // A factor in a version 1 file is refused.
+    json["weight_covariance_factor"] = serde_json::json!([[0.0]]);
+    std::fs::write(&old, json.to_string()).unwrap();
+    let err = load_model(&old).unwrap_err();
+    assert!(
+        matches!(&err, DataError::ModelField { field, .. } if field == "weight_covariance_factor"),
+        "{err}"
+    );
+}

@@ -1,6 +1,7 @@
 //! Laws of the ProMP engine (issue 2 acceptance (a)–(h)), each checked on 256 random problems:
 //! dimensions 1–7, basis 5–30 functions (both presets), 2–30 demonstrations of 10 more samples
-//! than basis functions up to 60, drawn around a random weight vector.
+//! than basis functions up to 60, drawn around a random weight vector. (i)–(j): the factored
+//! code path (`Σ_w = U Uᵀ`, taken by learned models) agrees with the dense one.
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -336,5 +337,102 @@ proptest! {
                 prop_assert!((after - k).abs() <= 1e-6 * k, "via {i}: on ellipsoid {after} vs {k}");
             }
         }
+    }
+}
+
+/// The same ProMP without its covariance factor: the dense code path.
+fn dense_twin(promp: &ProMP) -> ProMP {
+    ProMP::from_weight_distribution(
+        promp.basis().clone(),
+        promp.dims(),
+        promp.mean_weights().clone(),
+        promp.weight_covariance().clone(),
+        promp.mean_length(),
+        promp.sample_period(),
+    )
+    .unwrap()
+}
+
+/// Largest gaps between the factored and the dense conditioning, relative to the trajectory
+/// and covariance scales: (mean trajectory, Σ̂, mean trajectory of the mean-only μ̂, variance
+/// trajectory; variances, not standard deviations, whose square root amplifies rounding
+/// near zero).
+fn factored_vs_dense_gaps(p: &Problem, prior: &ProMP, via: &[ViaPoint]) -> [f64; 4] {
+    let dense = dense_twin(prior);
+    assert!(
+        prior.weight_covariance_factor().is_some() && dense.weight_covariance_factor().is_none()
+    );
+    let factored_posterior = prior.condition_on_via_points(via).unwrap();
+    let dense_posterior = dense.condition_on_via_points(via).unwrap();
+    assert!(factored_posterior.weight_covariance_factor().is_some());
+    let phases = linspace_phases(40);
+    let (scale, cov_scale) = (p.scale(), covariance_scale(prior));
+    let mean_only_gap =
+        prior.conditioned_mean_weights(via).unwrap() - dense.conditioned_mean_weights(via).unwrap();
+    let (m, n) = (prior.basis().count(), prior.dims());
+    let mean_only_trajectory_gap =
+        prior.basis().phi(&phases) * DMatrix::from_column_slice(m, n, mean_only_gap.as_slice());
+    [
+        (factored_posterior.mean_trajectory(&phases) - dense_posterior.mean_trajectory(&phases))
+            .amax()
+            / scale,
+        (factored_posterior.weight_covariance() - dense_posterior.weight_covariance()).amax()
+            / cov_scale,
+        mean_only_trajectory_gap.amax() / scale,
+        (factored_posterior.std_trajectory(&phases).map(|s| s * s)
+            - dense_posterior.std_trajectory(&phases).map(|s| s * s))
+        .amax()
+            / cov_scale,
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    /// (i) Conditioning a learned ProMP in the space of its covariance factor `Σ_w = U Uᵀ`
+    /// equals the dense update within 1e-9 (relative to the trajectory and covariance scales)
+    /// for via-noise ≥ 1e-8, scalar or full, with fewer or more observations than the rank.
+    #[test]
+    fn i_factored_conditioning_equals_dense(
+        p in problem(),
+        points in prop::collection::vec((0.0f64..=1.0, -0.5f64..0.5), 1..=12),
+        log_noise in -8.0f64..-1.0,
+        full_covariance in any::<bool>(),
+    ) {
+        let learned = p.learn();
+        let prior = &learned.promp;
+        prop_assume!(prior.weight_covariance_factor().is_some());
+        let noise = 10f64.powf(log_noise);
+        let n = prior.dims();
+        let via: Vec<ViaPoint> = points
+            .iter()
+            .map(|&(z, shift)| {
+                let value = prior.mean_at(z).add_scalar(shift);
+                if full_covariance {
+                    let c = DMatrix::from_fn(n, n, |i, j| if i == j { 2.0 * noise } else { 0.5 * noise });
+                    ViaPoint::with_covariance(z, value, c)
+                } else {
+                    ViaPoint::new(z, value, noise)
+                }
+            })
+            .collect();
+        let gaps = factored_vs_dense_gaps(&p, prior, &via);
+        for (gap, what) in gaps.iter().zip(["mean", "covariance", "mean-only", "variance"]) {
+            prop_assert!(*gap <= 1e-9, "{what} gap {gap:e}");
+        }
+    }
+
+    /// (j) The log-likelihood of a factored model equals the dense one within 1e-9 relative.
+    #[test]
+    fn j_factored_log_likelihood_equals_dense(p in problem(), offset in -0.3f64..0.3) {
+        let learned = p.learn();
+        let prior = &learned.promp;
+        prop_assume!(prior.weight_covariance_factor().is_some());
+        let demo = &p.demonstrations_around(offset)[0];
+        let prefix = ObservedPrefix::uniform(demo.rows(0, demo.nrows() / 3).into_owned(), prior.sample_period());
+        let variance = teleassist::promp::recognize::DEFAULT_RECOGNITION_VARIANCE;
+        let factored = teleassist::promp::recognize::log_likelihood(prior, &prefix, variance, 1.0).unwrap();
+        let dense = teleassist::promp::recognize::log_likelihood(&dense_twin(prior), &prefix, variance, 1.0).unwrap();
+        prop_assert!((factored - dense).abs() <= 1e-9 * dense.abs().max(1.0), "{factored} vs {dense}");
     }
 }

@@ -8,6 +8,13 @@
 //! update is `μ̂ = μ + Bᵀ C⁻¹ (y* − H μ)`, `Σ̂ = Σ − BᵀB`: no inverse is formed, `Σ̂` is
 //! symmetric by construction and the subtracted term is PSD. Conditioning on several
 //! via-points at once equals conditioning on them one after the other.
+//!
+//! Factored form: a learned `Σ_w = U Uᵀ` has rank `r ≤ D − 1` (`D` demonstrations), usually
+//! far below `n·m`. With `w = μ + U a`, `a ~ N(0, I_r)`, the update is a regularized
+//! least-squares problem in `a` solved by one QR of a `(p + r) × (r + 1)` matrix, and the
+//! posterior keeps a factor: `O(p r² + n·m r²)` instead of `O((n·m)² p)` (see
+//! `FactoredUpdate`). [`ProMP::condition_on_via_points`] takes it whenever the model has a
+//! factor and every via-point's noise is positive definite, the dense update otherwise.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -110,12 +117,21 @@ impl ViaPoint {
 impl ProMP {
     /// Posterior ProMP given all `via_points` at once (paper eqs. 5–8).
     ///
-    /// The innovation covariance `S` must be positive definite; with zero noise and a
-    /// rank-deficient `Σ_w` it is not, and a jitter of `1e-14 · trace(S)/p` (then ×100, twice)
-    /// is added to its diagonal before giving up with [`PrompError::NotPositiveDefinite`].
+    /// Models with a factor `Σ_w = U Uᵀ` and positive definite via-point noise are updated in
+    /// the factor's `r`-dimensional space (see the module documentation); the posterior is factored
+    /// too. Otherwise the dense update runs: the innovation covariance `S` must be positive
+    /// definite; with zero noise and a rank-deficient `Σ_w` it is not, and a jitter of
+    /// `1e-14 · trace(S)/p` (then ×100, twice) is added to its diagonal before giving up with
+    /// [`PrompError::NotPositiveDefinite`].
     pub fn condition_on_via_points(&self, via_points: &[ViaPoint]) -> Result<ProMP, PrompError> {
         if via_points.is_empty() {
             return Ok(self.clone());
+        }
+        if let Some((factor, update)) = self.factored_update(via_points)? {
+            // Σ̂ = U K Uᵀ = U' U'ᵀ with U' = U T⁻¹ (K = (TᵀT)⁻¹).
+            let mean = self.factored_mean(factor, &update);
+            let posterior = right_solve_upper_triangular(factor, &update.triangle);
+            return Ok(self.with_factored_weight_distribution(mean, posterior));
         }
         let gain = self.innovation_factor(via_points)?;
         let (b, v) = (&gain.whitened_cross_covariance, &gain.whitened_innovation);
@@ -137,20 +153,58 @@ impl ProMP {
     /// Only the posterior mean weights `μ̂` of [`ProMP::condition_on_via_points`]:
     /// `μ̂ = μ + A S⁻¹ (y* − H μ)` with `A = Σ Hᵀ`, by one Cholesky solve with a vector
     /// right-hand side, skipping the `O((nm)² p)` covariance update and the `O(p² nm)`
-    /// whitening of `A`: for replanning loops that only replay the mean.
+    /// whitening of `A` (or the factored update without its posterior factor): for
+    /// replanning loops that only replay the mean.
     pub fn conditioned_mean_weights(
         &self,
         via_points: &[ViaPoint],
     ) -> Result<DVector<f64>, PrompError> {
-        let mut mean = self.mean_weights().clone();
         if via_points.is_empty() {
-            return Ok(mean);
+            return Ok(self.mean_weights().clone());
         }
+        if let Some((factor, update)) = self.factored_update(via_points)? {
+            return Ok(self.factored_mean(factor, &update));
+        }
+        let mut mean = self.mean_weights().clone();
         let system = self.innovation_system(via_points)?;
         let cholesky = factorize_with_jitter(system.innovation_covariance)?;
         let gain_input = cholesky.solve(&system.innovation); // S⁻¹ (y* − H μ)
         mean.gemv_tr(1.0, &system.cross_covariance_t, &gain_input, 1.0);
         Ok(mean)
+    }
+
+    /// `μ̂ = μ + U a*`.
+    fn factored_mean(&self, factor: &DMatrix<f64>, update: &FactoredUpdate) -> DVector<f64> {
+        let mut mean = self.mean_weights().clone();
+        mean.gemv(1.0, factor, &update.latent_mean, 1.0);
+        mean
+    }
+
+    /// The factor `U` and the factored update for the via-points (validated), or `None` when
+    /// the model has no factor, a via-point's noise is not positive definite, or the whitened
+    /// system overflows (the dense path handles those). With `T` and `a*` finite, `U T⁻¹` and
+    /// `U a*` are too: `‖T⁻¹‖ ≤ 1`.
+    fn factored_update(
+        &self,
+        via_points: &[ViaPoint],
+    ) -> Result<Option<(&DMatrix<f64>, FactoredUpdate)>, PrompError> {
+        let n = self.dims();
+        for (index, via) in via_points.iter().enumerate() {
+            via.validate(index, n)?;
+        }
+        let Some(factor) = self.weight_covariance_factor() else {
+            return Ok(None);
+        };
+        let Some(whitening) = noise_whitening(via_points) else {
+            return Ok(None);
+        };
+        let k = via_points.len();
+        let phases: Vec<f64> = via_points.iter().map(|v| v.phase).collect();
+        let phi = self.basis().phi(&phases);
+        let mut system = self.factored_system(factor, &phi, |d, j| via_points[j].value[d]);
+        whiten_rows(&mut system, &whitening, n, k);
+        let update = solve_regularized_least_squares(system, factor.ncols());
+        Ok(update.is_finite().then_some((factor, update)))
     }
 
     /// `Aᵀ = H Σ`, `S = H Σ Hᵀ + R` and `y* − H μ` for the via-points, validated.
@@ -252,6 +306,189 @@ struct InnovationFactor {
     whitened_cross_covariance: DMatrix<f64>,
     /// `v = C⁻¹ (y* − H μ)` (`p`).
     whitened_innovation: DVector<f64>,
+}
+
+/// The factored update (prior `w = μ + U a`, `a ~ N(0, I_r)`, observations
+/// `y* − H μ = G a + ε`, `G = H U`, `ε ~ N(0, R)`): the posterior of `a` is
+/// `N(a*, (TᵀT)⁻¹)` with `TᵀT = I + Gᵀ R⁻¹ G` and `a* = argmin ‖R^{-1/2}(G a − (y* − H μ))‖² +
+/// ‖a‖²`, both from one Householder QR of the whitened, regularized system
+/// `[R^{-1/2} G, R^{-1/2}(y* − H μ); I, 0]`. Equal to eqs. 6–7 (Woodbury), with no inverse
+/// and no product `Gᵀ R⁻¹ G` formed: the QR stays accurate as the noise goes to 0 (its
+/// condition number grows like `1/σ`, not `1/σ²`), and `T` is invertible (singular values ≥ 1).
+pub(crate) struct FactoredUpdate {
+    /// `T` (`r × r`, upper triangular).
+    pub(crate) triangle: DMatrix<f64>,
+    /// `a* = T⁻¹ c` (`r`).
+    pub(crate) latent_mean: DVector<f64>,
+    /// `min ‖…‖² = (y* − H μ)ᵀ (G Gᵀ + R)⁻¹ (y* − H μ)`, the squared Mahalanobis distance of
+    /// the observations under the predictive distribution.
+    pub(crate) residual_squared: f64,
+}
+
+impl FactoredUpdate {
+    /// Whether `T` and `a*` are finite (false after an overflow of the whitened system, e.g.
+    /// for a noise variance near the smallest normal number; the dense path then runs).
+    pub(crate) fn is_finite(&self) -> bool {
+        self.triangle
+            .iter()
+            .chain(&self.latent_mean)
+            .all(|v| v.is_finite())
+            && self.residual_squared.is_finite()
+    }
+}
+
+/// Whitening `R^{-1/2}` of one via-point's noise.
+#[derive(Clone)]
+pub(crate) enum NoiseWhitening {
+    /// `1/σ` for `σ² I`.
+    Scale(f64),
+    /// The Cholesky factor `L` of a full covariance `L Lᵀ`.
+    Cholesky(DMatrix<f64>),
+}
+
+/// The whitening of each via-point's noise, or `None` if one is not positive definite.
+fn noise_whitening(via_points: &[ViaPoint]) -> Option<Vec<NoiseWhitening>> {
+    via_points
+        .iter()
+        .map(|via| match &via.noise {
+            ObservationNoise::Variance(v) if *v > 0.0 => {
+                Some(NoiseWhitening::Scale(1.0 / v.sqrt()))
+            }
+            ObservationNoise::Variance(_) => None,
+            ObservationNoise::Covariance(c) => c
+                .clone()
+                .cholesky()
+                .map(|l| NoiseWhitening::Cholesky(l.unpack())),
+        })
+        .collect()
+}
+
+/// Applies `R^{-1/2}` to the first `n·k` rows (dimension-major, `d·k + j`) of `system`.
+pub(crate) fn whiten_rows(
+    system: &mut DMatrix<f64>,
+    whitening: &[NoiseWhitening],
+    n: usize,
+    k: usize,
+) {
+    for (j, w) in whitening.iter().enumerate() {
+        match w {
+            NoiseWhitening::Scale(s) => {
+                for d in 0..n {
+                    system.row_mut(d * k + j).scale_mut(*s);
+                }
+            }
+            NoiseWhitening::Cholesky(l) => {
+                let mut rows = DMatrix::from_fn(n, system.ncols(), |d, c| system[(d * k + j, c)]);
+                l.solve_lower_triangular_unchecked_mut(&mut rows);
+                for d in 0..n {
+                    system.row_mut(d * k + j).copy_from(&rows.row(d));
+                }
+            }
+        }
+    }
+}
+
+/// Completes `system = [W G, W e; 0, 0]` (`p + r` rows, `r + 1` columns, the last `r` rows
+/// zero) with the identity block and solves the regularized least-squares problem by QR.
+pub(crate) fn solve_regularized_least_squares(
+    mut system: DMatrix<f64>,
+    r: usize,
+) -> FactoredUpdate {
+    let rows = system.nrows();
+    let p = rows - r;
+    for i in 0..r {
+        system[(p + i, i)] = 1.0;
+    }
+    // Householder QR, column by column on contiguous column slices. Before step j the
+    // identity rows p + j + 1.. are still zero in columns j..r (fill-in only reaches the rows
+    // of the identity's earlier columns), so reflection j spans rows j..=p + j only.
+    let data = system.as_mut_slice();
+    let mut reflector = vec![0.0; rows];
+    for j in 0..r {
+        let end = p + j + 1;
+        let (head, tail) = data.split_at_mut((j + 1) * rows);
+        let column = &mut head[j * rows + j..j * rows + end];
+        let norm = dot(column, column).sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if column[0] > 0.0 { -norm } else { norm };
+        let v = &mut reflector[..end - j];
+        v.copy_from_slice(column);
+        v[0] -= alpha;
+        let v_norm_squared = 2.0 * norm * (norm + column[0].abs());
+        column[0] = alpha;
+        for c in 0..(r - j) {
+            let target = &mut tail[c * rows + j..c * rows + end];
+            let factor = 2.0 * dot(v, target) / v_norm_squared;
+            for (t, vi) in target.iter_mut().zip(v.iter()) {
+                *t -= factor * vi;
+            }
+        }
+    }
+    let residual = &data[r * rows + r..];
+    let residual_squared = dot(residual, residual);
+    let triangle = DMatrix::from_fn(r, r, |i, j| if i <= j { system[(i, j)] } else { 0.0 });
+    let mut latent_mean = DVector::from_fn(r, |i, _| system[(i, r)]);
+    // T has singular values ≥ 1 (its Gram matrix is I + Gᵀ R⁻¹ G): the solve cannot fail.
+    triangle.solve_upper_triangular_unchecked_mut(&mut latent_mean);
+    FactoredUpdate {
+        triangle,
+        latent_mean,
+        residual_squared,
+    }
+}
+
+/// `aᵀ b` with `LANES` partial sums: independent chains the compiler turns into vector
+/// registers, instead of one chain bound by the latency of each addition.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    const LANES: usize = 16;
+    let mut partial = [0.0; LANES];
+    let (chunks_a, chunks_b) = (a.chunks_exact(LANES), b.chunks_exact(LANES));
+    let tail: f64 = chunks_a
+        .remainder()
+        .iter()
+        .zip(chunks_b.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in chunks_a.zip(chunks_b) {
+        for l in 0..LANES {
+            partial[l] += x[l] * y[l];
+        }
+    }
+    partial.iter().sum::<f64>() + tail
+}
+
+/// `U T⁻¹` for upper-triangular `T` (`r × r`), by blocks of columns: for each block, one
+/// GEMM subtracts the solved columns' contribution, `X_b = U_b − X_{<b} T_{<b,b}`, then
+/// substitution within the block, `X[:, j] = (X[:, j] − Σ_{b≤i<j} T_ij X[:, i]) / T_jj`.
+pub(crate) fn right_solve_upper_triangular(u: &DMatrix<f64>, t: &DMatrix<f64>) -> DMatrix<f64> {
+    const BLOCK: usize = 8;
+    let mut x = u.clone();
+    let (rows, r) = (x.nrows(), t.ncols());
+    let mut start = 0;
+    while start < r {
+        let size = BLOCK.min(r - start);
+        if start > 0 {
+            let (solved, mut block) = x.columns_range_pair_mut(0..start, start..start + size);
+            block.gemm(-1.0, &solved, &t.view((0, start), (start, size)), 1.0);
+        }
+        let data = x.as_mut_slice();
+        for j in start..start + size {
+            let (solved, rest) = data.split_at_mut(j * rows);
+            let column = &mut rest[..rows];
+            for i in start..j {
+                let coefficient = t[(i, j)];
+                for (c, s) in column.iter_mut().zip(&solved[i * rows..(i + 1) * rows]) {
+                    *c -= coefficient * s;
+                }
+            }
+            let pivot = 1.0 / t[(j, j)];
+            column.iter_mut().for_each(|c| *c *= pivot);
+        }
+        start += size;
+    }
+    x
 }
 
 /// Solves `L X = B` in place for lower-triangular `L` (its upper part is ignored), by blocks

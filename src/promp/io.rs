@@ -257,7 +257,10 @@ pub struct SavedModel {
 
 const MODEL_FORMAT: &str = "teleassist-promp";
 const SET_FORMAT: &str = "teleassist-promp-set";
-const FORMAT_VERSION: u32 = 1;
+/// Version written. Version 2 added the optional `weight_covariance_factor`; version 1
+/// files (no factor) still load, as dense models.
+const FORMAT_VERSION: u32 = 2;
+const OLDEST_FORMAT_VERSION: u32 = 1;
 
 #[derive(Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -274,6 +277,10 @@ struct ModelFile {
     sample_period: f64,
     mean_weights: Vec<f64>,
     weight_covariance: Vec<Vec<f64>>,
+    /// Rows of `U` (`n·m × r`) with `weight_covariance = U Uᵀ`, when the model has one
+    /// (see [`ProMP::weight_covariance_factor`]); checked against `weight_covariance` on load.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    weight_covariance_factor: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -299,9 +306,8 @@ impl ModelFile {
             mean_length: promp.mean_length(),
             sample_period: promp.sample_period(),
             mean_weights: promp.mean_weights().iter().copied().collect(),
-            weight_covariance: (0..cov.nrows())
-                .map(|i| cov.row(i).iter().copied().collect())
-                .collect(),
+            weight_covariance: rows_of(cov),
+            weight_covariance_factor: promp.weight_covariance_factor().map(rows_of),
         }
     }
 
@@ -311,13 +317,19 @@ impl ModelFile {
             field: format!("{field_prefix}{field}"),
             reason,
         };
-        if self.version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&self.version) {
             return Err(field_error(
                 "version",
                 format!(
-                    "{} is not supported (expected {FORMAT_VERSION})",
+                    "{} is not supported (expected {OLDEST_FORMAT_VERSION} to {FORMAT_VERSION})",
                     self.version
                 ),
+            ));
+        }
+        if self.version < 2 && self.weight_covariance_factor.is_some() {
+            return Err(field_error(
+                "weight_covariance_factor",
+                format!("not part of version {} files", self.version),
             ));
         }
         let reference = quaternion_from_xyzw(self.reference_xyzw)
@@ -374,6 +386,25 @@ impl ModelFile {
             PrompError::InvalidModel { field, reason } => field_error(&field, reason),
             other => field_error("model", other.to_string()),
         })?;
+        let promp = match self.weight_covariance_factor {
+            None => promp,
+            Some(rows) => {
+                let columns = rows.first().map_or(0, Vec::len);
+                if let Some((i, row)) = rows.iter().enumerate().find(|(_, r)| r.len() != columns) {
+                    return Err(field_error(
+                        "weight_covariance_factor",
+                        format!("row {i} has {} entries; row 0 has {columns}", row.len()),
+                    ));
+                }
+                let factor = DMatrix::from_fn(rows.len(), columns, |i, j| rows[i][j]);
+                promp
+                    .with_weight_covariance_factor(factor)
+                    .map_err(|e| match e {
+                        PrompError::InvalidModel { field, reason } => field_error(&field, reason),
+                        other => field_error("weight_covariance_factor", other.to_string()),
+                    })?
+            }
+        };
         let model = PoseProMP::from_parts(self.layout, reference, promp)
             .map_err(|e| field_error("dims", e.to_string()))?;
         Ok(SavedModel {
@@ -381,6 +412,13 @@ impl ModelFile {
             model,
         })
     }
+}
+
+/// The rows of `matrix`, for JSON.
+fn rows_of(matrix: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..matrix.nrows())
+        .map(|i| matrix.row(i).iter().copied().collect())
+        .collect()
 }
 
 /// Writes `contents` to `path` through a temporary sibling and a rename.

@@ -4,7 +4,9 @@
 //! `Φ(z)` block-diagonal with the same `m` basis functions per dimension; weights are stored
 //! dimension-major, `w[d * m + i]`, and `Σ_w` is the full `nm × nm` cross-dimension covariance.
 
-use nalgebra::{DMatrix, DVector};
+use std::sync::OnceLock;
+
+use nalgebra::{DMatrix, DMatrixView, DVector, Dyn};
 
 use super::basis::Basis;
 use super::error::PrompError;
@@ -65,14 +67,70 @@ pub struct Learned {
 
 /// A probabilistic movement primitive: the Gaussian `N(μ_w, Σ_w)` over basis weights, its
 /// basis, and the timing of the demonstrations it came from.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// A learned `Σ_w` has rank at most `D − 1` for `D` demonstrations, usually far below `n·m`;
+/// the model then also keeps a factor `U` (`n·m × r`, `Σ_w = U Uᵀ`) and conditions,
+/// recognizes and scores in the `r`-dimensional space of its columns (see
+/// [`ProMP::weight_covariance_factor`]). The posterior of a factored model is factored too
+/// and forms its dense `Σ_w` only when [`ProMP::weight_covariance`] is first called.
+#[derive(Debug, Clone)]
 pub struct ProMP {
     basis: Basis,
     dims: usize,
     mean_weights: DVector<f64>,
-    weight_covariance: DMatrix<f64>,
+    covariance: WeightCovariance,
     mean_length: usize,
     sample_period: f64,
+}
+
+/// `Σ_w` as a dense matrix, a factor `U` with `Σ_w = U Uᵀ`, or both. At least one is present:
+/// `dense` is initialized whenever `factor` is `None`.
+#[derive(Debug, Clone)]
+struct WeightCovariance {
+    factor: Option<DMatrix<f64>>,
+    dense: OnceLock<DMatrix<f64>>,
+}
+
+impl WeightCovariance {
+    fn dense(covariance: DMatrix<f64>) -> Self {
+        Self {
+            factor: None,
+            dense: OnceLock::from(covariance),
+        }
+    }
+
+    fn factored(factor: DMatrix<f64>) -> Self {
+        Self {
+            factor: Some(factor),
+            dense: OnceLock::new(),
+        }
+    }
+
+    fn get(&self) -> &DMatrix<f64> {
+        self.dense.get_or_init(|| {
+            // Invariant: `dense` is only uninitialized when a factor is present.
+            let factor = self
+                .factor
+                .as_ref()
+                .expect("Σ_w has a dense form or a factor");
+            let mut covariance = factor * factor.transpose();
+            symmetrize(&mut covariance);
+            covariance
+        })
+    }
+}
+
+impl PartialEq for ProMP {
+    /// Equal basis, timing, `μ_w`, `Σ_w` and factor (forms the dense `Σ_w` of both).
+    fn eq(&self, other: &Self) -> bool {
+        self.basis == other.basis
+            && self.dims == other.dims
+            && self.mean_length == other.mean_length
+            && self.sample_period == other.sample_period
+            && self.mean_weights == other.mean_weights
+            && self.covariance.factor == other.covariance.factor
+            && self.weight_covariance() == other.weight_covariance()
+    }
 }
 
 /// `linspace(0, 1, len)`: the phase of each sample of a trajectory of `len` samples
@@ -208,12 +266,23 @@ impl ProMP {
         };
 
         let (mean_weights, weight_covariance) = weight_statistics(&demonstration_weights);
+        let mut covariance = WeightCovariance::dense(weight_covariance);
+        // Σ_w = U Uᵀ with the columns of U the centred weights over √D (paper eq. 3), kept
+        // when it is thinner than Σ_w.
+        let size = mean_weights.len();
+        let count = demonstration_weights.len();
+        if count < size {
+            let scale = 1.0 / (count as f64).sqrt();
+            covariance.factor = Some(DMatrix::from_fn(size, count, |i, j| {
+                (demonstration_weights[j][i] - mean_weights[i]) * scale
+            }));
+        }
         Ok(Learned {
             promp: Self {
                 basis: basis.clone(),
                 dims,
                 mean_weights,
-                weight_covariance,
+                covariance,
                 mean_length,
                 sample_period: options.sample_period,
             },
@@ -306,10 +375,49 @@ impl ProMP {
             basis,
             dims,
             mean_weights,
-            weight_covariance: symmetric,
+            covariance: WeightCovariance::dense(symmetric),
             mean_length,
             sample_period,
         })
+    }
+
+    /// Adds the factor `U` (`n·m × r`, `r < n·m`) of this model's `Σ_w = U Uᵀ`, checked:
+    /// finite, and `U Uᵀ` equal to `Σ_w` within [`COVARIANCE_TOLERANCE`] relative to the
+    /// largest diagonal entry. Errors name the field `weight_covariance_factor`.
+    pub fn with_weight_covariance_factor(&self, factor: DMatrix<f64>) -> Result<Self, PrompError> {
+        let invalid = |reason: String| {
+            Err(PrompError::InvalidModel {
+                field: "weight_covariance_factor".into(),
+                reason,
+            })
+        };
+        let size = self.mean_weights.len();
+        if factor.nrows() != size || factor.ncols() == 0 || factor.ncols() >= size {
+            return invalid(format!(
+                "{} × {}, expected {size} rows and 1 to {} columns",
+                factor.nrows(),
+                factor.ncols(),
+                size - 1
+            ));
+        }
+        if factor.iter().any(|v| !v.is_finite()) {
+            return invalid("non-finite entry".into());
+        }
+        let covariance = self.weight_covariance();
+        let scale = covariance
+            .diagonal()
+            .iter()
+            .fold(0.0_f64, |a, &b| a.max(b.abs()))
+            .max(f64::MIN_POSITIVE);
+        let gap = (&factor * factor.transpose() - covariance).amax();
+        if gap > COVARIANCE_TOLERANCE * scale {
+            return invalid(format!(
+                "U Uᵀ differs from weight_covariance by up to {gap:e}"
+            ));
+        }
+        let mut model = self.clone();
+        model.covariance.factor = Some(factor);
+        Ok(model)
     }
 
     /// The basis shared by all dimensions.
@@ -327,9 +435,16 @@ impl ProMP {
         &self.mean_weights
     }
 
-    /// `Σ_w`, `n·m × n·m`, symmetric PSD.
+    /// `Σ_w`, `n·m × n·m`, symmetric PSD (formed from the factor on first use for
+    /// posteriors of factored models).
     pub fn weight_covariance(&self) -> &DMatrix<f64> {
-        &self.weight_covariance
+        self.covariance.get()
+    }
+
+    /// `U` (`n·m × r`, `r < n·m`) with `Σ_w = U Uᵀ`, when the model has one: learned models
+    /// with fewer demonstrations than weights, their posteriors, and model files that store it.
+    pub fn weight_covariance_factor(&self) -> Option<&DMatrix<f64>> {
+        self.covariance.factor.as_ref()
     }
 
     /// Mean number of samples of the demonstrations.
@@ -401,11 +516,23 @@ impl ProMP {
     pub fn std_trajectory(&self, phases: &[f64]) -> DMatrix<f64> {
         let m = self.basis.count();
         let mut out = DMatrix::zeros(phases.len(), self.dims);
+        if let Some(factor) = self.weight_covariance_factor() {
+            // Var = ‖φ(z)ᵀ U_d‖² with U_d the rows of dimension d.
+            let phi = self.basis.phi(phases);
+            for d in 0..self.dims {
+                let projected = &phi * factor.rows(d * m, m);
+                for t in 0..phases.len() {
+                    out[(t, d)] = projected.row(t).norm();
+                }
+            }
+            return out;
+        }
+        let covariance = self.weight_covariance();
         let mut phi = vec![0.0; m];
         for (t, &z) in phases.iter().enumerate() {
             self.basis.values_into(z, &mut phi);
             for d in 0..self.dims {
-                let block = self.weight_covariance.view((d * m, d * m), (m, m));
+                let block = covariance.view((d * m, d * m), (m, m));
                 let mut variance = 0.0;
                 for i in 0..m {
                     for j in 0..m {
@@ -423,7 +550,14 @@ impl ProMP {
     pub fn predictive_distribution(&self, phases: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
         let (n, m, k) = (self.dims, self.basis.count(), phases.len());
         let phi = self.basis.phi(phases);
-        let (_, projected) = self.project_covariance(&phi);
+        let projected = match self.weight_covariance_factor() {
+            // H Σ_w Hᵀ = G Gᵀ with G = H U.
+            Some(factor) => {
+                let g = self.project_factor(factor, &phi);
+                &g * g.transpose()
+            }
+            None => self.project_covariance(&phi).1,
+        };
         // Dimension-major `d·k + t` to sample-major `t·n + d`.
         let mut covariance = DMatrix::from_fn(n * k, n * k, |r, c| {
             projected[((r % n) * k + r / n, (c % n) * k + c / n)]
@@ -445,15 +579,12 @@ impl ProMP {
     pub(crate) fn project_covariance(&self, phi: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
         let (n, m, k) = (self.dims, self.basis.count(), phi.nrows());
         let phi_t = phi.transpose();
+        let covariance = self.weight_covariance();
         // A = Σ Hᵀ: the columns of dimension e are Σ[:, block e] Φᵀ.
         let mut a = DMatrix::zeros(n * m, n * k);
         for e in 0..n {
-            a.columns_mut(e * k, k).gemm(
-                1.0,
-                &self.weight_covariance.columns(e * m, m),
-                &phi_t,
-                0.0,
-            );
+            a.columns_mut(e * k, k)
+                .gemm(1.0, &covariance.columns(e * m, m), &phi_t, 0.0);
         }
         // H Σ Hᵀ: the columns of dimension d are Aᵀ[:, block d] Φᵀ.
         let a_t = a.transpose();
@@ -464,6 +595,41 @@ impl ProMP {
                 .gemm(1.0, &a_t.columns(d * m, m), &phi_t, 0.0);
         }
         (a_t, projected)
+    }
+
+    /// For the `k × m` basis rows `Φ` of `k` phases and a factor `U` of `Σ_w`: `G = H U`
+    /// (`nk × r`), stacked dimension-major (`d·k + t`). Block `d` is `Φ U_d`, `U_d` the `m`
+    /// rows of dimension `d` (each row of `H` touches one dimension's weights); read as an
+    /// `m × nr` matrix, `U`'s column-major data holds the `U_d[:, c]` side by side, so all
+    /// blocks come from one product whose column-major data is already `G`'s.
+    pub(crate) fn project_factor(&self, factor: &DMatrix<f64>, phi: &DMatrix<f64>) -> DMatrix<f64> {
+        let (n, m, k, r) = (self.dims, self.basis.count(), phi.nrows(), factor.ncols());
+        let blocks = DMatrixView::from_slice(factor.as_slice(), m, n * r);
+        (phi * blocks).reshape_generic(Dyn(n * k), Dyn(r))
+    }
+
+    /// The system `[G, y − H μ_w; 0, 0]` (`nk + r` rows, `r + 1` columns; rows `d·k + t`)
+    /// of the factored updates, for a factor `U`, the basis rows `Φ` of the `k` observation
+    /// phases and `observed(d, t)` the observed value of dimension `d` at phase `t`.
+    pub(crate) fn factored_system(
+        &self,
+        factor: &DMatrix<f64>,
+        phi: &DMatrix<f64>,
+        observed: impl Fn(usize, usize) -> f64,
+    ) -> DMatrix<f64> {
+        let (n, m, k, r) = (self.dims, self.basis.count(), phi.nrows(), factor.ncols());
+        let mut system = DMatrix::zeros(n * k + r, r + 1);
+        system
+            .view_mut((0, 0), (n * k, r))
+            .copy_from(&self.project_factor(factor, phi));
+        // Column d of Φ · (μ_w read as m × n) is H μ_w for dimension d.
+        let predicted = phi * DMatrixView::from_slice(self.mean_weights.as_slice(), m, n);
+        for d in 0..n {
+            for t in 0..k {
+                system[(d * k + t, r)] = observed(d, t) - predicted[(t, d)];
+            }
+        }
+        system
     }
 
     /// The stacked observation matrix `H` (`T·n × n·m`): row `t·n + d` holds `φ(z_t)` in the
@@ -490,10 +656,26 @@ impl ProMP {
         mean_weights: DVector<f64>,
         weight_covariance: DMatrix<f64>,
     ) -> Self {
+        self.with_covariance(mean_weights, WeightCovariance::dense(weight_covariance))
+    }
+
+    /// Replaces the weight distribution by `N(μ_w, U Uᵀ)` (used by factored conditioning).
+    pub(crate) fn with_factored_weight_distribution(
+        &self,
+        mean_weights: DVector<f64>,
+        factor: DMatrix<f64>,
+    ) -> Self {
+        self.with_covariance(mean_weights, WeightCovariance::factored(factor))
+    }
+
+    fn with_covariance(&self, mean_weights: DVector<f64>, covariance: WeightCovariance) -> Self {
         Self {
+            basis: self.basis.clone(),
+            dims: self.dims,
             mean_weights,
-            weight_covariance,
-            ..self.clone()
+            covariance,
+            mean_length: self.mean_length,
+            sample_period: self.sample_period,
         }
     }
 
@@ -507,14 +689,15 @@ impl ProMP {
                 reason: format!("{kappa} must be finite and ≥ 0"),
             });
         }
-        let mut weight_covariance = self.weight_covariance.clone();
+        if kappa == 0.0 {
+            return Ok(self.clone());
+        }
+        // Σ_w + κI is full rank: the factor is dropped.
+        let mut weight_covariance = self.weight_covariance().clone();
         for i in 0..weight_covariance.nrows() {
             weight_covariance[(i, i)] += kappa;
         }
-        Ok(Self {
-            weight_covariance,
-            ..self.clone()
-        })
+        Ok(self.with_weight_distribution(self.mean_weights.clone(), weight_covariance))
     }
 
     /// Same ProMP with another sample period (e.g. to replay it at another rate).

@@ -277,9 +277,11 @@ impl PoseProMP {
 
     /// Posterior given via-points in the learned space (see [`ProMP::condition_on_via_points`]).
     pub fn condition_on_via_points(&self, via_points: &[ViaPoint]) -> Result<Self, PrompError> {
+        // Field by field: `..self.clone()` would copy the prior's Σ_w only to drop it.
         Ok(Self {
             promp: self.promp.condition_on_via_points(via_points)?,
-            ..self.clone()
+            layout: self.layout,
+            reference: self.reference,
         })
     }
 }

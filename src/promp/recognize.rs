@@ -6,6 +6,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::condition::{NoiseWhitening, solve_regularized_least_squares, whiten_rows};
 use super::error::PrompError;
 use super::model::ProMP;
 use super::phase::{ObservedPrefix, phases_at_times};
@@ -48,11 +49,33 @@ pub fn log_likelihood(
         });
     }
     let phases = phases_at_times(&prefix.times, promp.mean_duration(), speed);
+    let n = promp.dims();
+    let p = (prefix.len() * n) as f64;
+    let normalization = p * (2.0 * std::f64::consts::PI).ln();
+    if let Some(factor) = promp.weight_covariance_factor() {
+        // S = G Gᵀ + σ² I with G = H U: eᵀ S⁻¹ e and ln det S = p ln σ² + 2 Σ ln |T_ii| from the
+        // QR of [G/σ, e/σ; I, 0] (see condition::FactoredUpdate), O(p r²) instead of O(p³).
+        let k = prefix.len();
+        let phi = promp.basis().phi(&phases);
+        let mut system = promp.factored_system(factor, &phi, |d, t| prefix.values[(t, d)]);
+        let whitening = vec![NoiseWhitening::Scale(1.0 / observation_variance.sqrt()); k];
+        whiten_rows(&mut system, &whitening, n, k);
+        let update = solve_regularized_least_squares(system, factor.ncols());
+        if update.is_finite() {
+            let log_det = p * observation_variance.ln()
+                + update
+                    .triangle
+                    .diagonal()
+                    .iter()
+                    .map(|t| 2.0 * t.abs().ln())
+                    .sum::<f64>();
+            return Ok(-0.5 * (update.residual_squared + log_det + normalization));
+        }
+    }
     let (mean, mut covariance) = promp.predictive_distribution(&phases);
     for i in 0..covariance.nrows() {
         covariance[(i, i)] += observation_variance;
     }
-    let n = promp.dims();
     let observed = DVector::from_fn(prefix.len() * n, |k, _| prefix.values[(k / n, k % n)]);
     let cholesky = covariance
         .cholesky()
@@ -71,8 +94,7 @@ pub fn log_likelihood(
         .iter()
         .map(|d| 2.0 * d.ln())
         .sum();
-    let p = whitened.len() as f64;
-    Ok(-0.5 * (whitened.norm_squared() + log_det + p * (2.0 * std::f64::consts::PI).ln()))
+    Ok(-0.5 * (whitened.norm_squared() + log_det + normalization))
 }
 
 fn validate_speed(speed: f64) -> Result<(), PrompError> {
