@@ -116,9 +116,12 @@ def section(args):
         "",
         "How the baseline is timed (see `scripts/mp_bench.py`): median of "
         f"{mp['results']['condition']['repeats']} `timeit` repeats of ≥ 0.2 s each, per call. "
-        "The Python figures include the interpreter and numpy per-call overhead, which dominates "
-        "at these sizes; that is what a movement_primitives user pays, but it means the ratios "
-        "compare implementations, not only algorithms. Differences in the work done:",
+        "The Python figures include the interpreter and numpy per-call overhead (a few µs per "
+        "call): a large share of the small operations (mean trajectory, each of the 11 "
+        "conditioning steps), negligible for learn, where movement_primitives' dense "
+        "block-diagonal algebra (a 1200 × 120 Φ per demonstration and its `pinv`) dominates. "
+        "That overhead is what a movement_primitives user pays, but it means the ratios compare "
+        "implementations, not only algorithms. Differences in the work done:",
         "",
         "- learn: movement_primitives has no orientation support, so it learns the 6-D learned "
         "space directly (positions + rotation vectors given); teleassist's time also includes "
