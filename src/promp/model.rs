@@ -268,10 +268,11 @@ impl ProMP {
         let (mean_weights, weight_covariance) = weight_statistics(&demonstration_weights);
         let mut covariance = WeightCovariance::dense(weight_covariance);
         // Σ_w = U Uᵀ with the columns of U the centred weights over √D (paper eq. 3), kept
-        // when it is thinner than Σ_w.
+        // when at most half as wide as Σ_w: the factored updates cost O((p + n·m) D²) against
+        // O((n·m)² p) dense, a clear gain only while D is well below n·m.
         let size = mean_weights.len();
         let count = demonstration_weights.len();
-        if count < size {
+        if 2 * count <= size {
             let scale = 1.0 / (count as f64).sqrt();
             covariance.factor = Some(DMatrix::from_fn(size, count, |i, j| {
                 (demonstration_weights[j][i] - mean_weights[i]) * scale
@@ -441,8 +442,8 @@ impl ProMP {
         self.covariance.get()
     }
 
-    /// `U` (`n·m × r`, `r < n·m`) with `Σ_w = U Uᵀ`, when the model has one: learned models
-    /// with fewer demonstrations than weights, their posteriors, and model files that store it.
+    /// `U` (`n·m × r`, `r < n·m`) with `Σ_w = U Uᵀ`, when the model has one: models learned
+    /// from at most `n·m / 2` demonstrations, their posteriors, and model files that store it.
     pub fn weight_covariance_factor(&self) -> Option<&DMatrix<f64>> {
         self.covariance.factor.as_ref()
     }
