@@ -295,8 +295,12 @@ fn prior_mean_trajectory_matches_movement_primitives() {
 fn conditioned_mean_trajectory_matches_movement_primitives() {
     let (mut trajectories, mut means, mut covariances, mut variances) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut factored_models = 0;
     for p in &fixture().problems {
         let prior = learn(p).promp;
+        // learned from few demonstrations per weight, the model keeps a factor of Σ_w and
+        // takes the engine's factored update; both paths are checked on the reference prior
+        factored_models += usize::from(prior.weight_covariance_factor().is_some());
         let posterior = prior
             .condition_on_via_points(&via_points(p))
             .unwrap_or_else(|e| panic!("{}: conditioning failed: {e}", p.name));
@@ -326,6 +330,10 @@ fn conditioned_mean_trajectory_matches_movement_primitives() {
             &flatten(&p.conditioned_var_trajectory),
         ));
     }
+    println!(
+        "learned models with a covariance factor: {factored_models} of {}",
+        trajectories.len()
+    );
     report("conditioned mean trajectory", &trajectories);
     report("conditioned μ_w", &means);
     report("conditioned Σ_w", &covariances);
@@ -333,10 +341,13 @@ fn conditioned_mean_trajectory_matches_movement_primitives() {
 }
 
 /// Conditioning alone: starting from movement_primitives' own prior `(μ_w, Σ_w)`, so that a
-/// learning difference cannot hide or cause a conditioning difference.
+/// learning difference cannot hide or cause a conditioning difference. Both of the engine's
+/// update paths are checked: the dense one (a prior given by `Σ_w` alone) and the factored one
+/// (`Σ_w = U Uᵀ` with `U = (W − μ_w)ᵀ / √D` from the fixture's per-demonstration weights; every
+/// problem has fewer demonstrations than weights).
 #[test]
 fn conditioning_the_reference_prior_matches_movement_primitives() {
-    let (mut errors, mut mean_only_errors) = (Vec::new(), Vec::new());
+    let (mut dense, mut factored, mut mean_only) = (Vec::new(), Vec::new(), Vec::new());
     for p in &fixture().problems {
         let prior = ProMP::from_weight_distribution(
             Basis::dfki(p.n_basis).expect("dfki basis"),
@@ -347,29 +358,58 @@ fn conditioning_the_reference_prior_matches_movement_primitives() {
             DEFAULT_SAMPLE_PERIOD,
         )
         .unwrap_or_else(|e| panic!("{}: fixture prior refused: {e}", p.name));
-        let posterior = prior
-            .condition_on_via_points(&via_points(p))
-            .unwrap_or_else(|e| panic!("{}: conditioning failed: {e}", p.name));
-        errors.push(check(
-            p,
-            "conditioned mean trajectory from the reference prior",
-            &row_major(&posterior.mean_trajectory(&p.phase_grid)),
-            &flatten(&p.conditioned_mean_trajectory),
-        ));
-        // the mean-only path must give the same μ̂
-        let mean_only = prior
-            .conditioned_mean_weights(&via_points(p))
-            .unwrap_or_else(|e| panic!("{}: mean-only conditioning failed: {e}", p.name));
-        mean_only_errors.push(check(
-            p,
-            "mean-only conditioned μ_w from the reference prior",
-            mean_only.as_slice(),
-            &p.conditioned_weight_mean,
-        ));
+        assert!(prior.weight_covariance_factor().is_none());
+        let count = p.per_demo_weights.len();
+        let factor = DMatrix::from_fn(p.weight_mean.len(), count, |i, k| {
+            (p.per_demo_weights[k][i] - p.weight_mean[i]) / (count as f64).sqrt()
+        });
+        let prior_factored = prior
+            .with_weight_covariance_factor(factor)
+            .unwrap_or_else(|e| panic!("{}: factor refused: {e}", p.name));
+
+        for (model, errors, path) in [
+            (&prior, &mut dense, "dense"),
+            (&prior_factored, &mut factored, "factored"),
+        ] {
+            let posterior = model
+                .condition_on_via_points(&via_points(p))
+                .unwrap_or_else(|e| panic!("{}: {path} conditioning failed: {e}", p.name));
+            errors.push(check(
+                p,
+                &format!("{path} conditioned mean trajectory from the reference prior"),
+                &row_major(&posterior.mean_trajectory(&p.phase_grid)),
+                &flatten(&p.conditioned_mean_trajectory),
+            ));
+            errors.push(check(
+                p,
+                &format!("{path} conditioned Σ_w from the reference prior"),
+                &row_major(posterior.weight_covariance()),
+                &flatten(&p.conditioned_weight_cov),
+            ));
+            // the mean-only path must give the same μ̂
+            let mean = model
+                .conditioned_mean_weights(&via_points(p))
+                .unwrap_or_else(|e| {
+                    panic!("{}: {path} mean-only conditioning failed: {e}", p.name)
+                });
+            mean_only.push(check(
+                p,
+                &format!("{path} mean-only conditioned μ_w from the reference prior"),
+                mean.as_slice(),
+                &p.conditioned_weight_mean,
+            ));
+        }
     }
-    report("conditioned mean trajectory (reference prior)", &errors);
     report(
-        "mean-only conditioned μ_w (reference prior)",
-        &mean_only_errors,
+        "dense conditioning of the reference prior (trajectory, Σ_w)",
+        &dense,
+    );
+    report(
+        "factored conditioning of the reference prior (trajectory, Σ_w)",
+        &factored,
+    );
+    report(
+        "mean-only conditioning of the reference prior (μ_w)",
+        &mean_only,
     );
 }
