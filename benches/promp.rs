@@ -5,6 +5,8 @@
 //! Workloads: 20 pose demonstrations (`x, y, z, qx, qy, qz, qw`, learned in 6-D) of 200
 //! samples, 20 basis functions (the default `ihmc` basis); 10 via-points + the goal with the
 //! default noise; K = 5 candidate ProMPs and n_obs = 20 observations; 200-sample trajectories.
+//! The learned model (20 demonstrations, 120 weights) keeps a factor of `Σ_w`, so `condition`
+//! times the factored update; `condition_dense` times the dense one on the same prior.
 //! The inputs are deterministic closed-form curves (no random generator), so every run times
 //! the same numbers.
 
@@ -17,7 +19,9 @@ use teleassist::pose::so3_exp;
 use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
 use teleassist::promp::model::linspace_phases;
 use teleassist::promp::recognize::recognize_in_layout;
-use teleassist::promp::{LearnOptions, PoseProMP, RecognitionOptions, ValueLayout, ViaPoint};
+use teleassist::promp::{
+    LearnOptions, PoseProMP, ProMP, RecognitionOptions, ValueLayout, ViaPoint,
+};
 
 const DEMOS: usize = 20;
 const SAMPLES: usize = 200;
@@ -98,6 +102,29 @@ fn bench_promp(c: &mut Criterion) {
     group.bench_function("condition", |b| {
         b.iter(|| {
             model
+                .condition_on_via_points(black_box(&via_points))
+                .expect("conditioning succeeds")
+        })
+    });
+
+    // the same update on the same prior without its covariance factor: the dense path, which
+    // models learned from many demonstrations (D > n·m/2) take
+    let promp = model.promp();
+    let dense = ProMP::from_weight_distribution(
+        promp.basis().clone(),
+        promp.dims(),
+        promp.mean_weights().clone(),
+        promp.weight_covariance().clone(),
+        promp.mean_length(),
+        promp.sample_period(),
+    )
+    .expect("a learned prior is valid");
+    assert!(
+        promp.weight_covariance_factor().is_some() && dense.weight_covariance_factor().is_none()
+    );
+    group.bench_function("condition_dense", |b| {
+        b.iter(|| {
+            dense
                 .condition_on_via_points(black_box(&via_points))
                 .expect("conditioning succeeds")
         })

@@ -21,6 +21,8 @@ OPS = [
     # (criterion id, mp_bench key, what)
     ("learn", "learn", "learn: 20 demos, 7-column pose layout, 20 basis functions, 200 samples each"),
     ("condition", "condition", "condition: 10 via-points + goal (posterior μ̂ and Σ̂)"),
+    ("condition_dense", "condition",
+     "condition: same, dense Σ_w (no factor; models from many demonstrations)"),
     ("condition_mean_only", "condition",
      "condition: 10 via-points + goal, posterior mean μ̂ only"),
     ("recognize", "recognize", "recognize: K = 5 ProMPs, n_obs = 20"),
@@ -130,10 +132,14 @@ def section(args):
         "algorithm, a different and much slower estimator).",
         "- condition: movement_primitives conditions one via-point at a time "
         "(`condition_position`, explicit `inv`), always updating the covariance (each step "
-        "needs it); teleassist does one batch update (Cholesky). Both condition rows are "
-        "compared with that same full movement_primitives conditioning; the mean-only row "
-        "does less work than the baseline and is labelled so. The target above is judged on "
-        "the full posterior (first condition row).",
+        "needs it); teleassist does one batch update. The benchmark's model (20 "
+        "demonstrations, 120 weights) keeps the factor `Σ_w = U Uᵀ` of rank ≤ 19, so the first "
+        "row is the engine's factored update (a QR in the 20 latent coordinates); the second "
+        "row is the dense update (Cholesky of the 66 × 66 innovation covariance) on the same "
+        "prior, which models learned from more than n·m/2 demonstrations take. All condition "
+        "rows are compared with the same full movement_primitives conditioning; the mean-only "
+        "row does less work than the baseline and is labelled so. The target above is judged "
+        "on the full posterior of the first row.",
         "- recognize: movement_primitives has no recognition; the baseline is the equivalent "
         "numpy work (per ProMP: mean and covariance at the 20 observation phases, eq. 4 "
         "distance, Gaussian log-likelihood by Cholesky, softmax posterior).",
