@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the dynamics benchmarks (criterion, benches/dynamics.rs) and the same calls in Pinocchio
-# in one session, and writes results/bench-dynamics.md (the `## Robot dynamics` section of the
+# in one session, and writes the `## Robot dynamics` section of results/bench.md (the
 # benchmark report): machine, versions, medians, ratios Rust / Pinocchio.
 #
 # Pinocchio is timed twice: from Python (scripts/pin_bench.py, includes the binding overhead)
@@ -132,11 +132,9 @@ lines += [
     "```",
     "",
 ]
-fd, tmp = tempfile.mkstemp(dir="results", prefix=".bench-dynamics-", suffix=".md")
-with os.fdopen(fd, "w") as f:
-    f.write("\n".join(lines))
-os.chmod(tmp, 0o644)
-os.replace(tmp, "results/bench-dynamics.md")
+sys.path.insert(0, "scripts")
+from bench_section import replace_section  # noqa: E402
+replace_section("results/bench.md", "\n".join(lines))
 print("\n".join(lines))
 missing = [k for k in ids if k not in rust]
 if missing:

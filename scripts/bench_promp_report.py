@@ -12,10 +12,11 @@ import datetime
 import json
 import os
 import platform
-import re
 import subprocess
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_section import replace_section  # noqa: E402
 
 OPS = [
     # (criterion id, mp_bench key, what)
@@ -162,27 +163,7 @@ def main():
                     help="1-minute load average after the run")
     args = ap.parse_args()
 
-    new = section(args)
-    old = ""
-    if os.path.exists(args.out):
-        with open(args.out) as f:
-            old = f.read()
-    if not old.strip():
-        old = "# Benchmarks\n\n"
-    pattern = re.compile(r"^## ProMP\n.*?(?=^## |\Z)", re.S | re.M)
-    if pattern.search(old):
-        text = pattern.sub(lambda _: new, old, count=1)
-    else:
-        text = old.rstrip("\n") + "\n\n" + new
-    text = text.rstrip("\n") + "\n"
-
-    d = os.path.dirname(os.path.abspath(args.out))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".bench.", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, 0o644)
-    os.replace(tmp, args.out)
+    replace_section(args.out, section(args))
 
 
 if __name__ == "__main__":

@@ -1,5 +1,5 @@
 // Times in C++ the Pinocchio calls of scripts/pin_bench.py (no Python-binding overhead), for
-// results/bench-dynamics.md. Built and run by scripts/bench_dynamics.sh against the headers and
+// the `## Robot dynamics` section of results/bench.md. Built and run by scripts/bench_dynamics.sh against the headers and
 // libraries of the `pin` wheel, plus Debian's libeigen3-dev.
 //
 // Usage: pin_bench_cpp URDF STATE_FILE [NUMBER REPEAT]

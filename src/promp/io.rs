@@ -115,6 +115,17 @@ fn read_samples_csv(
         path: path.to_owned(),
         source,
     })?;
+    parse_samples_csv(&text, path, layout, min_rows)
+}
+
+/// Parses sample rows from CSV text; `path` only names the source in errors. At least
+/// `min_rows` rows are required (2 for a demonstration, 1 for observations).
+pub fn parse_samples_csv(
+    text: &str,
+    path: &Path,
+    layout: DemoLayout,
+    min_rows: usize,
+) -> Result<DMatrix<f64>, DataError> {
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let mut expected = layout.file_columns();
     let mut first_content_line = true;
@@ -461,7 +472,12 @@ pub fn load_model(path: &Path) -> Result<SavedModel, DataError> {
         path: path.to_owned(),
         source,
     })?;
-    let file: ModelFile = serde_json::from_str(&text).map_err(|source| DataError::ModelJson {
+    parse_model(&text, path)
+}
+
+/// Parses and validates model JSON text; `path` only names the source in errors.
+pub fn parse_model(text: &str, path: &Path) -> Result<SavedModel, DataError> {
+    let file: ModelFile = serde_json::from_str(text).map_err(|source| DataError::ModelJson {
         path: path.to_owned(),
         source,
     })?;
