@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use teleassist::pose::so3_exp;
 use teleassist::robot::{
     Data, Model, ReferenceFrame, ccrba_with_drift, compute_joint_jacobians, crba, frame_jacobian,
-    frames_forward_kinematics, rnea,
+    frames_forward_kinematics, randomize_joint_positions, rnea,
 };
 
 const FRAMES: [&str; 6] = [
@@ -42,15 +42,7 @@ fn state(model: &Model) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
     q[4] = rotation.j;
     q[5] = rotation.k;
     q[6] = rotation.w;
-    for (i, joint) in model.joints().iter().enumerate() {
-        let lower = joint.lower_limit.max(-std::f64::consts::PI);
-        let upper = joint.upper_limit.min(std::f64::consts::PI);
-        q[7 + i] = if upper > lower {
-            rng.random_range(lower..upper)
-        } else {
-            lower
-        };
-    }
+    randomize_joint_positions(model, &mut rng, &mut q);
     let v = DVector::from_fn(model.nv(), |_, _| rng.random_range(-1.0..1.0));
     let a = DVector::from_fn(model.nv(), |_, _| rng.random_range(-1.0..1.0));
     (q, v, a)

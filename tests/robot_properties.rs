@@ -20,7 +20,8 @@ use teleassist::robot::{
     Data, FrameKind, JointKind, Model, ReferenceFrame, ccrba, ccrba_with_drift,
     center_of_mass_with_velocity, compute_frame_jacobian, compute_generalized_gravity,
     compute_joint_jacobians, crba, difference, frame_jacobian, frames_forward_kinematics,
-    integrate, jacobian_center_of_mass, kinetic_energy, nonlinear_effects, rnea,
+    integrate, jacobian_center_of_mass, kinetic_energy, nonlinear_effects,
+    randomize_joint_positions, rnea,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -178,15 +179,7 @@ fn random_state(model: &Model, seed: u64) -> (DVector<f64>, DVector<f64>, DVecto
     q[4] = quat.j;
     q[5] = quat.k;
     q[6] = quat.w;
-    for (i, joint) in model.joints().iter().enumerate() {
-        let lower = joint.lower_limit.max(-std::f64::consts::PI);
-        let upper = joint.upper_limit.min(std::f64::consts::PI);
-        q[7 + i] = if upper > lower {
-            rng.random_range(lower..upper)
-        } else {
-            lower
-        };
-    }
+    randomize_joint_positions(model, &mut rng, &mut q);
     let v = DVector::from_fn(model.nv(), |_, _| rng.random_range(-2.0..2.0));
     let a = DVector::from_fn(model.nv(), |_, _| rng.random_range(-5.0..5.0));
     (q, v, a)

@@ -55,7 +55,8 @@ fn nominal_configuration(model: &Model) -> DVector<f64> {
     q
 }
 
-fn run_stand(seconds: f64) -> StandReport {
+/// nadia at the nominal pose on the ground, with the joint hold that keeps it there.
+fn standing_robot() -> (Model, RapierPlant, JointHold) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
     let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
     let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
@@ -69,9 +70,15 @@ fn run_stand(seconds: f64) -> StandReport {
         DAMPING_RATIO,
     )
     .expect("valid gain rule");
-    let mut controller = JointHold::new(&model, q0.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
+    let controller = JointHold::new(&model, q0.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
         .expect("the model has both soles");
-    let mut plant = RapierPlant::new(model.clone(), &text, config, &q0).expect("the plant builds");
+    let plant = RapierPlant::new(model.clone(), &text, config, &q0).expect("the plant builds");
+    (model, plant, controller)
+}
+
+fn run_stand(seconds: f64) -> StandReport {
+    let (model, mut plant, mut controller) = standing_robot();
+    let q0 = nominal_configuration(&model);
 
     let mut data = Data::new(&model);
     let corner_frames: Vec<usize> = ["LEFT", "RIGHT"]
@@ -256,22 +263,7 @@ fn robot_stands_ten_seconds_from_nominal_pose() {
 /// push on the pelvis the friction forces of both feet sum to the opposite of the push.
 #[test]
 fn contact_friction_balances_a_steady_push() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
-    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
-    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
-    let config = RapierConfig::default();
-    let q0 = nominal_configuration(&model);
-    let gains = JointHoldGains::from_effort_limits(
-        &model,
-        &q0,
-        config.armature,
-        SATURATION_ERROR,
-        DAMPING_RATIO,
-    )
-    .expect("valid gain rule");
-    let mut controller = JointHold::new(&model, q0.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
-        .expect("the model has both soles");
-    let mut plant = RapierPlant::new(model.clone(), &text, config, &q0).expect("the plant builds");
+    let (model, mut plant, mut controller) = standing_robot();
     let push = nalgebra::Vector3::new(30.0, -20.0, 0.0);
     plant
         .set_external_wrench(

@@ -37,6 +37,22 @@ fn write_base(out: &mut DVector<f64>, p: &Vector3<f64>, r: &UnitQuaternion<f64>)
     out[6] = r.w;
 }
 
+/// Draws every joint position of `q` uniformly within its limits (an unbounded or wider range
+/// is cut to [−π, π]), as Pinocchio's `randomConfiguration` does for the joints; the base
+/// entries `q[0..7]` are left as they are, since where to put the base is the caller's choice.
+pub fn randomize_joint_positions(model: &Model, rng: &mut impl rand::Rng, q: &mut DVector<f64>) {
+    use rand::RngExt;
+    for (i, joint) in model.joints().iter().enumerate() {
+        let lower = joint.lower_limit.max(-std::f64::consts::PI);
+        let upper = joint.upper_limit.min(std::f64::consts::PI);
+        q[7 + i] = if upper > lower {
+            rng.random_range(lower..upper)
+        } else {
+            lower
+        };
+    }
+}
+
 /// `out = q ⊕ v dt`: SE(3) exponential of the body twist for the base, `q + v dt` for joints.
 pub fn integrate(
     model: &Model,

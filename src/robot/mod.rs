@@ -78,7 +78,7 @@ pub use energy::kinetic_energy;
 pub use jacobian::{
     ReferenceFrame, compute_frame_jacobian, compute_joint_jacobians, frame_jacobian,
 };
-pub use joint_configuration::{difference, integrate};
+pub use joint_configuration::{difference, integrate, randomize_joint_positions};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_with_velocity, frames_forward_kinematics,
     update_frame_placement, update_frame_placements,
