@@ -10,7 +10,10 @@
 //!   recognition, pose ProMPs, model files (paper §II-A–D).
 //! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
 //! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
+//! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
+//!   (DESIGN §6.2).
 
+pub mod control;
 pub mod pose;
 pub mod promp;
 pub mod robot;
