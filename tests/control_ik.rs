@@ -331,3 +331,20 @@ fn unreachable_foot_holds_are_infeasible_then_the_ik_recovers() {
     assert_eq!(output.status, QpStatus::Solved);
     assert!(output.v.norm() > 0.0);
 }
+
+#[test]
+fn same_targets_give_bit_identical_ghost_trajectories() {
+    let model = nadia();
+    let targets = right_reach_targets(&model);
+    let trajectory = || {
+        let mut q = nominal(&model);
+        let mut ik = IkSolver::new(&model, IkSettings::default(), &q).expect("IK builds");
+        let mut all = Vec::new();
+        for _ in 0..40 {
+            q = ik.solve_tick(&model, &q, &targets).q.clone();
+            all.extend(q.iter().map(|x| x.to_bits()));
+        }
+        all
+    };
+    assert_eq!(trajectory(), trajectory());
+}

@@ -345,6 +345,12 @@ impl<S: QpSolver> IkSolver<S> {
         &self.settings
     }
 
+    /// The QP of the last tick, as handed to the solver (for cross-checking other solvers and
+    /// for benchmarks).
+    pub fn problem(&self) -> &QpProblem {
+        &self.problem
+    }
+
     /// The last tick's output.
     pub fn output(&self) -> &IkOutput {
         &self.output
