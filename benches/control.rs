@@ -1,6 +1,6 @@
 //! Cost of one IK tick (assembly + Clarabel solve + integration + foot projection) on
-//! nadia.urdf (DESIGN §6.2; issue 4 "Benchmarks"). The states are taken mid-motion, with the
-//! CoM row active, so the solve is representative of a reach rather than of standing still.
+//! nadia.urdf (DESIGN §6.2; issue 4 "Benchmarks"). The states are taken mid-motion (0.3 s
+//! into a reach), so the solve is representative of a reach rather than of standing still.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -49,7 +49,7 @@ fn bench_ik(c: &mut Criterion) {
     for (name, both) in [("tick_right_palm", false), ("tick_both_palms_chest", true)] {
         let targets = reach_targets(&model, &nominal, both);
         let mut ik = IkSolver::new(&model, IkSettings::default(), &nominal).expect("IK builds");
-        // 60 ticks (0.3 s) into the reach: arms moving, CoM row active.
+        // 60 ticks (0.3 s) into the reach: arms moving.
         let mut q = nominal.clone();
         for _ in 0..60 {
             q = ik.solve_tick(&model, &q, &targets).q.clone();

@@ -51,6 +51,8 @@ struct Run {
     max_orientation_error_after: f64,
     final_chest_error: f64,
     final_position_error: f64,
+    /// Largest angle of the chest from upright (reported, not asserted without a chest task).
+    max_chest_tilt: f64,
 }
 
 struct Tracked<'a> {
@@ -133,6 +135,11 @@ fn run(
             );
         }
         q.copy_from(&output.q);
+        let chest_pose = pose_of(model, &mut data, &q, CHEST);
+        figures.max_chest_tilt = figures.max_chest_tilt.max(geodesic_angle(
+            &chest_pose.rotation,
+            &UnitQuaternion::identity(),
+        ));
         for (corner, p0) in SOLE_CORNERS.iter().zip(&corners0) {
             let p = pose_of(model, &mut data, &q, corner).translation.vector;
             figures.max_foot_drift = figures.max_foot_drift.max((p - p0).norm());
@@ -150,8 +157,8 @@ fn run(
             .min(max_y - c.y);
         figures.min_com_clearance = figures.min_com_clearance.min(clearance);
         // The IK bounds the CoM linearized one tick ahead, `c + J_com q̇ dt`; the true CoM
-        // differs by the second-order term (measured ≤ 6e-7 m in these runs), a
-        // ten-thousandth of the 0.045 m margin.
+        // differs by the second-order term (1e-8–1e-6 m measured while the row is active),
+        // so the check allows 1e-5 m, a 4500th of the 0.045 m margin.
         assert!(
             clearance > -1e-5,
             "tick {tick}: CoM {c} outside the shrunk polygon by {clearance}"
@@ -347,4 +354,35 @@ fn same_targets_give_bit_identical_ghost_trajectories() {
         all
     };
     assert_eq!(trajectory(), trajectory());
+}
+
+#[test]
+fn unreachable_forward_target_leans_until_the_com_reaches_the_shrunk_front_edge() {
+    // A palm target 1.3 m in front of the pelvis is beyond the arm: the IK leans the body
+    // forward until the CoM constraint stops it (`run` asserts the CoM at every tick).
+    let model = nadia();
+    let mut data = Data::new(&model);
+    let start = pose_of(&model, &mut data, &nominal(&model), RIGHT_PALM);
+    let goal = Isometry3::from_parts(Translation3::new(1.3, -0.25, 1.0), start.rotation);
+    let reference = MinimumJerkPose {
+        start,
+        end: goal,
+        duration: 1.5,
+    };
+    let tracked = [Tracked {
+        frame: RIGHT_PALM,
+        reference: Box::new(min_jerk_target(reference, false)),
+        goal,
+        check_orientation: false,
+    }];
+    let figures = run(&model, IkSettings::default(), &tracked, None, 2.5, 2.5);
+    eprintln!("far reach: {figures:?}");
+    assert!(
+        figures.min_com_clearance < 1e-4,
+        "the CoM row never became active: {figures:?}"
+    );
+    assert!(
+        figures.final_position_error > 0.01,
+        "the target was reachable after all: {figures:?}"
+    );
 }

@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! minimize   Σ_tasks ½ w ‖J_task q̇ − ν_task‖² + ½ w_post ‖q̇_j − k_post (q_priv − q_j)‖²
-//!            + ½ ε ‖q̇‖² + ½ w_base ‖q̇_base‖²
+//!            + ½ ε ‖q̇‖² + ½ w_T q̇ᵀ M(q) q̇
 //! subject to J_sole q̇ = k_foot e_sole                       (each foot, 6 rows)
 //!            n_kᵀ (c + J_com,xy q̇ dt) ≤ d_k − margin         (each support-polygon edge)
 //!            max(−q̇_max, (q_min − q)/dt) ≤ q̇_j ≤ min(q̇_max, (q_max − q)/dt)
@@ -15,6 +15,9 @@
 //! Task velocities are `ν = ν_ff + k_task e`, with `e` the world-frame pose error (position
 //! difference; rotation vector `log(R_target Rᵀ)`) and the Jacobians `LocalWorldAligned`, so
 //! both sides are the frame's twist at its origin in world axes.
+//!
+//! After the step, a minimum-norm Newton step on the base and legs puts the soles back on their
+//! holds, removing the second-order drift of the linearized foot rows.
 //!
 //! A failed solve (infeasible constraints, iteration limit, bad data) is reported through
 //! [`IkOutput::status`] and the output holds: previous q, zero q̇.
@@ -27,7 +30,7 @@ use nalgebra::{
 use super::qp::{ClarabelQp, QpProblem, QpSolution, QpSolver, QpStatus};
 use crate::pose::so3_log;
 use crate::robot::{
-    Data, FrameIndex, Model, ReferenceFrame, Se3, compute_joint_jacobians, difference,
+    Data, FrameIndex, Model, ReferenceFrame, Se3, compute_joint_jacobians, crba, difference,
     frame_jacobian, integrate, jacobian_center_of_mass, update_frame_placement,
 };
 
@@ -78,11 +81,13 @@ pub struct IkSettings {
     pub posture_gain: f64,
     /// Weight of `‖q̇‖²`, which makes the Hessian positive definite. Default 1e-4.
     pub regularization: f64,
-    /// Extra weight of the floating base's twist `‖q̇_base‖²`. Default 1, the angular reference
-    /// weight: without it the base, which no posture term holds, is the cheapest way to move
-    /// a hand, and the ghost leans its whole body into a reach (pushing the CoM onto the
-    /// polygon's edge within 0.2 s) instead of moving its arms.
-    pub base_weight: f64,
+    /// Weight of the kinetic energy `½ q̇ᵀ M(q) q̇`. Default 10. Among the motions that meet
+    /// the tasks it prefers the light distal links to the 99 kg body: with identity
+    /// regularization alone, the floating base and the spine (held by no task) are as cheap
+    /// as an elbow, and the ghost leans its whole body 0.4 rad back into a reach, pushing the
+    /// CoM onto the polygon's edge. Measured on the reach of `tests/control_ik.rs`: chest
+    /// tilt 0.45 rad at 0, 0.38 at 0.1, 0.22 at 1, 0.05 at 10, with palm errors ≤ 0.6 mm.
+    pub kinetic_energy_weight: f64,
     /// Margin by which the support polygon is shrunk for the CoM, m. Default 0.045 (IHMC:
     /// 0.04–0.05 m).
     pub support_margin: f64,
@@ -105,7 +110,7 @@ impl Default for IkSettings {
             posture_weight: 0.05,
             posture_gain: 2.0,
             regularization: 1e-4,
-            base_weight: 1.0,
+            kinetic_energy_weight: 10.0,
             support_margin: 0.045,
             foot_gain: 200.0,
             velocity_limit_fraction: 1.0,
@@ -260,7 +265,7 @@ impl IkSettings {
             ("task_gain", s.task_gain),
             ("posture_weight", s.posture_weight),
             ("posture_gain", s.posture_gain),
-            ("base_weight", s.base_weight),
+            ("kinetic_energy_weight", s.kinetic_energy_weight),
             ("support_margin", s.support_margin),
             ("foot_gain", s.foot_gain),
         ] {
@@ -428,7 +433,8 @@ impl<S: QpSolver> IkSolver<S> {
     /// a second-order drift of the soles (≈ 1e-6 m per tick at 0.3 rad/s of pelvis rotation).
     /// `δ = Jᵀ (J Jᵀ + λ I)⁻¹ e` with `J` the two soles' 12 × nv Jacobian at the new
     /// configuration and `e` their errors cancels it to second order again. Only the base and
-    /// leg columns of `J` are non-zero, so the arms are untouched; λ = 1e-12 keeps the step
+    /// leg columns of `J` are non-zero, so the arms are untouched (and joints on a limit are
+    /// left out); λ = 1e-12 keeps the step
     /// bounded with straight (singular) knees, where a relative vertical drift of the feet is
     /// left to the next tick's foot rows. `q̇` is recomputed from the corrected configuration.
     fn project_feet_onto_holds(&mut self, model: &Model, q: &DVector<f64>) {
@@ -455,6 +461,14 @@ impl<S: QpSolver> IkSolver<S> {
             self.feet_jacobian
                 .rows_mut(6 * side, 6)
                 .copy_from(&self.jacobian);
+        }
+        // A joint on a position limit cannot take part in the step; the others (and the base)
+        // absorb its share.
+        for (j, joint) in model.joints().iter().enumerate() {
+            let position = self.output.q[7 + j];
+            if position <= joint.lower_limit + 1e-9 || position >= joint.upper_limit - 1e-9 {
+                self.feet_jacobian.column_mut(6 + j).fill(0.0);
+            }
         }
         let mut gram = SMatrix::<f64, 12, 12>::identity() * 1e-12;
         for r in 0..12 {
@@ -549,8 +563,10 @@ impl<S: QpSolver> IkSolver<S> {
         for i in 0..nv {
             self.problem.p[(i, i)] += s.regularization;
         }
-        for i in 0..6 {
-            self.problem.p[(i, i)] += s.base_weight;
+        if s.kinetic_energy_weight > 0.0 {
+            // Kinetic energy ½ q̇ᵀ M q̇ (Featherstone eq. 6.1 via the CRBA).
+            crba(model, &mut self.data, q);
+            self.problem.p += &self.data.m * s.kinetic_energy_weight;
         }
         for j in 0..model.n_joints() {
             let rate = s.posture_gain * (self.privileged[j] - q[7 + j]);
