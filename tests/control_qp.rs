@@ -127,3 +127,72 @@ fn solver_is_reusable_after_an_infeasible_problem() {
     assert_eq!(solver.solve(&problem, &mut solution), QpStatus::Solved);
     assert!(close(&solution.x, &[0.5, 0.5], 1e-7), "{}", solution.x);
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// For a box-constrained strictly convex QP, x* is optimal iff it is a fixed point of
+        /// the projected gradient step, x* = Π_box(x* − α (P x* + q)) for any α > 0.
+        #[test]
+        fn box_qp_solution_is_a_projected_gradient_fixed_point(
+            a in proptest::collection::vec(-1.0f64..1.0, 16),
+            q in proptest::collection::vec(-3.0f64..3.0, 4),
+            half_widths in proptest::collection::vec(0.1f64..2.0, 4),
+        ) {
+            let a = DMatrix::from_row_slice(4, 4, &a);
+            let mut problem = QpProblem::new(4, 0, 0);
+            problem.p = &a * a.transpose() + DMatrix::identity(4, 4);
+            problem.q = DVector::from_row_slice(&q);
+            for (i, w) in half_widths.iter().enumerate() {
+                problem.x_lower[i] = -w;
+                problem.x_upper[i] = *w;
+            }
+            let solution = solve(&problem);
+            prop_assert_eq!(solution.status, QpStatus::Solved);
+            let x = &solution.x;
+            let gradient = &problem.p * x + &problem.q;
+            for i in 0..4 {
+                prop_assert!(x[i] >= problem.x_lower[i] - 1e-7 && x[i] <= problem.x_upper[i] + 1e-7);
+                let step = (x[i] - 0.1 * gradient[i]).clamp(problem.x_lower[i], problem.x_upper[i]);
+                // An interior point stops short of an active bound by about gap / multiplier
+                // (tolerance 1e-8 over multipliers down to ~1e-3), hence 1e-5.
+                prop_assert!((step - x[i]).abs() < 1e-5, "coordinate {}: {} vs {}", i, x[i], step);
+            }
+        }
+
+        /// With equality rows only, x* solves the KKT system [P Aᵀ; A 0] [x; λ] = [−q; b].
+        #[test]
+        fn equality_qp_solution_solves_the_kkt_system(
+            a in proptest::collection::vec(-1.0f64..1.0, 16),
+            rows in proptest::collection::vec(-1.0f64..1.0, 8),
+            q in proptest::collection::vec(-3.0f64..3.0, 4),
+            b in proptest::collection::vec(-1.0f64..1.0, 2),
+        ) {
+            let a = DMatrix::from_row_slice(4, 4, &a);
+            let mut problem = QpProblem::new(4, 2, 0);
+            problem.p = &a * a.transpose() + DMatrix::identity(4, 4);
+            problem.q = DVector::from_row_slice(&q);
+            problem.a_eq = DMatrix::from_row_slice(2, 4, &rows);
+            problem.b_eq = DVector::from_row_slice(&b);
+            let gram = &problem.a_eq * problem.a_eq.transpose();
+            prop_assume!(gram.determinant().abs() > 1e-3);
+            let mut kkt = DMatrix::zeros(6, 6);
+            kkt.view_mut((0, 0), (4, 4)).copy_from(&problem.p);
+            kkt.view_mut((0, 4), (4, 2)).copy_from(&problem.a_eq.transpose());
+            kkt.view_mut((4, 0), (2, 4)).copy_from(&problem.a_eq);
+            let mut rhs = DVector::zeros(6);
+            rhs.rows_mut(0, 4).copy_from(&(-&problem.q));
+            rhs.rows_mut(4, 2).copy_from(&problem.b_eq);
+            let expected = kkt.lu().solve(&rhs).expect("KKT matrix is invertible");
+            let solution = solve(&problem);
+            prop_assert_eq!(solution.status, QpStatus::Solved);
+            for i in 0..4 {
+                prop_assert!((solution.x[i] - expected[i]).abs() < 1e-6, "{} vs {}", solution.x, expected);
+            }
+        }
+    }
+}
