@@ -386,3 +386,66 @@ fn unreachable_forward_target_leans_until_the_com_reaches_the_shrunk_front_edge(
         "the target was reachable after all: {figures:?}"
     );
 }
+
+#[test]
+fn bad_settings_and_postures_are_refused_with_the_field_named() {
+    let model = nadia();
+    let q = nominal(&model);
+    let settings = IkSettings {
+        dt: -0.005,
+        ..IkSettings::default()
+    };
+    let error = IkSolver::new(&model, settings, &q)
+        .err()
+        .expect("negative dt is refused");
+    assert!(error.to_string().contains("`dt`"), "{error}");
+    let settings = IkSettings {
+        support_margin: f64::NAN,
+        ..IkSettings::default()
+    };
+    let error = IkSolver::new(&model, settings, &q)
+        .err()
+        .expect("NaN margin is refused");
+    assert!(error.to_string().contains("`support_margin`"), "{error}");
+    let mut ik = IkSolver::new(&model, IkSettings::default(), &q).expect("IK builds");
+    assert!(ik.set_privileged_posture(&[0.0; 3]).is_err());
+    let mut posture = vec![0.0; model.n_joints()];
+    posture[4] = f64::INFINITY;
+    assert!(ik.set_privileged_posture(&posture).is_err());
+    posture[4] = 0.0;
+    assert!(ik.set_privileged_posture(&posture).is_ok());
+}
+
+#[test]
+fn a_model_without_the_ik_frames_is_refused_with_the_frame_named() {
+    let urdf = r#"<robot name="stub"><link name="PELVIS"><inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link></robot>"#;
+    let model = Model::from_urdf_str(urdf).expect("a one-link model loads");
+    let q = model.neutral_configuration();
+    let error = IkSolver::new(&model, IkSettings::default(), &q)
+        .err()
+        .expect("no soles");
+    assert!(
+        error.to_string().contains("LEFT_SOLE_FRONT_LEFT"),
+        "{error}"
+    );
+}
+
+#[test]
+fn without_tasks_the_arm_moves_toward_the_privileged_posture() {
+    let model = nadia();
+    let mut q = nominal(&model);
+    let elbow = model.joint_index("LEFT_ELBOW_Y").expect("elbow joint");
+    let mut posture = vec![0.0; model.n_joints()];
+    posture[elbow] = -0.5;
+    let mut ik = IkSolver::new(&model, IkSettings::default(), &q).expect("IK builds");
+    ik.set_privileged_posture(&posture).expect("valid posture");
+    let mut previous = q[7 + elbow];
+    for _ in 0..200 {
+        q = ik.solve_tick(&model, &q, &IkTargets::default()).q.clone();
+        let now = q[7 + elbow];
+        assert!(now <= previous + 1e-12 && now >= -0.5, "elbow at {now}");
+        previous = now;
+    }
+    eprintln!("elbow after 1 s: {previous}");
+    assert!(previous < -0.05, "elbow barely moved: {previous}");
+}

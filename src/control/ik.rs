@@ -21,6 +21,10 @@
 //!
 //! A failed solve (infeasible constraints, iteration limit, bad data) is reported through
 //! [`IkOutput::status`] and the output holds: previous q, zero q̇.
+//!
+//! The tick allocates nothing itself (all buffers live in [`IkSolver`]); Clarabel allocates
+//! its own workspace in every solve (see [`super::qp::ClarabelQp`]). A q of the wrong length
+//! panics, as in [`crate::robot`] (a programming error, not user input).
 
 use nalgebra::{
     DMatrix, DVector, Isometry3, Matrix3, Matrix6xX, Rotation3, SMatrix, SVector, UnitQuaternion,
@@ -123,6 +127,10 @@ impl Default for IkSettings {
 pub enum IkError {
     #[error("the model has no frame `{0}`, which the IK needs")]
     MissingFrame(&'static str),
+    #[error("privileged posture has {found} entries, expected one per actuated joint ({expected})")]
+    PostureLength { expected: usize, found: usize },
+    #[error("privileged posture of joint {joint} (model order) is not finite")]
+    NonFinitePosture { joint: usize },
     #[error("IK setting `{field}` is {value}, expected {expected}")]
     InvalidSetting {
         field: &'static str,
@@ -375,16 +383,20 @@ impl<S: QpSolver> IkSolver<S> {
         self.foot_holds = [Se3::from_isometry(left), Se3::from_isometry(right)];
     }
 
-    /// Sets the privileged joint positions (one per actuated joint, in model order); returns
-    /// `false` and changes nothing when the length is wrong or a value is not finite.
-    pub fn set_privileged_posture(&mut self, joint_positions: &[f64]) -> bool {
-        if joint_positions.len() != self.privileged.len()
-            || joint_positions.iter().any(|x| !x.is_finite())
-        {
-            return false;
+    /// Sets the privileged joint positions (one per actuated joint, in model order); on an
+    /// error nothing changes.
+    pub fn set_privileged_posture(&mut self, joint_positions: &[f64]) -> Result<(), IkError> {
+        if joint_positions.len() != self.privileged.len() {
+            return Err(IkError::PostureLength {
+                expected: self.privileged.len(),
+                found: joint_positions.len(),
+            });
+        }
+        if let Some(joint) = joint_positions.iter().position(|x| !x.is_finite()) {
+            return Err(IkError::NonFinitePosture { joint });
         }
         self.privileged.copy_from_slice(joint_positions);
-        true
+        Ok(())
     }
 
     /// The support polygon (convex hull of the sole corners, counter-clockwise) of the last
@@ -566,7 +578,8 @@ impl<S: QpSolver> IkSolver<S> {
         if s.kinetic_energy_weight > 0.0 {
             // Kinetic energy ½ q̇ᵀ M q̇ (Featherstone eq. 6.1 via the CRBA).
             crba(model, &mut self.data, q);
-            self.problem.p += &self.data.m * s.kinetic_energy_weight;
+            let w = s.kinetic_energy_weight;
+            self.problem.p.zip_apply(&self.data.m, |p, m| *p += w * m);
         }
         for j in 0..model.n_joints() {
             let rate = s.posture_gain * (self.privileged[j] - q[7 + j]);
