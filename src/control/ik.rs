@@ -81,7 +81,9 @@ pub struct IkSettings {
     /// of 37 DoFs against at most 21 task rows) and barely biases the tasks themselves.
     pub posture_weight: f64,
     /// Gain pulling the joints toward the privileged posture, 1/s. Default 2 (a 0.5 s time
-    /// constant: slower than the tasks, which it must not fight).
+    /// constant: slower than the tasks, which it must not fight). The kinetic-energy term
+    /// weighs the same joint rates, so the effective pull is slower still: an elbow covers
+    /// 30 % of a 0.5 rad offset in 1 s (`tests/control_ik.rs`).
     pub posture_gain: f64,
     /// Weight of `‖q̇‖²`, which makes the Hessian positive definite. Default 1e-4.
     pub regularization: f64,
