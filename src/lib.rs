@@ -10,6 +10,7 @@
 //!   recognition, pose ProMPs, model files (paper §II-A–D).
 //! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
 //! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
+//! - [`scenario`] — scenario files: schema, loading, validation (DESIGN §9).
 //! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
 //!   (DESIGN §6.2).
 
@@ -17,4 +18,5 @@ pub mod control;
 pub mod pose;
 pub mod promp;
 pub mod robot;
+pub mod scenario;
 pub mod sim;

@@ -137,6 +137,11 @@ enum Command {
         #[arg(long, default_value = "results/promp-demo.md")]
         out: PathBuf,
     },
+    /// Validate scenario files; reports every problem of each and fails if any file has one.
+    Validate {
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -218,6 +223,7 @@ fn main() -> ExitCode {
         ),
         Command::PrompRealData { data, out } => promp_real_data(&data, &out),
         Command::PrompDemo { seed, out } => promp_demo(seed, &out),
+        Command::Validate { scenarios } => return validate_scenarios(&scenarios),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -674,4 +680,23 @@ fn promp_demo(seed: u64, out: &Path) -> Result<(), CliError> {
     write_report(out, &report)?;
     print_summary(out, &folds);
     Ok(())
+}
+
+/// Prints `ok: <file>` or every problem of each scenario; fails if any file has a problem.
+fn validate_scenarios(paths: &[PathBuf]) -> ExitCode {
+    let mut failed = false;
+    for path in paths {
+        match teleassist::scenario::load_scenario(path) {
+            Ok(_) => println!("ok: {}", path.display()),
+            Err(e) => {
+                failed = true;
+                eprintln!("error: {e}");
+            }
+        }
+    }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
 }

@@ -1,0 +1,483 @@
+//! Parsing and validation of scenario files.
+//!
+//! A file that TOML or the schema rejects yields that error with its line. A file that parses
+//! is then checked completely: every semantic problem is reported, each with its field path.
+
+use std::f64::consts::FRAC_PI_2;
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Point3, Translation3};
+
+use super::schema::{Door, PoseSpec, Scenario, WorldObject};
+use crate::pose::{Pose, quaternion_from_xyzw};
+
+/// One thing wrong with a scenario file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    /// Field path such as `objects[1].door.unlatch_angle_rad`, or the TOML table for syntax and
+    /// type errors.
+    pub field: String,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// What was found and what was expected.
+    pub expected: String,
+}
+
+impl fmt::Display for Problem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "line {line}: {}: {}", self.field, self.expected),
+            None => write!(f, "{}: {}", self.field, self.expected),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: {} problem(s):{}", path.display(), problems.len(), list(problems))]
+    Invalid {
+        path: PathBuf,
+        problems: Vec<Problem>,
+    },
+}
+
+fn list(problems: &[Problem]) -> String {
+    problems.iter().map(|p| format!("\n  {p}")).collect()
+}
+
+impl ScenarioError {
+    /// The problems found (empty for a read error).
+    pub fn problems(&self) -> &[Problem] {
+        match self {
+            ScenarioError::Read { .. } => &[],
+            ScenarioError::Invalid { problems, .. } => problems,
+        }
+    }
+}
+
+/// Reads and validates a scenario file; the URDF path is resolved relative to its directory.
+pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scenario(&text, path)
+}
+
+/// Parses and validates scenario text; `path` names the file in errors and anchors the URDF.
+pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Invalid {
+        path: path.to_path_buf(),
+        problems: vec![toml_problem(text, &e)],
+    })?;
+    let problems = validate(&scenario, path.parent().unwrap_or(Path::new("")));
+    if problems.is_empty() {
+        Ok(scenario)
+    } else {
+        Err(ScenarioError::Invalid {
+            path: path.to_path_buf(),
+            problems,
+        })
+    }
+}
+
+/// The URDF path of a scenario loaded from `scenario_path`.
+pub fn urdf_path(scenario: &Scenario, scenario_path: &Path) -> PathBuf {
+    scenario_path
+        .parent()
+        .unwrap_or(Path::new(""))
+        .join(&scenario.robot.urdf)
+}
+
+/// A validated file pose as an isometry.
+pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
+    let rotation = quaternion_from_xyzw(spec.orientation_xyzw).ok()?;
+    let [x, y, z] = spec.position_m;
+    Some(Pose::from_parts(Translation3::new(x, y, z), rotation))
+}
+
+fn toml_problem(text: &str, error: &toml::de::Error) -> Problem {
+    let start = error.span().map(|s| s.start.min(text.len()));
+    let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
+    let table = start
+        .and_then(|s| enclosing_table(&text[..floor_char_boundary(text, s)]))
+        .unwrap_or_else(|| "(top level)".to_string());
+    Problem {
+        field: table,
+        line,
+        expected: error.message().trim().to_string(),
+    }
+}
+
+fn floor_char_boundary(text: &str, mut index: usize) -> usize {
+    while !text.is_char_boundary(index) {
+        index -= 1;
+    }
+    index
+}
+
+/// The last `[table]` or `[[array]]` header before the error, as a hint to the field path.
+fn enclosing_table(before: &str) -> Option<String> {
+    before.lines().rev().find_map(|line| {
+        let line = line.trim();
+        line.starts_with('[')
+            .then(|| line.split('#').next().unwrap_or(line).trim().to_string())
+    })
+}
+
+/// Collects every semantic problem of a parsed scenario.
+fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
+    let mut v = Validator::default();
+
+    let urdf = base_dir.join(&s.robot.urdf);
+    if !urdf.is_file() {
+        v.fail(
+            "robot.urdf",
+            format!(
+                "{} does not exist (paths are relative to the scenario file)",
+                urdf.display()
+            ),
+        );
+    }
+    if s.robot.start_poses.is_empty() {
+        v.fail("robot.start_poses", "at least one start pose");
+    }
+    for (i, start) in s.robot.start_poses.iter().enumerate() {
+        let field = format!("robot.start_poses[{i}]");
+        if start.name.trim().is_empty() {
+            v.fail(format!("{field}.name"), "a non-empty name");
+        }
+        if s.robot.start_poses[..i]
+            .iter()
+            .any(|o| o.name == start.name)
+        {
+            v.fail(
+                format!("{field}.name"),
+                format!("{:?} is used twice; names must be unique", start.name),
+            );
+        }
+        v.finite_all(format!("{field}.position_m"), &start.position_m);
+        v.finite(format!("{field}.approach_yaw_rad"), start.approach_yaw_rad);
+    }
+
+    if s.time.step_us == 0 {
+        v.fail("time.step_us", "a positive integer");
+    }
+    if v.positive("time.limit_s", s.time.limit_s) && s.time.step_us > 0 {
+        let steps = s.time.limit_s * 1e6 / f64::from(s.time.step_us);
+        if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
+            v.fail(
+                "time.limit_s",
+                format!(
+                    "{} s is not a whole number of {} µs steps",
+                    s.time.limit_s, s.time.step_us
+                ),
+            );
+        }
+    }
+
+    let has_door = s.objects.iter().any(|o| matches!(o, WorldObject::Door(_)));
+    let targets = s
+        .objects
+        .iter()
+        .filter(|o| matches!(o, WorldObject::PunchTarget(_)))
+        .count();
+    match (s.success.door_open_angle_rad, s.success.targets_hit) {
+        (None, None) => v.fail("success", "door_open_angle_rad or targets_hit"),
+        _ => {
+            if let Some(angle) = s.success.door_open_angle_rad {
+                v.in_open_range(
+                    "success.door_open_angle_rad",
+                    angle,
+                    0.0,
+                    std::f64::consts::PI,
+                );
+                if !has_door {
+                    v.fail("success.door_open_angle_rad", "a door in objects");
+                }
+            }
+            if let Some(hits) = s.success.targets_hit
+                && (hits == 0 || hits as usize > targets)
+            {
+                v.fail(
+                    "success.targets_hit",
+                    format!("between 1 and the {targets} punch target(s) in objects"),
+                );
+            }
+        }
+    }
+
+    let cam = &s.head_camera;
+    if cam.resolution_px.contains(&0) {
+        v.fail("head_camera.resolution_px", "positive width and height");
+    }
+    v.in_open_range(
+        "head_camera.horizontal_fov_rad",
+        cam.horizontal_fov_rad,
+        0.0,
+        std::f64::consts::PI,
+    );
+    v.in_open_range(
+        "head_camera.vertical_fov_rad",
+        cam.vertical_fov_rad,
+        0.0,
+        std::f64::consts::PI,
+    );
+    v.positive("head_camera.max_range_m", cam.max_range_m);
+    if v.positive("head_camera.rate_hz", cam.rate_hz) && s.time.step_us > 0 {
+        let ticks = 1e6 / (cam.rate_hz * f64::from(s.time.step_us));
+        if ticks < 1.0 - 1e-9 || (ticks - ticks.round()).abs() > 1e-9 * ticks {
+            let base = 1e6 / f64::from(s.time.step_us);
+            v.fail("head_camera.rate_hz", format!("{} Hz does not divide the base rate {base} Hz (period must be a whole number of steps)", cam.rate_hz));
+        }
+    }
+
+    let n = &s.fiducial_noise;
+    v.positive(
+        "fiducial_noise.position_sigma_at_1m_m",
+        n.position_sigma_at_1m_m,
+    );
+    v.non_negative("fiducial_noise.distance_exponent", n.distance_exponent);
+    v.non_negative(
+        "fiducial_noise.viewing_angle_gain_per_rad",
+        n.viewing_angle_gain_per_rad,
+    );
+    v.positive(
+        "fiducial_noise.orientation_sigma_at_1m_rad",
+        n.orientation_sigma_at_1m_rad,
+    );
+    v.in_open_range(
+        "fiducial_noise.max_viewing_angle_rad",
+        n.max_viewing_angle_rad,
+        0.0,
+        FRAC_PI_2,
+    );
+    v.non_negative(
+        "fiducial_noise.filter_time_constant_s",
+        n.filter_time_constant_s,
+    );
+
+    if s.objects.is_empty() {
+        v.fail("objects", "at least one door or punch target");
+    }
+    let mut target_names: Vec<&str> = Vec::new();
+    for (i, object) in s.objects.iter().enumerate() {
+        match object {
+            WorldObject::Door(door) => {
+                let field = format!("objects[{i}].door");
+                validate_door(&mut v, &field, door);
+                if let Some(t_world_door) = pose_of(&door.pose) {
+                    for (k, start) in s.robot.start_poses.iter().enumerate() {
+                        check_start_clear_of_door(
+                            &mut v,
+                            k,
+                            &start.position_m,
+                            &t_world_door,
+                            door,
+                            &field,
+                        );
+                    }
+                }
+            }
+            WorldObject::PunchTarget(target) => {
+                let field = format!("objects[{i}].punch_target");
+                if target.name.trim().is_empty() {
+                    v.fail(format!("{field}.name"), "a non-empty name");
+                } else if target_names.contains(&target.name.as_str()) {
+                    v.fail(
+                        format!("{field}.name"),
+                        format!("{:?} is used twice; names must be unique", target.name),
+                    );
+                }
+                target_names.push(&target.name);
+                v.pose(format!("{field}.pose"), &target.pose);
+                for (axis, size) in ["x", "y", "z"].iter().zip(target.size_m) {
+                    v.positive(format!("{field}.size_m.{axis}"), size);
+                }
+                v.positive(
+                    format!("{field}.hit_speed_threshold_m_per_s"),
+                    target.hit_speed_threshold_m_per_s,
+                );
+            }
+        }
+    }
+    v.problems
+}
+
+fn validate_door(v: &mut Validator, field: &str, d: &Door) {
+    v.pose(format!("{field}.pose"), &d.pose);
+    let width_ok = v.positive(format!("{field}.width_m"), d.width_m);
+    let height_ok = v.positive(format!("{field}.height_m"), d.height_m);
+    if v.positive(format!("{field}.thickness_m"), d.thickness_m)
+        && width_ok
+        && d.thickness_m >= d.width_m
+    {
+        v.fail(format!("{field}.thickness_m"), "less than width_m");
+    }
+    v.positive(format!("{field}.leaf_mass_kg"), d.leaf_mass_kg);
+    v.non_negative(
+        format!("{field}.hinge_damping_n_m_s_per_rad"),
+        d.hinge_damping_n_m_s_per_rad,
+    );
+    v.non_negative(format!("{field}.hinge_friction_n_m"), d.hinge_friction_n_m);
+    let lever_ok = v.positive(format!("{field}.lever_length_m"), d.lever_length_m);
+    if v.positive(format!("{field}.handle_height_m"), d.handle_height_m)
+        && height_ok
+        && d.handle_height_m >= d.height_m
+    {
+        v.fail(
+            format!("{field}.handle_height_m"),
+            format!("below the leaf top ({} m)", d.height_m),
+        );
+    }
+    if v.positive(format!("{field}.handle_inset_m"), d.handle_inset_m)
+        && width_ok
+        && lever_ok
+        && d.handle_inset_m + d.lever_length_m >= d.width_m
+    {
+        v.fail(
+            format!("{field}.handle_inset_m"),
+            format!(
+                "handle_inset_m + lever_length_m within the leaf width ({} m)",
+                d.width_m
+            ),
+        );
+    }
+    v.positive(
+        format!("{field}.handle_spring_stiffness_n_m_per_rad"),
+        d.handle_spring_stiffness_n_m_per_rad,
+    );
+    let range_ok = v.in_open_range(
+        format!("{field}.handle_range_rad"),
+        d.handle_range_rad,
+        0.0,
+        FRAC_PI_2,
+    );
+    if v.positive(format!("{field}.unlatch_angle_rad"), d.unlatch_angle_rad)
+        && range_ok
+        && d.unlatch_angle_rad >= d.handle_range_rad
+    {
+        v.fail(
+            format!("{field}.unlatch_angle_rad"),
+            format!(
+                "{} rad is outside the handle range; expected below handle_range_rad = {} rad",
+                d.unlatch_angle_rad, d.handle_range_rad
+            ),
+        );
+    }
+    v.pose(format!("{field}.marker.pose"), &d.marker.pose);
+    let [_, y, z] = d.marker.pose.position_m;
+    if width_ok && height_ok && (y.abs() > 0.5 * d.width_m || !(0.0..=d.height_m).contains(&z)) {
+        v.fail(
+            format!("{field}.marker.pose.position_m"),
+            "on the leaf: |y| ≤ width_m/2 and 0 ≤ z ≤ height_m",
+        );
+    }
+    v.positive(format!("{field}.marker.size_m"), d.marker.size_m);
+}
+
+/// A start pose inside the closed leaf or its swing would put the robot in the door.
+fn check_start_clear_of_door(
+    v: &mut Validator,
+    k: usize,
+    xy: &[f64; 2],
+    t_world_door: &Pose,
+    d: &Door,
+    field: &str,
+) {
+    if d.width_m.is_nan() || d.width_m <= 0.0 {
+        return;
+    }
+    let p = t_world_door.inverse_transform_point(&Point3::new(xy[0], xy[1], 0.0));
+    let hinge_y = match d.hinge_side {
+        super::schema::HingeSide::Left => -0.5 * d.width_m,
+        super::schema::HingeSide::Right => 0.5 * d.width_m,
+    };
+    let on_swing_side = match d.opening {
+        super::schema::Opening::Push => p.x < 0.0,
+        super::schema::Opening::Pull => p.x > 0.0,
+    };
+    let in_leaf = p.x.abs() <= 0.5 * d.thickness_m && p.y.abs() <= 0.5 * d.width_m;
+    let in_swing = on_swing_side && (p.x * p.x + (p.y - hinge_y).powi(2)).sqrt() < d.width_m;
+    if in_leaf || in_swing {
+        v.fail(
+            format!("robot.start_poses[{k}].position_m"),
+            format!("clear of the door of {field} (it is inside the leaf or its swing)"),
+        );
+    }
+}
+
+#[derive(Default)]
+struct Validator {
+    problems: Vec<Problem>,
+}
+
+impl Validator {
+    fn fail(&mut self, field: impl Into<String>, expected: impl Into<String>) {
+        self.problems.push(Problem {
+            field: field.into(),
+            line: None,
+            expected: expected.into(),
+        });
+    }
+
+    fn finite(&mut self, field: impl Into<String>, value: f64) -> bool {
+        if value.is_finite() {
+            return true;
+        }
+        self.fail(field, format!("{value} is not a finite number"));
+        false
+    }
+
+    fn finite_all(&mut self, field: impl Into<String>, values: &[f64]) -> bool {
+        if values.iter().all(|x| x.is_finite()) {
+            return true;
+        }
+        self.fail(field, "finite numbers");
+        false
+    }
+
+    fn positive(&mut self, field: impl Into<String>, value: f64) -> bool {
+        if value > 0.0 && value.is_finite() {
+            return true;
+        }
+        self.fail(field, format!("{value} is not a positive finite number"));
+        false
+    }
+
+    fn non_negative(&mut self, field: impl Into<String>, value: f64) -> bool {
+        if value >= 0.0 && value.is_finite() {
+            return true;
+        }
+        self.fail(
+            field,
+            format!("{value} is not a non-negative finite number"),
+        );
+        false
+    }
+
+    fn in_open_range(&mut self, field: impl Into<String>, value: f64, low: f64, high: f64) -> bool {
+        if value > low && value < high {
+            return true;
+        }
+        self.fail(field, format!("{value} is outside ({low}, {high})"));
+        false
+    }
+
+    fn pose(&mut self, field: String, pose: &PoseSpec) {
+        self.finite_all(format!("{field}.position_m"), &pose.position_m);
+        if let Err(e) = quaternion_from_xyzw(pose.orientation_xyzw) {
+            self.fail(
+                format!("{field}.orientation_xyzw"),
+                format!("a unit quaternion [x, y, z, w]: {e}"),
+            );
+        }
+    }
+}

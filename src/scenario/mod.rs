@@ -1,0 +1,13 @@
+//! Scenario files: the world a trial runs in (DESIGN §5.2, §6.3, §9).
+//!
+//! [`schema`] holds the serde structs of a scenario file, [`load`] parses and validates one,
+//! collecting every semantic error with its field path.
+
+pub mod load;
+pub mod schema;
+
+pub use load::{Problem, ScenarioError, load_scenario, parse_scenario, pose_of, urdf_path};
+pub use schema::{
+    Door, FiducialNoise, HeadCamera, HingeSide, Opening, PoseSpec, PunchTarget, RobotSpec,
+    Scenario, StartPose, Success, TimeSpec, WorldObject,
+};

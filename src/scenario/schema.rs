@@ -1,0 +1,182 @@
+//! Serde schema of a scenario file. Units are in the field names; angles are radians.
+//!
+//! Frames: the world is Z up, X forward (DESIGN §3). A door's frame has its origin on the floor
+//! at the centre of the closed leaf (mid-width, mid-thickness), X along the leaf normal pointing
+//! to the approach side, Z up and Y = Z × X (the approacher's right). Hinge side and swing
+//! direction are as seen from the approach side.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub robot: RobotSpec,
+    pub time: TimeSpec,
+    pub success: Success,
+    pub head_camera: HeadCamera,
+    pub fiducial_noise: FiducialNoise,
+    pub objects: Vec<WorldObject>,
+}
+
+/// The robot model and where trials start.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// URDF file, relative to the scenario file's directory.
+    pub urdf: PathBuf,
+    /// Named start poses (e.g. left, centre, right of the door); a study runs each.
+    pub start_poses: Vec<StartPose>,
+}
+
+/// Where the robot stands at the start of a trial: pelvis ground projection and heading.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    pub name: String,
+    /// Ground-plane position `[x, y]` in the world frame.
+    pub position_m: [f64; 2],
+    /// Heading about world Z; the approach angle to the door.
+    pub approach_yaw_rad: f64,
+}
+
+/// Base tick and trial length (time is an integer tick count, DESIGN §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeSpec {
+    /// Base step in microseconds.
+    pub step_us: u32,
+    /// Trial time limit; must be a whole number of steps.
+    pub limit_s: f64,
+}
+
+/// When a trial counts as completed. At least one criterion must be given.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Success {
+    /// Door leaf opening angle past which the door task is done (needs a door object).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub door_open_angle_rad: Option<f64>,
+    /// Number of punch targets that must register a hit (needs as many targets).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub targets_hit: Option<u32>,
+}
+
+/// The head camera that sees the fiducial.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeadCamera {
+    /// `[width, height]` in pixels.
+    pub resolution_px: [u32; 2],
+    pub horizontal_fov_rad: f64,
+    pub vertical_fov_rad: f64,
+    /// Frame rate; its period must be a whole number of base steps.
+    pub rate_hz: f64,
+    /// Farthest distance at which the marker is detected.
+    pub max_range_m: f64,
+}
+
+/// Fiducial pose-estimate noise. Position σ at distance d and viewing angle θ (angle between
+/// the marker normal and the line of sight):
+/// `σ_p = position_sigma_at_1m_m · (d / 1 m)^distance_exponent · (1 + viewing_angle_gain_per_rad · θ)`;
+/// orientation σ scales the same way from `orientation_sigma_at_1m_rad`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FiducialNoise {
+    pub position_sigma_at_1m_m: f64,
+    /// Dimensionless exponent ≥ 0 (2: depth error of a pinhole estimate grows with d²).
+    pub distance_exponent: f64,
+    pub viewing_angle_gain_per_rad: f64,
+    pub orientation_sigma_at_1m_rad: f64,
+    /// The marker is not detected beyond this viewing angle (< π/2).
+    pub max_viewing_angle_rad: f64,
+    /// Time constant of the first-order smoothing filter (0: no smoothing).
+    pub filter_time_constant_s: f64,
+}
+
+/// A pose in a file: position and `[x, y, z, w]` unit quaternion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    pub position_m: [f64; 3],
+    pub orientation_xyzw: [f64; 4],
+}
+
+/// Things in the world, externally tagged: `[[objects]]` then `[objects.door]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum WorldObject {
+    Door(Door),
+    PunchTarget(PunchTarget),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HingeSide {
+    Left,
+    Right,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Opening {
+    /// The leaf swings away from the approach side.
+    Push,
+    /// The leaf swings toward the approach side.
+    Pull,
+}
+
+/// A hinged door with a sprung lever handle and a latch (DESIGN §6.3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Door {
+    /// Door frame in the world, `t_world_door`.
+    pub pose: PoseSpec,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub thickness_m: f64,
+    pub hinge_side: HingeSide,
+    pub opening: Opening,
+    pub leaf_mass_kg: f64,
+    /// Viscous hinge damping, N·m·s/rad.
+    pub hinge_damping_n_m_s_per_rad: f64,
+    /// Coulomb hinge friction torque.
+    pub hinge_friction_n_m: f64,
+    /// Lever length from its axis to the grip end.
+    pub lever_length_m: f64,
+    /// Height of the lever axis above the floor.
+    pub handle_height_m: f64,
+    /// Distance from the latch edge of the leaf to the lever axis.
+    pub handle_inset_m: f64,
+    /// Return spring of the lever.
+    pub handle_spring_stiffness_n_m_per_rad: f64,
+    /// Lever travel from rest to its stop.
+    pub handle_range_rad: f64,
+    /// Lever angle past which the latch releases; inside `(0, handle_range_rad)`.
+    pub unlatch_angle_rad: f64,
+    pub marker: Marker,
+}
+
+/// The fiducial marker on the door leaf.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Marker {
+    /// Marker frame in the door frame, `t_door_marker`.
+    pub pose: PoseSpec,
+    /// Side length of the square marker.
+    pub size_m: f64,
+}
+
+/// A body that registers hits above a speed threshold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PunchTarget {
+    pub name: String,
+    /// Target frame in the world, `t_world_target`.
+    pub pose: PoseSpec,
+    /// Box extents `[x, y, z]`.
+    pub size_m: [f64; 3],
+    /// Impact speed of the hand at or above which a hit counts.
+    pub hit_speed_threshold_m_per_s: f64,
+}
