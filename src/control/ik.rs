@@ -441,6 +441,26 @@ impl<S: QpSolver> IkSolver<S> {
         &self.output
     }
 
+    /// The pose error `[linear; angular]` of sole `side` from its hold, with its
+    /// LOCAL_WORLD_ALIGNED Jacobian left in `self.jacobian` (joint Jacobians must be current).
+    fn sole_error(&mut self, model: &Model, side: usize) -> SVector<f64, 6> {
+        let frame = self.frames.soles[side];
+        frame_jacobian(
+            model,
+            &mut self.data,
+            frame,
+            ReferenceFrame::LocalWorldAligned,
+            &mut self.jacobian,
+        );
+        let placement = self.data.o_m_f[frame];
+        let hold = &self.foot_holds[side];
+        let linear = hold.translation - placement.translation;
+        let angular = orientation_error(&rotation_of(hold), &placement.rotation);
+        SVector::<f64, 6>::new(
+            linear.x, linear.y, linear.z, angular.x, angular.y, angular.z,
+        )
+    }
+
     /// Minimum-norm Newton step that puts both soles back on their holds after the step.
     ///
     /// The foot rows of the QP are exact only to first order: integrating `q ⊕ q̇ dt` leaves
@@ -456,22 +476,8 @@ impl<S: QpSolver> IkSolver<S> {
         compute_joint_jacobians(model, &mut self.data, &self.output.q);
         let mut error = SVector::<f64, 12>::zeros();
         for side in 0..2 {
-            let frame = self.frames.soles[side];
-            frame_jacobian(
-                model,
-                &mut self.data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            );
-            let placement = self.data.o_m_f[frame];
-            let hold = &self.foot_holds[side];
-            let linear = hold.translation - placement.translation;
-            let angular = orientation_error(&rotation_of(hold), &placement.rotation);
-            for r in 0..3 {
-                error[6 * side + r] = linear[r];
-                error[6 * side + 3 + r] = angular[r];
-            }
+            let sole = self.sole_error(model, side);
+            error.fixed_rows_mut::<6>(6 * side).copy_from(&sole);
             self.feet_jacobian
                 .rows_mut(6 * side, 6)
                 .copy_from(&self.jacobian);
@@ -591,27 +597,13 @@ impl<S: QpSolver> IkSolver<S> {
 
         // Feet held: J_sole q̇ = k_foot e_sole.
         for side in 0..2 {
-            let frame = self.frames.soles[side];
-            frame_jacobian(
-                model,
-                &mut self.data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            );
-            let placement = self.data.o_m_f[frame];
-            let hold = &self.foot_holds[side];
-            let linear = (hold.translation - placement.translation) * s.foot_gain;
-            let angular = orientation_error(&rotation_of(hold), &placement.rotation) * s.foot_gain;
+            let sole = self.sole_error(model, side) * self.settings.foot_gain;
             let rows = 6 * side;
             self.problem
                 .a_eq
                 .rows_mut(rows, 6)
                 .copy_from(&self.jacobian);
-            for r in 0..3 {
-                self.problem.b_eq[rows + r] = linear[r];
-                self.problem.b_eq[rows + 3 + r] = angular[r];
-            }
+            self.problem.b_eq.rows_mut(rows, 6).copy_from(&sole);
         }
 
         // CoM over the shrunk support polygon, one row per edge: nᵀ(c + J_com q̇ dt) ≤ d − margin.
@@ -637,12 +629,12 @@ impl<S: QpSolver> IkSolver<S> {
                     + normal.y * self.data.jcom[(1, col)])
                     * dt;
             }
-            self.problem.u[k] = normal.dot(&(a - com)) - s.support_margin;
+            self.problem.u[k] = normal.dot(&(a - com)) - self.settings.support_margin;
         }
 
         // Joint position limits through q + q̇ dt, and velocity limits.
         for (j, joint) in model.joints().iter().enumerate() {
-            let v_max = joint.velocity_limit * s.velocity_limit_fraction;
+            let v_max = joint.velocity_limit * self.settings.velocity_limit_fraction;
             let position = q[7 + j];
             self.problem.x_lower[6 + j] = (-v_max).max((joint.lower_limit - position) / dt);
             self.problem.x_upper[6 + j] = v_max.min((joint.upper_limit - position) / dt);
