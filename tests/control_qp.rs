@@ -128,6 +128,47 @@ fn solver_is_reusable_after_an_infeasible_problem() {
     assert!(close(&solution.x, &[0.5, 0.5], 1e-7), "{}", solution.x);
 }
 
+/// The optimum of a strictly convex box QP: it is the minimizer of the face it lies on, so the
+/// best in-box face minimizer over all 3ⁿ faces (each coordinate free, at lower or at upper).
+fn box_qp_by_enumeration(problem: &QpProblem) -> DVector<f64> {
+    let n = problem.n();
+    let mut best: Option<(f64, DVector<f64>)> = None;
+    for code in 0..3usize.pow(n as u32) {
+        let mut x = DVector::zeros(n);
+        let mut free = Vec::new();
+        let mut c = code;
+        for i in 0..n {
+            match c % 3 {
+                0 => free.push(i),
+                1 => x[i] = problem.x_lower[i],
+                _ => x[i] = problem.x_upper[i],
+            }
+            c /= 3;
+        }
+        if !free.is_empty() {
+            let p_ff = problem.p.select_rows(&free).select_columns(&free);
+            let rhs = -(problem.p.select_rows(&free) * &x + problem.q.select_rows(&free));
+            let Some(x_free) = p_ff.cholesky().map(|c| c.solve(&rhs)) else {
+                continue;
+            };
+            for (k, &i) in free.iter().enumerate() {
+                x[i] = x_free[k];
+            }
+        }
+        let inside = (0..n)
+            .all(|i| x[i] >= problem.x_lower[i] - 1e-12 && x[i] <= problem.x_upper[i] + 1e-12);
+        if !inside {
+            continue;
+        }
+        let objective = 0.5 * x.dot(&(&problem.p * &x)) + problem.q.dot(&x);
+        if best.as_ref().is_none_or(|(f, _)| objective < *f) {
+            best = Some((objective, x));
+        }
+    }
+    best.expect("the all-free-or-clamped enumeration always has a feasible member")
+        .1
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
@@ -135,10 +176,10 @@ mod properties {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(64))]
 
-        /// For a box-constrained strictly convex QP, x* is optimal iff it is a fixed point of
-        /// the projected gradient step, x* = Π_box(x* − α (P x* + q)) for any α > 0.
+        /// A box-constrained strictly convex QP against the exact optimum found by enumerating
+        /// every active set (each coordinate free, at its lower or at its upper bound).
         #[test]
-        fn box_qp_solution_is_a_projected_gradient_fixed_point(
+        fn box_qp_solution_matches_active_set_enumeration(
             a in proptest::collection::vec(-1.0f64..1.0, 16),
             q in proptest::collection::vec(-3.0f64..3.0, 4),
             half_widths in proptest::collection::vec(0.1f64..2.0, 4),
@@ -154,14 +195,17 @@ mod properties {
             let solution = solve(&problem);
             prop_assert_eq!(solution.status, QpStatus::Solved);
             let x = &solution.x;
-            let gradient = &problem.p * x + &problem.q;
             for i in 0..4 {
                 prop_assert!(x[i] >= problem.x_lower[i] - 1e-7 && x[i] <= problem.x_upper[i] + 1e-7);
-                let step = (x[i] - 0.1 * gradient[i]).clamp(problem.x_lower[i], problem.x_upper[i]);
-                // An interior point stops short of an active bound by about gap / multiplier
-                // (tolerance 1e-8 over multipliers down to ~1e-3), hence 1e-5.
-                prop_assert!((step - x[i]).abs() < 1e-5, "coordinate {}: {} vs {}", i, x[i], step);
             }
+            let exact = box_qp_by_enumeration(&problem);
+            let objective = |x: &DVector<f64>| 0.5 * x.dot(&(&problem.p * x)) + problem.q.dot(x);
+            let (f, f_exact) = (objective(x), objective(&exact));
+            // Clarabel stops at a duality gap of 1e-8 (absolute and relative); a bound that is
+            // active with a near-zero multiplier may be left ~1e-4 away at that gap, so the
+            // objective is the sharp measure and the point gets a looser one.
+            prop_assert!(f - f_exact < 1e-7 * (1.0 + f_exact.abs()), "objective {} vs exact {}", f, f_exact);
+            prop_assert!((x - &exact).amax() < 1e-3, "x {} vs exact {}", x, exact);
         }
 
         /// With equality rows only, x* solves the KKT system [P Aᵀ; A 0] [x; λ] = [−q; b].
