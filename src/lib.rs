@@ -11,9 +11,11 @@
 //! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
 //! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
 //! - [`scenario`] — scenario files: schema, loading, validation (DESIGN §9).
+//! - [`assist`] — the assistance stack: ProMP-to-template blending (paper §II-F).
 //! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
 //!   (DESIGN §6.2).
 
+pub mod assist;
 pub mod control;
 pub mod pose;
 pub mod promp;

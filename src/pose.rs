@@ -116,6 +116,18 @@ pub fn pose_from_parts(position: Vector3<f64>, rotation: UnitQuaternion<f64>) ->
     Pose::from_parts(Translation3::from(position), rotation)
 }
 
+/// Geodesic interpolation on SO(3): `a · exp(t · log(a⁻¹ b))`, `a` at 0 and `b` at 1, along
+/// the shorter arc (at exactly π apart, the arc `so3_log` picks).
+pub fn slerp(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, t: f64) -> UnitQuaternion<f64> {
+    a * so3_exp(&(so3_log(&(a.inverse() * b)) * t))
+}
+
+/// Pose interpolation: positions linearly, orientations by [`slerp`].
+pub fn interpolate_pose(a: &Pose, b: &Pose, t: f64) -> Pose {
+    let position = a.translation.vector.lerp(&b.translation.vector, t);
+    pose_from_parts(position, slerp(&a.rotation, &b.rotation, t))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
