@@ -1,10 +1,15 @@
-//! The assistance stack (paper §II-F, §III; DESIGN §5.3–5.5): for now the ProMP-to-template
-//! blending and the interface's state machine; affordance templates and the autonomy that
-//! drives the machine follow.
+//! The assistance stack (paper §II-F, §III; DESIGN §5.3–5.5): affordance templates, the
+//! ProMP-to-template blending and the interface's state machine; the autonomy that drives the
+//! machine follows.
 
+pub mod affordance;
 pub mod blend;
 pub mod interface;
 
+pub use affordance::{
+    AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, Waypoint,
+    WaypointFrame, WorldWaypoint, load_template, load_templates_in, parse_template,
+};
 pub use blend::{
     BlendError, BlendProfile, Normalization, PaperCondition, Sigmoid, blend_pose, find_b,
 };

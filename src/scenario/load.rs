@@ -103,11 +103,15 @@ pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
     Some(Pose::from_parts(Translation3::new(x, y, z), rotation))
 }
 
-fn toml_problem(text: &str, error: &toml::de::Error) -> Problem {
+/// A TOML syntax or schema error as a problem with its line and enclosing table (shared by the
+/// crate's other TOML files: affordance templates).
+pub(crate) fn toml_problem(text: &str, error: &toml::de::Error) -> Problem {
     let start = error.span().map(|s| s.start.min(text.len()));
     let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
+    // Up to the end of the error's line: a missing field is reported on its table's header.
     let table = start
-        .and_then(|s| enclosing_table(&text[..floor_char_boundary(text, s)]))
+        .map(|s| text[s..].find('\n').map_or(text.len(), |n| s + n))
+        .and_then(|end| enclosing_table(&text[..floor_char_boundary(text, end)]))
         .unwrap_or_else(|| "(top level)".to_string());
     Problem {
         field: table,
@@ -414,13 +418,14 @@ fn check_start_clear_of_door(
     }
 }
 
+/// Collects problems with their field paths (shared by the crate's other TOML files).
 #[derive(Default)]
-struct Validator {
-    problems: Vec<Problem>,
+pub(crate) struct Validator {
+    pub(crate) problems: Vec<Problem>,
 }
 
 impl Validator {
-    fn fail(&mut self, field: impl Into<String>, expected: impl Into<String>) {
+    pub(crate) fn fail(&mut self, field: impl Into<String>, expected: impl Into<String>) {
         self.problems.push(Problem {
             field: field.into(),
             line: None,
@@ -428,7 +433,7 @@ impl Validator {
         });
     }
 
-    fn finite(&mut self, field: impl Into<String>, value: f64) -> bool {
+    pub(crate) fn finite(&mut self, field: impl Into<String>, value: f64) -> bool {
         if value.is_finite() {
             return true;
         }
@@ -436,7 +441,7 @@ impl Validator {
         false
     }
 
-    fn finite_all(&mut self, field: impl Into<String>, values: &[f64]) -> bool {
+    pub(crate) fn finite_all(&mut self, field: impl Into<String>, values: &[f64]) -> bool {
         if values.iter().all(|x| x.is_finite()) {
             return true;
         }
@@ -444,7 +449,7 @@ impl Validator {
         false
     }
 
-    fn positive(&mut self, field: impl Into<String>, value: f64) -> bool {
+    pub(crate) fn positive(&mut self, field: impl Into<String>, value: f64) -> bool {
         if value > 0.0 && value.is_finite() {
             return true;
         }
@@ -452,7 +457,7 @@ impl Validator {
         false
     }
 
-    fn non_negative(&mut self, field: impl Into<String>, value: f64) -> bool {
+    pub(crate) fn non_negative(&mut self, field: impl Into<String>, value: f64) -> bool {
         if value >= 0.0 && value.is_finite() {
             return true;
         }
@@ -463,7 +468,13 @@ impl Validator {
         false
     }
 
-    fn in_open_range(&mut self, field: impl Into<String>, value: f64, low: f64, high: f64) -> bool {
+    pub(crate) fn in_open_range(
+        &mut self,
+        field: impl Into<String>,
+        value: f64,
+        low: f64,
+        high: f64,
+    ) -> bool {
         if value > low && value < high {
             return true;
         }
@@ -471,7 +482,7 @@ impl Validator {
         false
     }
 
-    fn pose(&mut self, field: String, pose: &PoseSpec) {
+    pub(crate) fn pose(&mut self, field: String, pose: &PoseSpec) {
         self.finite_all(format!("{field}.position_m"), &pose.position_m);
         if let Err(e) = quaternion_from_xyzw(pose.orientation_xyzw) {
             self.fail(
