@@ -6,6 +6,7 @@
 //! Module map (dependencies point downward only; see `ARCHITECTURE.md`):
 //!
 //! - [`pose`] — SO(3)/SE(3) helpers shared by everything.
+//! - [`random`] — seeded draws (standard normal, uniform) on the caller's RNG.
 //! - [`promp`] — probabilistic movement primitives: basis, learning, conditioning,
 //!   recognition, pose ProMPs, model files (paper §II-A–D).
 //! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
@@ -19,6 +20,7 @@ pub mod assist;
 pub mod control;
 pub mod pose;
 pub mod promp;
+pub mod random;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

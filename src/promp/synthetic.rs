@@ -6,9 +6,11 @@
 //! slerped with the same timing law, white tracking noise on top, and a varied duration.
 
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
-use rand::{Rng, RngExt};
+use rand::Rng;
 
 use crate::pose::{so3_exp, so3_log};
+pub use crate::random::standard_normal;
+use crate::random::uniform;
 
 /// Parameters of [`reach_demonstrations`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,17 +40,6 @@ impl Default for ReachSpec {
             orientation_noise: 0.01,
         }
     }
-}
-
-/// A standard normal draw by the Box–Muller transform.
-pub fn standard_normal(rng: &mut impl Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
-    let u2: f64 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
-}
-
-fn uniform(rng: &mut impl Rng, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
 }
 
 /// Minimum-jerk timing law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`.
