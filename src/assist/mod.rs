@@ -1,10 +1,11 @@
 //! The assistance stack (paper §II-F, §III; DESIGN §5.3–5.5): affordance templates, the
-//! ProMP-to-template blending and the interface's state machine; the autonomy that drives the
-//! machine follows.
+//! ProMP-to-template blending, the interface's state machine and the prediction (recognition
+//! and conditioning in the object frame); the autonomy loop that drives the machine follows.
 
 pub mod affordance;
 pub mod blend;
 pub mod interface;
+pub mod predict;
 
 pub use affordance::{
     AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, Waypoint,
