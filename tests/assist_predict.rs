@@ -127,7 +127,7 @@ fn conditioning_on_the_first_third_beats_the_prior_and_the_goal_pulls_the_end() 
         let goal = t_world_object * end;
         let n = observation_count(demo.nrows(), 1.0 / 3.0);
         let observed: Vec<Pose> = (0..n).map(|t| t_world_object * pose_at(demo, t)).collect();
-        let mut end_miss = |tasks: &[Task]| {
+        let end_miss = |tasks: &[Task]| {
             let Prediction::Task(p) = predict(tasks, &observed, &t_world_object, &options).unwrap()
             else {
                 panic!("demonstration {k}: ambiguous");
