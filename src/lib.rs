@@ -15,6 +15,7 @@
 //!   (DESIGN §6.2).
 
 pub mod control;
+pub mod perception;
 pub mod pose;
 pub mod promp;
 pub mod robot;
