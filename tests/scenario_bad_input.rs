@@ -205,3 +205,206 @@ fn validate_command_reports_every_file_and_fails_on_any_error() {
         "{stderr}"
     );
 }
+
+/// One committed broken file under `tests/data/bad-scenarios/` and the one problem it must give.
+struct BadFile {
+    file: &'static str,
+    /// Field path (semantic errors) or enclosing TOML table (syntax and schema errors).
+    field: &'static str,
+    /// 1-based line for schema errors, which TOML locates; `None` for semantic errors.
+    line: Option<usize>,
+    /// Every one of these must appear in the problem's expectation text.
+    expected: &'static [&'static str],
+}
+
+const BAD_FILES: &[BadFile] = &[
+    BadFile {
+        file: "missing-field.toml",
+        field: "[objects.door]",
+        line: Some(56),
+        expected: &["missing field", "height_m"],
+    },
+    BadFile {
+        file: "unknown-field.toml",
+        field: "[objects.door]",
+        line: Some(65),
+        expected: &["unknown field", "leaf_colour"],
+    },
+    BadFile {
+        file: "wrong-type.toml",
+        field: "[objects.door]",
+        line: Some(59),
+        expected: &["invalid type", "\"wide\"", "f64"],
+    },
+    BadFile {
+        file: "negative-size.toml",
+        field: "objects[0].door.marker.size_m",
+        line: None,
+        expected: &["-0.15", "positive"],
+    },
+    BadFile {
+        file: "unlatch-beyond-handle-range.toml",
+        field: "objects[0].door.unlatch_angle_rad",
+        line: None,
+        expected: &[
+            "0.9 rad",
+            "outside the handle range",
+            "handle_range_rad = 0.785",
+        ],
+    },
+    BadFile {
+        file: "unknown-urdf.toml",
+        field: "robot.urdf",
+        line: None,
+        expected: &["missing.urdf", "does not exist"],
+    },
+    BadFile {
+        file: "start-inside-door.toml",
+        field: "robot.start_poses[1].position_m",
+        line: None,
+        expected: &[
+            "clear of the door of objects[0].door",
+            "0.25 m",
+            "inside the leaf",
+        ],
+    },
+    BadFile {
+        file: "start-too-close-to-door.toml",
+        field: "robot.start_poses[1].position_m",
+        line: None,
+        expected: &[
+            "clear of the door of objects[0].door",
+            "0.25 m",
+            "0.128 m away",
+        ],
+    },
+];
+
+fn bad_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad-scenarios")
+}
+
+fn assert_is_the_expected_problem(case: &BadFile, p: &Problem) {
+    assert_eq!(p.field, case.field, "{}: {p}", case.file);
+    assert_eq!(p.line, case.line, "{}: {p}", case.file);
+    for needle in case.expected {
+        assert!(
+            p.expected.contains(needle),
+            "{}: {needle:?} not in {p}",
+            case.file
+        );
+    }
+}
+
+#[test]
+fn every_bad_scenario_file_is_checked() {
+    let mut on_disk: Vec<String> = std::fs::read_dir(bad_dir())
+        .expect("tests/data/bad-scenarios")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    on_disk.sort();
+    let mut listed: Vec<String> = BAD_FILES.iter().map(|c| c.file.to_string()).collect();
+    listed.sort();
+    assert_eq!(on_disk, listed);
+}
+
+#[test]
+fn each_bad_scenario_file_yields_its_specific_problem_when_loaded() {
+    for case in BAD_FILES {
+        let path = bad_dir().join(case.file);
+        let err = match teleassist::scenario::load_scenario(&path) {
+            Ok(_) => panic!("{} was accepted", case.file),
+            Err(e) => e,
+        };
+        assert!(err.to_string().contains(case.file), "{err}");
+        let [problem] = err.problems() else {
+            panic!("{}: expected exactly one problem, got {err}", case.file);
+        };
+        assert_is_the_expected_problem(case, problem);
+    }
+}
+
+#[test]
+fn each_bad_scenario_file_yields_its_specific_problem_from_validate() {
+    for case in BAD_FILES {
+        let path = bad_dir().join(case.file);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_teleassist"))
+            .arg("validate")
+            .arg(&path)
+            .output()
+            .expect("run teleassist");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{}: validate succeeded", case.file);
+        assert!(
+            out.stdout.is_empty(),
+            "{}: {}",
+            case.file,
+            String::from_utf8_lossy(&out.stdout)
+        );
+        // The CLI prints the library's message: file, problem count, then one line per problem.
+        let p = teleassist::scenario::load_scenario(&path).expect_err("broken");
+        assert_eq!(stderr.trim_end(), format!("error: {p}"), "{}", case.file);
+        assert!(stderr.contains(&path.display().to_string()), "{stderr}");
+        assert!(stderr.contains("1 problem(s)"), "{stderr}");
+        assert!(stderr.contains(case.field), "{stderr}");
+        if let Some(line) = case.line {
+            assert!(stderr.contains(&format!("line {line}: ")), "{stderr}");
+        }
+        for needle in case.expected {
+            assert!(
+                stderr.contains(needle),
+                "{}: {needle:?} not in {stderr}",
+                case.file
+            );
+        }
+    }
+}
+
+/// Serde stops at the first schema error, so a file whose TOML does not fit the schema reports
+/// that one error and none of its semantic problems (validation needs a parsed scenario).
+#[test]
+fn a_schema_error_hides_the_semantic_problems_of_the_same_file() {
+    let text = replaced("width_m = 0.91", "width_m = \"wide\"")
+        .replacen("leaf_mass_kg = 30.0", "leaf_mass_kg = -1.0", 1)
+        .replacen("height_m = 2.03", "", 1);
+    let p = problems_of(&text);
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert!(p[0].expected.contains("invalid type") || p[0].expected.contains("missing field"));
+}
+
+#[test]
+fn start_pose_clearance_is_measured_to_leaf_and_swing() {
+    use teleassist::scenario::{START_POSE_DOOR_CLEARANCE_M, WorldObject, start_distance_to_door};
+    let (text, path) = good();
+    let s = parse_scenario(&text, &path).expect("good");
+    let WorldObject::Door(door) = &s.objects[0] else {
+        panic!("a door")
+    };
+    let t_world_door = teleassist::scenario::pose_of(&door.pose).expect("pose");
+    // Door frame at world (2, 0) turned 180°: world x = 2 − door x, world y = −door y.
+    let at = |x: f64, y: f64| start_distance_to_door(&[2.0 - x, -y], &t_world_door, door);
+    let half_t = 0.5 * door.thickness_m;
+    // In front of the leaf face, along the normal.
+    assert!((at(half_t + 0.2, 0.0) - 0.2).abs() < 1e-12);
+    // Inside the leaf.
+    assert_eq!(at(0.0, 0.1), 0.0);
+    // Behind a push door (the swing side), within the leaf's radius of the hinge (right, y = w/2).
+    assert_eq!(at(-0.5, 0.0), 0.0);
+    // Behind, beyond the swing radius: distance to the arc.
+    let hinge_y = 0.5 * door.width_m;
+    let d = at(-1.2, hinge_y);
+    assert!((d - (1.2 - door.width_m)).abs() < 1e-12, "{d}");
+    // Beside the door on the approach side: distance to the leaf corner...
+    let d = at(0.1, -hinge_y - 0.3);
+    assert!((d - (0.1 - half_t).hypot(0.3)).abs() < 1e-12, "{d}");
+    // ...or, past the hinge, to the end of the half-disc's diameter (a leaf opened 180°).
+    let d = at(0.1, hinge_y + door.width_m + 0.3);
+    assert!((d - 0.1_f64.hypot(0.3)).abs() < 1e-12, "{d}");
+    // The committed start poses clear it.
+    for start in &s.robot.start_poses {
+        assert!(
+            start_distance_to_door(&start.position_m, &t_world_door, door)
+                >= START_POSE_DOOR_CLEARANCE_M
+        );
+    }
+}

@@ -106,8 +106,10 @@ pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
 fn toml_problem(text: &str, error: &toml::de::Error) -> Problem {
     let start = error.span().map(|s| s.start.min(text.len()));
     let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
+    // Up to the end of the error's line: a missing-field error spans its table from the header.
     let table = start
-        .and_then(|s| enclosing_table(&text[..floor_char_boundary(text, s)]))
+        .map(|s| text[s..].find('\n').map_or(text.len(), |n| s + n))
+        .and_then(|end| enclosing_table(&text[..floor_char_boundary(text, end)]))
         .unwrap_or_else(|| "(top level)".to_string());
     Problem {
         field: table,
@@ -383,7 +385,48 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
     v.positive(format!("{field}.marker.size_m"), d.marker.size_m);
 }
 
-/// A start pose inside the closed leaf or its swing would put the robot in the door.
+/// How far the robot's start position (its pelvis ground projection) must stay from the door
+/// leaf's footprint and from the region the leaf sweeps: 0.25 m, about the radius of a
+/// humanoid's standing footprint (Nadia-class feet 0.25 m long at a 0.2–0.3 m stance), so that
+/// neither foot starts inside the door or where it swings.
+pub const START_POSE_DOOR_CLEARANCE_M: f64 = 0.25;
+
+/// Ground-plane distance from a start position to the closed leaf's footprint or its swept
+/// region, whichever is nearer; 0 inside either.
+///
+/// In the door frame (x along the leaf normal toward the approach side, y across), the closed
+/// leaf's footprint is the rectangle `|x| ≤ t/2, |y| ≤ w/2`. The leaf swings about the hinge at
+/// `y_h = ±w/2` to the far side (push: `x < 0`) or the near side (pull: `x > 0`); the region it
+/// can sweep is taken as the whole half-disc of radius `w` about the hinge on that side (any
+/// opening up to 180°), a conservative superset of the quarter-disc of a 90° opening.
+pub fn start_distance_to_door(xy: &[f64; 2], t_world_door: &Pose, d: &Door) -> f64 {
+    let p = t_world_door.inverse_transform_point(&Point3::new(xy[0], xy[1], 0.0));
+    let leaf = {
+        let dx = (p.x.abs() - 0.5 * d.thickness_m).max(0.0);
+        let dy = (p.y.abs() - 0.5 * d.width_m).max(0.0);
+        dx.hypot(dy)
+    };
+    let hinge_y = match d.hinge_side {
+        super::schema::HingeSide::Left => -0.5 * d.width_m,
+        super::schema::HingeSide::Right => 0.5 * d.width_m,
+    };
+    // Coordinate along the swing side's normal: ≥ 0 on the side the leaf swings into.
+    let s = match d.opening {
+        super::schema::Opening::Push => -p.x,
+        super::schema::Opening::Pull => p.x,
+    };
+    let from_hinge = (p.y - hinge_y).abs();
+    let swing = if s >= 0.0 {
+        (s.hypot(from_hinge) - d.width_m).max(0.0)
+    } else {
+        // Nearest point of the half-disc is on its diameter, the segment x = 0, |y − y_h| ≤ w.
+        (-s).hypot((from_hinge - d.width_m).max(0.0))
+    };
+    leaf.min(swing)
+}
+
+/// A start pose inside the closed leaf, in its swing, or closer to either than
+/// [`START_POSE_DOOR_CLEARANCE_M`] would put the robot in the door.
 fn check_start_clear_of_door(
     v: &mut Validator,
     k: usize,
@@ -392,24 +435,23 @@ fn check_start_clear_of_door(
     d: &Door,
     field: &str,
 ) {
-    if d.width_m.is_nan() || d.width_m <= 0.0 {
-        return;
+    let usable = |x: f64| x.is_finite() && x > 0.0;
+    if !(usable(d.width_m) && usable(d.thickness_m) && xy.iter().all(|c| c.is_finite())) {
+        return; // reported elsewhere
     }
-    let p = t_world_door.inverse_transform_point(&Point3::new(xy[0], xy[1], 0.0));
-    let hinge_y = match d.hinge_side {
-        super::schema::HingeSide::Left => -0.5 * d.width_m,
-        super::schema::HingeSide::Right => 0.5 * d.width_m,
-    };
-    let on_swing_side = match d.opening {
-        super::schema::Opening::Push => p.x < 0.0,
-        super::schema::Opening::Pull => p.x > 0.0,
-    };
-    let in_leaf = p.x.abs() <= 0.5 * d.thickness_m && p.y.abs() <= 0.5 * d.width_m;
-    let in_swing = on_swing_side && (p.x * p.x + (p.y - hinge_y).powi(2)).sqrt() < d.width_m;
-    if in_leaf || in_swing {
+    let distance = start_distance_to_door(xy, t_world_door, d);
+    if distance < START_POSE_DOOR_CLEARANCE_M {
+        let where_ = if distance == 0.0 {
+            "it is inside the leaf or its swing".to_string()
+        } else {
+            format!("it is {distance:.3} m away")
+        };
         v.fail(
             format!("robot.start_poses[{k}].position_m"),
-            format!("clear of the door of {field} (it is inside the leaf or its swing)"),
+            format!(
+                "clear of the door of {field} by at least {START_POSE_DOOR_CLEARANCE_M} m \
+                 (its closed leaf and the half-disc it swings through); {where_}"
+            ),
         );
     }
 }

@@ -6,7 +6,10 @@
 pub mod load;
 pub mod schema;
 
-pub use load::{Problem, ScenarioError, load_scenario, parse_scenario, pose_of, urdf_path};
+pub use load::{
+    Problem, START_POSE_DOOR_CLEARANCE_M, ScenarioError, load_scenario, parse_scenario, pose_of,
+    start_distance_to_door, urdf_path,
+};
 pub use schema::{
     Door, FiducialNoise, HeadCamera, HingeSide, Opening, PoseSpec, PunchTarget, RobotSpec,
     Scenario, StartPose, Success, TimeSpec, WorldObject,
