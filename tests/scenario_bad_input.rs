@@ -408,3 +408,15 @@ fn start_pose_clearance_is_measured_to_leaf_and_swing() {
         );
     }
 }
+
+#[test]
+fn camera_tick_divisor_is_whole_base_ticks_per_frame() {
+    use teleassist::scenario::camera_tick_divisor;
+    assert_eq!(camera_tick_divisor(31.25, 1000), Some(32));
+    assert_eq!(camera_tick_divisor(1000.0, 1000), Some(1));
+    assert_eq!(camera_tick_divisor(30.0, 1000), None); // 33.3 ticks
+    assert_eq!(camera_tick_divisor(2000.0, 1000), None); // faster than the base tick
+    assert_eq!(camera_tick_divisor(0.0, 1000), None);
+    assert_eq!(camera_tick_divisor(f64::NAN, 1000), None);
+    assert_eq!(camera_tick_divisor(30.0, 0), None);
+}

@@ -15,15 +15,14 @@
 //! object may have moved (a door swinging), and smoothing from the stale state would drag the
 //! estimate through wrong poses for several time constants.
 
-use nalgebra::Vector3;
 use rand_chacha::ChaCha8Rng;
 
 use super::camera::{CameraModel, MarkerGeometry, Visibility};
 use super::filter::PoseFilter;
 use super::noise::NoiseModel;
 use super::occluders::Occluders;
-use crate::pose::{Pose, pose_from_parts, quaternion_from_xyzw};
-use crate::scenario::{Scenario, WorldObject};
+use crate::pose::Pose;
+use crate::scenario::{Scenario, WorldObject, camera_tick_divisor, pose_of};
 
 /// Unseen time after which the filter restarts from the next detection: 0.5 s, about 15
 /// frames at 30 Hz.
@@ -98,31 +97,20 @@ impl FiducialEstimator {
                 });
             }
         };
-        let spec = &door.marker.pose;
-        let rotation = quaternion_from_xyzw(spec.orientation_xyzw).map_err(|e| {
-            PerceptionError::InvalidParameter {
+        let t_door_marker =
+            pose_of(&door.marker.pose).ok_or_else(|| PerceptionError::InvalidParameter {
                 field: "marker.pose.orientation_xyzw",
-                reason: e.to_string(),
-            }
-        })?;
-        let t_door_marker = pose_from_parts(Vector3::from(spec.position_m), rotation);
+                reason: "not a unit quaternion".to_string(),
+            })?;
         let camera = &scenario.head_camera;
         let noise = &scenario.fiducial_noise;
         let step_us = scenario.time.step_us;
-        if step_us == 0 || !(camera.rate_hz.is_finite() && camera.rate_hz > 0.0) {
-            return Err(PerceptionError::RateNotDivisor {
+        let divisor = camera_tick_divisor(camera.rate_hz, step_us).ok_or(
+            PerceptionError::RateNotDivisor {
                 rate_hz: camera.rate_hz,
                 step_us,
-            });
-        }
-        let ticks = 1e6 / (camera.rate_hz * f64::from(step_us));
-        let divisor = ticks.round();
-        if divisor < 1.0 || (ticks - divisor).abs() > 1e-9 * ticks {
-            return Err(PerceptionError::RateNotDivisor {
-                rate_hz: camera.rate_hz,
-                step_us,
-            });
-        }
+            },
+        )?;
         let step_s = f64::from(step_us) * 1e-6;
         for (field, value) in [
             ("head_camera.max_range_m", camera.max_range_m),
@@ -153,7 +141,7 @@ impl FiducialEstimator {
             camera.vertical_fov_rad,
             camera.max_range_m,
             noise.max_viewing_angle_rad,
-            divisor as u64,
+            divisor,
             step_s,
         );
         Ok(Self::new(

@@ -96,6 +96,18 @@ pub fn urdf_path(scenario: &Scenario, scenario_path: &Path) -> PathBuf {
         .join(&scenario.robot.urdf)
 }
 
+/// Base ticks per camera frame: `1 / (rate_hz · step)` when that is a whole number ≥ 1 (to a
+/// relative 1e-9), else `None` (also for a non-positive rate or a zero step).
+pub fn camera_tick_divisor(rate_hz: f64, step_us: u32) -> Option<u64> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) || step_us == 0 {
+        return None;
+    }
+    let ticks = 1e6 / (rate_hz * f64::from(step_us));
+    let whole = ticks.round();
+    (whole >= 1.0 && (ticks - whole).abs() <= 1e-9 * ticks && whole < u64::MAX as f64)
+        .then_some(whole as u64)
+}
+
 /// A validated file pose as an isometry.
 pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
     let rotation = quaternion_from_xyzw(spec.orientation_xyzw).ok()?;
@@ -233,12 +245,12 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
         std::f64::consts::PI,
     );
     v.positive("head_camera.max_range_m", cam.max_range_m);
-    if v.positive("head_camera.rate_hz", cam.rate_hz) && s.time.step_us > 0 {
-        let ticks = 1e6 / (cam.rate_hz * f64::from(s.time.step_us));
-        if ticks < 1.0 - 1e-9 || (ticks - ticks.round()).abs() > 1e-9 * ticks {
-            let base = 1e6 / f64::from(s.time.step_us);
-            v.fail("head_camera.rate_hz", format!("{} Hz does not divide the base rate {base} Hz (period must be a whole number of steps)", cam.rate_hz));
-        }
+    if v.positive("head_camera.rate_hz", cam.rate_hz)
+        && s.time.step_us > 0
+        && camera_tick_divisor(cam.rate_hz, s.time.step_us).is_none()
+    {
+        let base = 1e6 / f64::from(s.time.step_us);
+        v.fail("head_camera.rate_hz", format!("{} Hz does not divide the base rate {base} Hz (period must be a whole number of steps)", cam.rate_hz));
     }
 
     let n = &s.fiducial_noise;
