@@ -740,3 +740,56 @@ fn estimator_smooths_by_the_first_order_ratio() {
         "{ratio} vs {expected}"
     );
 }
+
+proptest! {
+    /// The detector's decision equals an independent statement of the rules: every corner
+    /// within ±h/2 and ±v/2 in angle (atan2 form, not the implementation's tangent form),
+    /// the centre within range, the viewing angle below the maximum (acos of the normal's
+    /// dot product with the unit line of sight); no occluders here.
+    #[test]
+    fn visibility_follows_the_stated_rules(
+        eye in prop::array::uniform3(-1.0_f64..1.0),
+        yaw in -1.5_f64..1.5,
+        pitch in -0.8_f64..0.8,
+        roll in -0.3_f64..0.3,
+    ) {
+        let world = feasibility_world();
+        let cam = &world.scenario.head_camera;
+        let max_angle = world.scenario.fiducial_noise.max_viewing_angle_rad;
+        // Eyes spread over a 5 m × 6 m × 2 m block on the approach side of the door (x < 2).
+        let eye = Point3::new(1.9 - 2.5 * (eye[0] + 1.0), 3.0 * eye[1], 1.25 + eye[2]);
+        let towards = looking_at(eye, world.marker_centre());
+        let camera = towards * UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+        let (v, has_estimate) = one_frame(&world, &camera, &Occluders::new());
+        prop_assert_eq!(v.is_visible(), has_estimate);
+
+        let corners_in_view = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)].iter().all(|(a, b)| {
+            let corner = world.t_world_marker * Point3::new(0.0, 0.075 * a, 0.075 * b);
+            let p = camera.inverse_transform_point(&corner);
+            p.x > 0.0
+                && p.y.atan2(p.x).abs() <= 0.5 * cam.horizontal_fov_rad
+                && p.z.atan2(p.x).abs() <= 0.5 * cam.vertical_fov_rad
+        });
+        let to_eye = eye - world.marker_centre();
+        let in_range = to_eye.norm() <= cam.max_range_m;
+        let normal = world.t_world_marker.rotation * Vector3::x();
+        let angle = normal.dot(&to_eye.normalize()).clamp(-1.0, 1.0).acos();
+        let expected = if !corners_in_view {
+            Some(HiddenReason::OutOfView)
+        } else if !in_range {
+            Some(HiddenReason::TooFar)
+        } else if angle >= max_angle {
+            Some(HiddenReason::TooOblique)
+        } else {
+            None
+        };
+        match (expected, v) {
+            (None, Visibility::Visible { distance_m, viewing_angle_rad }) => {
+                prop_assert!((distance_m - to_eye.norm()).abs() < 1e-12);
+                prop_assert!((viewing_angle_rad - angle).abs() < 1e-9);
+            }
+            (Some(reason), Visibility::NotVisible(got)) => prop_assert_eq!(reason, got),
+            (expected, got) => prop_assert!(false, "expected {:?}, got {:?}", expected, got),
+        }
+    }
+}
