@@ -793,3 +793,19 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_leaf_does_not_hide_a_marker_printed_flush_on_it() {
+    let mut scenario = feasibility();
+    let WorldObject::Door(door) = &mut scenario.objects[0] else {
+        panic!("a door")
+    };
+    door.marker.pose.position_m[0] = 0.5 * door.thickness_m;
+    let world = World::new(scenario);
+    let (leaf_half, t_door_leaf) = door_leaf_box(door_of(&world.scenario));
+    let mut occluders = Occluders::new();
+    occluders.insert_box(&leaf_half, &(world.t_world_door * t_door_leaf));
+    for theta in [0.0, 0.6, 1.25] {
+        assert_visible(&world, &world.camera_at(1.5, theta), &occluders);
+    }
+}

@@ -420,3 +420,23 @@ fn camera_tick_divisor_is_whole_base_ticks_per_frame() {
     assert_eq!(camera_tick_divisor(f64::NAN, 1000), None);
     assert_eq!(camera_tick_divisor(30.0, 0), None);
 }
+
+#[test]
+fn marker_inside_the_leaf_is_refused() {
+    let p = problems_of(&replaced(
+        "position_m = [0.023, -0.33, 1.25]",
+        "position_m = [0.0, -0.33, 1.25]",
+    ));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].field, "objects[0].door.marker.pose.position_m");
+    assert!(p[0].expected.contains("inside"), "{}", p[0]);
+    // Flush with the face (x = thickness / 2) is fine.
+    let (text, path) = good();
+    let flush = text.replacen(
+        "position_m = [0.023, -0.33, 1.25]",
+        "position_m = [0.022, -0.33, 1.25]",
+        1,
+    );
+    assert_ne!(flush, text);
+    parse_scenario(&flush, &path).unwrap_or_else(|e| panic!("{e}"));
+}

@@ -387,11 +387,23 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
         );
     }
     v.pose(format!("{field}.marker.pose"), &d.marker.pose);
-    let [_, y, z] = d.marker.pose.position_m;
+    let [x, y, z] = d.marker.pose.position_m;
     if width_ok && height_ok && (y.abs() > 0.5 * d.width_m || !(0.0..=d.height_m).contains(&z)) {
         v.fail(
             format!("{field}.marker.pose.position_m"),
             "on the leaf: |y| ≤ width_m/2 and 0 ≤ z ≤ height_m",
+        );
+    }
+    // Inside the leaf the marker would be hidden by the leaf itself from every viewpoint
+    // (perception ray-casts against the leaf); 1 µm of slack for a marker printed flush.
+    let thickness_ok = d.thickness_m.is_finite() && d.thickness_m > 0.0;
+    if thickness_ok && x.abs() < 0.5 * d.thickness_m - 1e-6 {
+        v.fail(
+            format!("{field}.marker.pose.position_m"),
+            format!(
+                "on a face of the leaf: |x| ≥ thickness_m/2 = {} m; x = {x} m is inside it",
+                0.5 * d.thickness_m
+            ),
         );
     }
     v.positive(format!("{field}.marker.size_m"), d.marker.size_m);
