@@ -18,6 +18,7 @@
 
 pub mod assist;
 pub mod control;
+pub mod perception;
 pub mod pose;
 pub mod promp;
 pub mod random;

@@ -96,6 +96,18 @@ pub fn urdf_path(scenario: &Scenario, scenario_path: &Path) -> PathBuf {
         .join(&scenario.robot.urdf)
 }
 
+/// Base ticks per camera frame: `1 / (rate_hz · step)` when that is a whole number ≥ 1 (to a
+/// relative 1e-9), else `None` (also for a non-positive rate or a zero step).
+pub fn camera_tick_divisor(rate_hz: f64, step_us: u32) -> Option<u64> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) || step_us == 0 {
+        return None;
+    }
+    let ticks = 1e6 / (rate_hz * f64::from(step_us));
+    let whole = ticks.round();
+    (whole >= 1.0 && (ticks - whole).abs() <= 1e-9 * ticks && whole < u64::MAX as f64)
+        .then_some(whole as u64)
+}
+
 /// A validated file pose as an isometry.
 pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
     let rotation = quaternion_from_xyzw(spec.orientation_xyzw).ok()?;
@@ -108,7 +120,7 @@ pub fn pose_of(spec: &PoseSpec) -> Option<Pose> {
 pub(crate) fn toml_problem(text: &str, error: &toml::de::Error) -> Problem {
     let start = error.span().map(|s| s.start.min(text.len()));
     let line = start.map(|s| text.as_bytes()[..s].iter().filter(|&&b| b == b'\n').count() + 1);
-    // Up to the end of the error's line: a missing field is reported on its table's header.
+    // Up to the end of the error's line: a missing-field error spans its table from the header.
     let table = start
         .map(|s| text[s..].find('\n').map_or(text.len(), |n| s + n))
         .and_then(|end| enclosing_table(&text[..floor_char_boundary(text, end)]))
@@ -235,12 +247,12 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
         std::f64::consts::PI,
     );
     v.positive("head_camera.max_range_m", cam.max_range_m);
-    if v.positive("head_camera.rate_hz", cam.rate_hz) && s.time.step_us > 0 {
-        let ticks = 1e6 / (cam.rate_hz * f64::from(s.time.step_us));
-        if ticks < 1.0 - 1e-9 || (ticks - ticks.round()).abs() > 1e-9 * ticks {
-            let base = 1e6 / f64::from(s.time.step_us);
-            v.fail("head_camera.rate_hz", format!("{} Hz does not divide the base rate {base} Hz (period must be a whole number of steps)", cam.rate_hz));
-        }
+    if v.positive("head_camera.rate_hz", cam.rate_hz)
+        && s.time.step_us > 0
+        && camera_tick_divisor(cam.rate_hz, s.time.step_us).is_none()
+    {
+        let base = 1e6 / f64::from(s.time.step_us);
+        v.fail("head_camera.rate_hz", format!("{} Hz does not divide the base rate {base} Hz (period must be a whole number of steps)", cam.rate_hz));
     }
 
     let n = &s.fiducial_noise;
@@ -377,17 +389,70 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
         );
     }
     v.pose(format!("{field}.marker.pose"), &d.marker.pose);
-    let [_, y, z] = d.marker.pose.position_m;
+    let [x, y, z] = d.marker.pose.position_m;
     if width_ok && height_ok && (y.abs() > 0.5 * d.width_m || !(0.0..=d.height_m).contains(&z)) {
         v.fail(
             format!("{field}.marker.pose.position_m"),
             "on the leaf: |y| ≤ width_m/2 and 0 ≤ z ≤ height_m",
         );
     }
+    // Inside the leaf the marker would be hidden by the leaf itself from every viewpoint
+    // (perception ray-casts against the leaf); 1 µm of slack for a marker printed flush.
+    let thickness_ok = d.thickness_m.is_finite() && d.thickness_m > 0.0;
+    if thickness_ok && x.abs() < 0.5 * d.thickness_m - 1e-6 {
+        v.fail(
+            format!("{field}.marker.pose.position_m"),
+            format!(
+                "on a face of the leaf: |x| ≥ thickness_m/2 = {} m; x = {x} m is inside it",
+                0.5 * d.thickness_m
+            ),
+        );
+    }
     v.positive(format!("{field}.marker.size_m"), d.marker.size_m);
 }
 
-/// A start pose inside the closed leaf or its swing would put the robot in the door.
+/// How far the robot's start position (its pelvis ground projection) must stay from the door
+/// leaf's footprint and from the region the leaf sweeps: 0.25 m, about the radius of a
+/// humanoid's standing footprint (Nadia-class feet 0.25 m long at a 0.2–0.3 m stance), so that
+/// neither foot starts inside the door or where it swings.
+pub const START_POSE_DOOR_CLEARANCE_M: f64 = 0.25;
+
+/// Ground-plane distance from a start position to the closed leaf's footprint or its swept
+/// region, whichever is nearer; 0 inside either.
+///
+/// In the door frame (x along the leaf normal toward the approach side, y across), the closed
+/// leaf's footprint is the rectangle `|x| ≤ t/2, |y| ≤ w/2`. The leaf swings about the hinge at
+/// `y_h = ±w/2` to the far side (push: `x < 0`) or the near side (pull: `x > 0`); the region it
+/// can sweep is taken as the whole half-disc of radius `w` about the hinge on that side (any
+/// opening up to 180°), a conservative superset of the quarter-disc of a 90° opening.
+pub fn start_distance_to_door(xy: &[f64; 2], t_world_door: &Pose, d: &Door) -> f64 {
+    let p = t_world_door.inverse_transform_point(&Point3::new(xy[0], xy[1], 0.0));
+    let leaf = {
+        let dx = (p.x.abs() - 0.5 * d.thickness_m).max(0.0);
+        let dy = (p.y.abs() - 0.5 * d.width_m).max(0.0);
+        dx.hypot(dy)
+    };
+    let hinge_y = match d.hinge_side {
+        super::schema::HingeSide::Left => -0.5 * d.width_m,
+        super::schema::HingeSide::Right => 0.5 * d.width_m,
+    };
+    // Coordinate along the swing side's normal: ≥ 0 on the side the leaf swings into.
+    let s = match d.opening {
+        super::schema::Opening::Push => -p.x,
+        super::schema::Opening::Pull => p.x,
+    };
+    let from_hinge = (p.y - hinge_y).abs();
+    let swing = if s >= 0.0 {
+        (s.hypot(from_hinge) - d.width_m).max(0.0)
+    } else {
+        // Nearest point of the half-disc is on its diameter, the segment x = 0, |y − y_h| ≤ w.
+        (-s).hypot((from_hinge - d.width_m).max(0.0))
+    };
+    leaf.min(swing)
+}
+
+/// A start pose inside the closed leaf, in its swing, or closer to either than
+/// [`START_POSE_DOOR_CLEARANCE_M`] would put the robot in the door.
 fn check_start_clear_of_door(
     v: &mut Validator,
     k: usize,
@@ -396,24 +461,23 @@ fn check_start_clear_of_door(
     d: &Door,
     field: &str,
 ) {
-    if d.width_m.is_nan() || d.width_m <= 0.0 {
-        return;
+    let usable = |x: f64| x.is_finite() && x > 0.0;
+    if !(usable(d.width_m) && usable(d.thickness_m) && xy.iter().all(|c| c.is_finite())) {
+        return; // reported elsewhere
     }
-    let p = t_world_door.inverse_transform_point(&Point3::new(xy[0], xy[1], 0.0));
-    let hinge_y = match d.hinge_side {
-        super::schema::HingeSide::Left => -0.5 * d.width_m,
-        super::schema::HingeSide::Right => 0.5 * d.width_m,
-    };
-    let on_swing_side = match d.opening {
-        super::schema::Opening::Push => p.x < 0.0,
-        super::schema::Opening::Pull => p.x > 0.0,
-    };
-    let in_leaf = p.x.abs() <= 0.5 * d.thickness_m && p.y.abs() <= 0.5 * d.width_m;
-    let in_swing = on_swing_side && (p.x * p.x + (p.y - hinge_y).powi(2)).sqrt() < d.width_m;
-    if in_leaf || in_swing {
+    let distance = start_distance_to_door(xy, t_world_door, d);
+    if distance < START_POSE_DOOR_CLEARANCE_M {
+        let where_ = if distance == 0.0 {
+            "it is inside the leaf or its swing".to_string()
+        } else {
+            format!("it is {distance:.3} m away")
+        };
         v.fail(
             format!("robot.start_poses[{k}].position_m"),
-            format!("clear of the door of {field} (it is inside the leaf or its swing)"),
+            format!(
+                "clear of the door of {field} by at least {START_POSE_DOOR_CLEARANCE_M} m \
+                 (its closed leaf and the half-disc it swings through); {where_}"
+            ),
         );
     }
 }
