@@ -18,12 +18,30 @@
 //!   no wall-clock time enters.
 //! - Commands are held (zero-order hold) until replaced: a torque set once acts on every later
 //!   step, and so does an external wrench until it is cleared.
+//!
+//! # World objects
+//!
+//! Besides the robot and the floor a plant may hold the objects of a scenario file: doors
+//! ([`door`]: leaf on a damped, rubbing hinge, sprung lever, latch), punch targets
+//! ([`target`]: boxes that register hits with their impact speed), and the grasps of the
+//! grippers on door levers ([`grasp`]). [`RapierPlant::add_scenario_objects`] builds them; the
+//! [`Plant`] read-outs ([`Plant::door_state`], [`Plant::held_door`],
+//! [`Plant::last_grasp_attempt`], [`Plant::target_touches`], [`Plant::world_boxes_into`]) are
+//! the ground truth for the metrics and for perception's occluders, never for the assistance.
+//! A [`Plant::reset`] starts a new trial: doors shut, latched and at rest, grasps released,
+//! touches forgotten.
 
+pub mod door;
+pub mod grasp;
 mod hold;
 mod rapier;
+pub mod target;
 
+pub use door::{DoorConfig, DoorGeometry, DoorId, DoorState, WorldBox, WorldBoxKind};
+pub use grasp::{GraspAttempt, GraspConfig, GraspOffset, GraspOutcome, grasp_offset};
 pub use hold::{JointHold, JointHoldGains};
 pub use rapier::{RapierConfig, RapierPlant};
+pub use target::{TargetId, TargetTouch};
 
 use nalgebra::{DVector, Isometry3};
 
@@ -49,9 +67,8 @@ impl Side {
     }
 }
 
-/// What a gripper is commanded to do. A grasp joint is created by the scene when a closed
-/// gripper is within reach of a handle (DESIGN §6.3, a later issue); until then this is the
-/// commanded state only.
+/// What a gripper is commanded to do. Closing it within tolerance of a door lever grasps the
+/// lever, opening it releases (see [`grasp`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GripperCommand {
     #[default]
@@ -71,6 +88,22 @@ pub struct FootContact {
     pub active_points: usize,
 }
 
+/// A world object by its place in the scenario's `objects` list.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WorldObjectId {
+    Door(DoorId),
+    PunchTarget(TargetId),
+}
+
+/// A movable body of a world object, for external wrenches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ObjectBody {
+    /// The leaf; its frame is the door frame while shut ([`DoorState::leaf_pose`]).
+    DoorLeaf(DoorId),
+    /// The lever; its frame's origin is on the spindle ([`DoorState::handle_pose`]).
+    DoorHandle(DoorId),
+}
+
 /// Why a plant refused a command or a state.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
@@ -88,6 +121,12 @@ pub enum PlantError {
     },
     #[error("body index {body} is out of range (the model has {n_bodies} bodies)")]
     NoSuchBody { body: usize, n_bodies: usize },
+    #[error("{what} {index} does not exist (the plant has {count})")]
+    NoSuchObject {
+        what: &'static str,
+        index: usize,
+        count: usize,
+    },
     #[error("the model has no link or frame named `{name}` ({purpose})")]
     NoSuchLink { name: String, purpose: &'static str },
     #[error("link `{link}` has a collision geometry the plant cannot use: {reason}")]
@@ -162,6 +201,65 @@ pub trait Plant {
 
     /// Advances the simulation by one base step.
     fn step(&mut self);
+
+    /// Number of doors in the world (0 for a backend without world objects, the default).
+    fn door_count(&self) -> usize {
+        0
+    }
+
+    /// A door's state after the last step (`None` for an unknown door).
+    fn door_state(&self, door: DoorId) -> Option<DoorState> {
+        let _ = door;
+        None
+    }
+
+    /// The door whose lever a hand holds.
+    fn held_door(&self, hand: Side) -> Option<DoorId> {
+        let _ = hand;
+        None
+    }
+
+    /// What the last close of a hand's gripper did (`None` before the first close since the
+    /// last reset).
+    fn last_grasp_attempt(&self, hand: Side) -> Option<GraspAttempt> {
+        let _ = hand;
+        None
+    }
+
+    /// Every touch of a punch target since the last reset, in order.
+    fn target_touches(&self) -> &[TargetTouch] {
+        &[]
+    }
+
+    /// Applies an external wrench to a world object's body (world axes, moment about the
+    /// body frame origin), held until replaced or cleared by
+    /// [`Plant::clear_external_wrenches`].
+    fn set_object_wrench(&mut self, body: ObjectBody, wrench: Force) -> Result<(), PlantError> {
+        let _ = wrench;
+        let index = match body {
+            ObjectBody::DoorLeaf(d) | ObjectBody::DoorHandle(d) => d.index(),
+        };
+        Err(PlantError::NoSuchObject {
+            what: "door",
+            index,
+            count: 0,
+        })
+    }
+
+    /// Replaces the contents of `out` with the world objects' boxes at their current poses
+    /// (door leaves, door frames, punch targets): allocation-free once `out` has the capacity.
+    fn world_boxes_into(&self, out: &mut Vec<WorldBox>) {
+        out.clear();
+    }
+}
+
+/// Checks that a wrench is finite.
+pub(crate) fn check_force(what: &'static str, wrench: &Force) -> Result<(), PlantError> {
+    let values = wrench.linear.iter().chain(wrench.angular.iter());
+    if let Some((index, &value)) = values.enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(PlantError::NotFinite { what, index, value });
+    }
+    Ok(())
 }
 
 /// Checks a command vector's length and finiteness.

@@ -26,8 +26,8 @@
 
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{
-    GenericJointBuilder, JointAxesMask, JointAxis, MassProperties, MultibodyIndex,
-    RigidBodyBuilder, RigidBodyHandle,
+    FixedJointBuilder, GenericJointBuilder, ImpulseJointHandle, JointAxesMask, JointAxis,
+    MassProperties, MultibodyIndex, RigidBodyBuilder, RigidBodyHandle,
 };
 use rapier3d_f64::geometry::{
     ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, SharedShape,
@@ -36,8 +36,16 @@ use rapier3d_f64::math::{Matrix as GlamMatrix, Pose, Vector as GlamVector};
 use rapier3d_f64::pipeline::PhysicsWorld;
 use rapier3d_f64::utils::OrthonormalBasis;
 
-use super::{FootContact, GripperCommand, Plant, PlantError, Side, check_vector};
-use crate::robot::{Force, FrameKind, Model, Se3};
+use super::door::DoorBodies;
+use super::grasp::grasp_offset;
+use super::target::TargetBody;
+use super::{
+    DoorConfig, DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspConfig,
+    GraspOffset, GraspOutcome, GripperCommand, ObjectBody, Plant, PlantError, Side, TargetId,
+    TargetTouch, WorldBox, WorldBoxKind, WorldObjectId, check_force, check_vector,
+};
+use crate::robot::{Force, FrameIndex, FrameKind, Model, Se3};
+use crate::scenario::schema::{Door, PunchTarget, WorldObject};
 
 /// Settings of the rapier plant. Defaults follow DESIGN §6.3.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,6 +71,10 @@ pub struct RapierConfig {
     pub foot_links: [String; 2],
     /// The frames about whose origins the foot contact wrenches are expressed.
     pub sole_frames: [String; 2],
+    /// Grasp tolerances and palm frames.
+    pub grasp: GraspConfig,
+    /// The door parameters a scenario file does not give.
+    pub door: DoorConfig,
 }
 
 impl Default for RapierConfig {
@@ -77,6 +89,8 @@ impl Default for RapierConfig {
             pgs_iterations: 4,
             foot_links: ["LEFT_FOOT".into(), "RIGHT_FOOT".into()],
             sole_frames: ["LEFT_SOLE".into(), "RIGHT_SOLE".into()],
+            grasp: GraspConfig::default(),
+            door: DoorConfig::default(),
         }
     }
 }
@@ -107,6 +121,22 @@ impl RapierConfig {
         if self.pgs_iterations == 0 {
             return Err(invalid("pgs_iterations", 0.0, "at least 1"));
         }
+        let grasp = &self.grasp;
+        for (field, value) in [
+            ("grasp.position_tolerance_m", grasp.position_tolerance_m),
+            (
+                "grasp.orientation_tolerance_rad",
+                grasp.orientation_tolerance_rad,
+            ),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(invalid(field, value, "a finite value ≥ 0"));
+            }
+        }
+        let axis = grasp.grasp_axis_in_palm.norm();
+        if !(axis.is_finite() && (axis - 1.0).abs() < 1e-9) {
+            return Err(invalid("grasp.grasp_axis_in_palm", axis, "a unit vector"));
+        }
         Ok(())
     }
 }
@@ -115,12 +145,18 @@ impl RapierConfig {
 const ROBOT_GROUPS: InteractionGroups =
     InteractionGroups::new(Group::GROUP_1, Group::GROUP_2, InteractionTestMode::And);
 /// Environment colliders: members of group 2, colliding with everything.
-const ENVIRONMENT_GROUPS: InteractionGroups =
+pub(super) const ENVIRONMENT_GROUPS: InteractionGroups =
     InteractionGroups::new(Group::GROUP_2, Group::ALL, InteractionTestMode::And);
+/// Moving parts of the world (door leaves): environment for the robot, but touching only the
+/// robot (not the floor or the door frame they would rub on).
+pub(super) const DOOR_GROUPS: InteractionGroups =
+    InteractionGroups::new(Group::GROUP_2, Group::GROUP_1, InteractionTestMode::And);
 /// The plant's multibody is created with it and never removed.
 const MULTIBODY_EXISTS: &str = "the plant's multibody exists for the plant's lifetime";
 /// Half extents of the ground box, m (top face at z = 0).
 const GROUND_HALF_EXTENTS: [f64; 3] = [50.0, 50.0, 0.5];
+/// Target touches kept without reallocating (a study trial has a handful).
+const TOUCH_CAPACITY: usize = 256;
 
 /// What the plant needs to know about one foot.
 #[derive(Debug, Clone)]
@@ -162,22 +198,49 @@ pub struct RapierPlant {
     torque_pairs: Vec<Vector3<f64>>,
     contacts: [FootContact; 2],
     grippers: [GripperCommand; 2],
+    /// Per hand: the model body carrying the palm frame and the palm in that rigid body.
+    palms: [(usize, Isometry3<f64>); 2],
+    doors: Vec<DoorBodies>,
+    targets: Vec<TargetBody>,
+    /// Every target touch since the last reset, in order.
+    touches: Vec<TargetTouch>,
+    /// Per hand: the door whose lever it holds and the grasp joint.
+    held: [Option<(DoorId, ImpulseJointHandle)>; 2],
+    last_grasp: [Option<GraspAttempt>; 2],
 }
 
-fn glam(v: &Vector3<f64>) -> GlamVector {
+pub(super) fn glam(v: &Vector3<f64>) -> GlamVector {
     GlamVector::new(v.x, v.y, v.z)
 }
 
-fn na(v: GlamVector) -> Vector3<f64> {
+pub(super) fn na(v: GlamVector) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
-fn pose(iso: &Isometry3<f64>) -> Pose {
+pub(super) fn pose(iso: &Isometry3<f64>) -> Pose {
     (*iso).into()
 }
 
-fn isometry(pose: &Pose) -> Isometry3<f64> {
+pub(super) fn isometry(pose: &Pose) -> Isometry3<f64> {
     (*pose).into()
+}
+
+/// Tag bit of a robot collider's `user_data`; below it, the model body (bits 32..64) and the
+/// URDF link's frame index (bits 0..32).
+const ROBOT_COLLIDER_TAG: u128 = 1 << 127;
+
+fn robot_collider_data(body: usize, link: FrameIndex) -> u128 {
+    ROBOT_COLLIDER_TAG | ((body as u128) << 32) | (link as u128 & 0xffff_ffff)
+}
+
+/// The model body and link frame of a robot collider, from its `user_data`.
+pub(super) fn robot_collider_owner(user_data: u128) -> Option<(usize, FrameIndex)> {
+    (user_data & ROBOT_COLLIDER_TAG != 0).then(|| {
+        (
+            ((user_data >> 32) & 0xffff_ffff) as usize,
+            (user_data & 0xffff_ffff) as usize,
+        )
+    })
 }
 
 /// World pose of model body `k` from its rigid body.
@@ -336,6 +399,7 @@ impl RapierPlant {
                     name: link.name.clone(),
                     purpose: "URDF link with a <collision>",
                 })?;
+            let link_frame = frame;
             let frame = &model.frames()[frame];
             let link_in_body = frame.placement.to_isometry();
             for collision in &link.collision {
@@ -347,6 +411,7 @@ impl RapierPlant {
                     .density(0.0)
                     .friction(config.friction)
                     .collision_groups(ROBOT_GROUPS)
+                    .user_data(robot_collider_data(frame.body, link_frame))
                     .build();
                 let handle = world.colliders.insert_with_parent(
                     collider,
@@ -485,6 +550,21 @@ impl RapierPlant {
             expected: "two feet",
         })?;
 
+        let mut palms = [(0, Isometry3::identity()); 2];
+        for (palm, name) in palms.iter_mut().zip(&config.grasp.palm_frames) {
+            let frame = model
+                .frame_index(name)
+                .map(|f| &model.frames()[f])
+                .ok_or_else(|| PlantError::NoSuchLink {
+                    name: name.clone(),
+                    purpose: "palm frame of a gripper",
+                })?;
+            *palm = (
+                frame.body,
+                offsets[frame.body].inverse() * frame.placement.to_isometry(),
+            );
+        }
+
         let n = model.n_joints();
         let nb = model.n_bodies();
         let mut plant = RapierPlant {
@@ -507,6 +587,12 @@ impl RapierPlant {
             tick: 0,
             contacts: [FootContact::default(); 2],
             grippers: [GripperCommand::Open; 2],
+            palms,
+            doors: Vec::new(),
+            targets: Vec::new(),
+            touches: Vec::with_capacity(TOUCH_CAPACITY),
+            held: [None; 2],
+            last_grasp: [None; 2],
         };
         let v0 = DVector::zeros(plant.model.nv());
         plant.reset(q, &v0)?;
@@ -533,6 +619,105 @@ impl RapierPlant {
     /// The settings the plant was built with.
     pub fn config(&self) -> &RapierConfig {
         &self.config
+    }
+
+    /// Adds a door (shut, latched, lever at rest) with the plant's [`DoorConfig`].
+    pub fn add_door(&mut self, door: &Door) -> Result<DoorId, PlantError> {
+        let bodies = DoorBodies::build(
+            &mut self.world,
+            door,
+            &self.config.door,
+            self.config.friction,
+        )?;
+        self.doors.push(bodies);
+        Ok(DoorId(self.doors.len() - 1))
+    }
+
+    /// Adds a punch target.
+    pub fn add_punch_target(&mut self, target: &PunchTarget) -> Result<TargetId, PlantError> {
+        let body = TargetBody::build(&mut self.world, target, self.model.n_bodies())?;
+        self.targets.push(body);
+        Ok(TargetId(self.targets.len() - 1))
+    }
+
+    /// Adds every object of a scenario, in file order; the ids in the same order.
+    pub fn add_scenario_objects(
+        &mut self,
+        objects: &[WorldObject],
+    ) -> Result<Vec<WorldObjectId>, PlantError> {
+        objects
+            .iter()
+            .map(|object| match object {
+                WorldObject::Door(door) => self.add_door(door).map(WorldObjectId::Door),
+                WorldObject::PunchTarget(target) => self
+                    .add_punch_target(target)
+                    .map(WorldObjectId::PunchTarget),
+            })
+            .collect()
+    }
+
+    /// The geometry of a door (frames of its parts in the door frame).
+    pub fn door_geometry(&self, door: DoorId) -> Option<&DoorGeometry> {
+        self.doors.get(door.0).map(|d| &d.geometry)
+    }
+
+    /// World pose of a hand's palm frame (the grasp frame).
+    pub fn palm_pose(&self, hand: Side) -> Isometry3<f64> {
+        let (body, palm) = self.palms[hand.index()];
+        isometry(self.world.bodies[self.bodies[body]].position()) * palm
+    }
+
+    /// The closest lever to a hand's palm and its offset (`None` without doors); ties go to
+    /// the lower door index.
+    pub fn nearest_lever(&self, hand: Side) -> Option<(DoorId, GraspOffset)> {
+        let palm = self.palm_pose(hand);
+        let axis = self.config.grasp.grasp_axis_in_palm;
+        let mut best: Option<(DoorId, GraspOffset)> = None;
+        for (i, door) in self.doors.iter().enumerate() {
+            let state = door.state(&self.world);
+            let offset = grasp_offset(&palm, &axis, &state.grip_start, &state.grip_end);
+            if best.is_none_or(|(_, b)| offset.distance_m < b.distance_m) {
+                best = Some((DoorId(i), offset));
+            }
+        }
+        best
+    }
+
+    /// Closes a hand: attaches it to the nearest lever when within tolerance.
+    fn close_gripper(&mut self, hand: Side) {
+        let nearest = self.nearest_lever(hand);
+        let outcome = match nearest {
+            Some((door, offset)) if self.config.grasp.accepts(&offset) => {
+                let (body, palm_in_body) = self.palms[hand.index()];
+                let hand_body = self.bodies[body];
+                let lever = self.doors[door.0].handle;
+                let palm = self.palm_pose(hand);
+                let lever_pose = isometry(self.world.bodies[lever].position());
+                // Joint frames at the palm on both sides: satisfied as inserted.
+                let joint = FixedJointBuilder::new()
+                    .local_frame1(pose(&palm_in_body))
+                    .local_frame2(pose(&(lever_pose.inverse() * palm)))
+                    .contacts_enabled(false);
+                let handle = self
+                    .world
+                    .impulse_joints
+                    .insert(hand_body, lever, joint, true);
+                self.held[hand.index()] = Some((door, handle));
+                GraspOutcome::Attached { door, offset }
+            }
+            _ => GraspOutcome::Missed { nearest },
+        };
+        self.last_grasp[hand.index()] = Some(GraspAttempt {
+            tick: self.tick,
+            outcome,
+        });
+    }
+
+    /// Opens a hand: removes its grasp joint, if any.
+    fn release(&mut self, hand: Side) {
+        if let Some((_, joint)) = self.held[hand.index()].take() {
+            self.world.impulse_joints.remove(joint, true);
+        }
     }
 
     /// Copies rapier's multibody state into `q` and `v` (model conventions).
@@ -642,6 +827,9 @@ impl RapierPlant {
             }
             rb.add_torque(glam(&torque), false);
         }
+        for door in &self.doors {
+            door.apply_wrenches(&mut self.world);
+        }
     }
 }
 
@@ -718,6 +906,17 @@ impl Plant for RapierPlant {
         }
         self.tick = 0;
         self.contacts = [FootContact::default(); 2];
+        for hand in Side::BOTH {
+            self.release(hand);
+        }
+        self.last_grasp = [None; 2];
+        for door in &mut self.doors {
+            door.reset(&mut self.world);
+        }
+        for target in &mut self.targets {
+            target.reset();
+        }
+        self.touches.clear();
         self.read_state();
         Ok(())
     }
@@ -735,7 +934,12 @@ impl Plant for RapierPlant {
     }
 
     fn set_gripper(&mut self, hand: Side, command: GripperCommand) {
-        self.grippers[hand.index()] = command;
+        let previous = std::mem::replace(&mut self.grippers[hand.index()], command);
+        match (previous, command) {
+            (GripperCommand::Open, GripperCommand::Closed) => self.close_gripper(hand),
+            (GripperCommand::Closed, GripperCommand::Open) => self.release(hand),
+            _ => {}
+        }
     }
 
     fn gripper(&self, hand: Side) -> GripperCommand {
@@ -747,14 +951,7 @@ impl Plant for RapierPlant {
         if body >= n_bodies {
             return Err(PlantError::NoSuchBody { body, n_bodies });
         }
-        let values = [wrench.linear.as_slice(), wrench.angular.as_slice()].concat();
-        if let Some((index, &value)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(PlantError::NotFinite {
-                what: "external wrench",
-                index,
-                value,
-            });
-        }
+        check_force("external wrench", &wrench)?;
         self.external[body] = Some(wrench);
         Ok(())
     }
@@ -762,6 +959,10 @@ impl Plant for RapierPlant {
     fn clear_external_wrenches(&mut self) {
         for w in &mut self.external {
             *w = None;
+        }
+        for door in &mut self.doors {
+            door.leaf_wrench = None;
+            door.handle_wrench = None;
         }
     }
 
@@ -771,5 +972,65 @@ impl Plant for RapierPlant {
         self.tick += 1;
         self.read_state();
         self.read_contacts();
+        for door in &mut self.doors {
+            door.update_latch(&mut self.world);
+        }
+        for (i, target) in self.targets.iter_mut().enumerate() {
+            target.detect(&self.world, TargetId(i), self.tick, &mut self.touches);
+        }
+    }
+
+    fn door_count(&self) -> usize {
+        self.doors.len()
+    }
+
+    fn door_state(&self, door: DoorId) -> Option<DoorState> {
+        self.doors.get(door.0).map(|d| d.state(&self.world))
+    }
+
+    fn held_door(&self, hand: Side) -> Option<DoorId> {
+        self.held[hand.index()].map(|(door, _)| door)
+    }
+
+    fn last_grasp_attempt(&self, hand: Side) -> Option<GraspAttempt> {
+        self.last_grasp[hand.index()]
+    }
+
+    fn target_touches(&self) -> &[TargetTouch] {
+        &self.touches
+    }
+
+    fn set_object_wrench(&mut self, body: ObjectBody, wrench: Force) -> Result<(), PlantError> {
+        check_force("object wrench", &wrench)?;
+        let (door, slot) = match body {
+            ObjectBody::DoorLeaf(door) => (door, 0),
+            ObjectBody::DoorHandle(door) => (door, 1),
+        };
+        let count = self.doors.len();
+        let door = self.doors.get_mut(door.0).ok_or(PlantError::NoSuchObject {
+            what: "door",
+            index: door.0,
+            count,
+        })?;
+        if slot == 0 {
+            door.leaf_wrench = Some(wrench);
+        } else {
+            door.handle_wrench = Some(wrench);
+        }
+        Ok(())
+    }
+
+    fn world_boxes_into(&self, out: &mut Vec<WorldBox>) {
+        out.clear();
+        for (i, door) in self.doors.iter().enumerate() {
+            door.boxes(&self.world, DoorId(i), out);
+        }
+        for (i, target) in self.targets.iter().enumerate() {
+            out.push(WorldBox {
+                pose: target.pose,
+                half_extents: target.half_extents,
+                kind: WorldBoxKind::PunchTarget(TargetId(i)),
+            });
+        }
     }
 }
