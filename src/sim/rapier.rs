@@ -38,13 +38,13 @@ use rapier3d_f64::utils::OrthonormalBasis;
 
 use super::door::DoorBodies;
 use super::grasp::grasp_offset;
-use super::target::TargetBody;
+use super::target::{RobotCollider, TargetBody};
 use super::{
     DoorConfig, DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspConfig,
     GraspOffset, GraspOutcome, GripperCommand, ObjectBody, Plant, PlantError, Side, TargetId,
     TargetTouch, WorldBox, WorldBoxKind, WorldObjectId, check_force, check_vector,
 };
-use crate::robot::{Force, FrameIndex, FrameKind, Model, Se3};
+use crate::robot::{Force, FrameKind, Model, Se3};
 use crate::scenario::schema::{Door, PunchTarget, WorldObject};
 
 /// Settings of the rapier plant. Defaults follow DESIGN §6.3.
@@ -202,6 +202,8 @@ pub struct RapierPlant {
     palms: [(usize, Isometry3<f64>); 2],
     doors: Vec<DoorBodies>,
     targets: Vec<TargetBody>,
+    /// Every robot collider with its body and link, in model body order.
+    robot_colliders: Vec<RobotCollider>,
     /// Every target touch since the last reset, in order.
     touches: Vec<TargetTouch>,
     /// Per hand: the door whose lever it holds and the grasp joint.
@@ -225,23 +227,6 @@ pub(super) fn isometry(pose: &Pose) -> Isometry3<f64> {
     (*pose).into()
 }
 
-/// Tag bit of a robot collider's `user_data`; below it, the model body (bits 32..64) and the
-/// URDF link's frame index (bits 0..32).
-const ROBOT_COLLIDER_TAG: u128 = 1 << 127;
-
-fn robot_collider_data(body: usize, link: FrameIndex) -> u128 {
-    ROBOT_COLLIDER_TAG | ((body as u128) << 32) | (link as u128 & 0xffff_ffff)
-}
-
-/// The model body and link frame of a robot collider, from its `user_data`.
-pub(super) fn robot_collider_owner(user_data: u128) -> Option<(usize, FrameIndex)> {
-    (user_data & ROBOT_COLLIDER_TAG != 0).then(|| {
-        (
-            ((user_data >> 32) & 0xffff_ffff) as usize,
-            (user_data & 0xffff_ffff) as usize,
-        )
-    })
-}
 
 /// World pose of model body `k` from its rigid body.
 fn body_pose(
@@ -389,6 +374,7 @@ impl RapierPlant {
 
         // Collisions, attached to the body that carries each link.
         let mut body_colliders: Vec<Vec<ColliderHandle>> = vec![Vec::new(); model.n_bodies()];
+        let mut robot_colliders = Vec::new();
         for link in &robot.links {
             if link.collision.is_empty() {
                 continue;
@@ -411,7 +397,6 @@ impl RapierPlant {
                     .density(0.0)
                     .friction(config.friction)
                     .collision_groups(ROBOT_GROUPS)
-                    .user_data(robot_collider_data(frame.body, link_frame))
                     .build();
                 let handle = world.colliders.insert_with_parent(
                     collider,
@@ -419,8 +404,16 @@ impl RapierPlant {
                     &mut world.bodies,
                 );
                 body_colliders[frame.body].push(handle);
+                robot_colliders.push(RobotCollider {
+                    collider: handle,
+                    body: frame.body,
+                    link: link_frame,
+                });
             }
         }
+
+        // Model body order (stable: URDF order within a body) for the target overlap tests.
+        robot_colliders.sort_by_key(|c: &RobotCollider| c.body);
 
         let ground_body = world.bodies.insert(RigidBodyBuilder::fixed().build());
         let [hx, hy, hz] = GROUND_HALF_EXTENTS;
@@ -591,6 +584,7 @@ impl RapierPlant {
             doors: Vec::new(),
             targets: Vec::new(),
             touches: Vec::with_capacity(TOUCH_CAPACITY),
+            robot_colliders,
             held: [None; 2],
             last_grasp: [None; 2],
         };
@@ -635,7 +629,7 @@ impl RapierPlant {
 
     /// Adds a punch target.
     pub fn add_punch_target(&mut self, target: &PunchTarget) -> Result<TargetId, PlantError> {
-        let body = TargetBody::build(&mut self.world, target, self.model.n_bodies())?;
+        let body = TargetBody::build(target, self.model.n_bodies())?;
         self.targets.push(body);
         Ok(TargetId(self.targets.len() - 1))
     }
@@ -976,7 +970,13 @@ impl Plant for RapierPlant {
             door.update_latch(&mut self.world);
         }
         for (i, target) in self.targets.iter_mut().enumerate() {
-            target.detect(&self.world, TargetId(i), self.tick, &mut self.touches);
+            target.detect(
+                &self.world,
+                &self.robot_colliders,
+                TargetId(i),
+                self.tick,
+                &mut self.touches,
+            );
         }
     }
 

@@ -1,26 +1,31 @@
 //! Punch targets: static boxes that register the robot's hits (DESIGN §6.3, §8).
 //!
-//! A target is a **sensor** box on a fixed body: it detects overlap with the robot's colliders
-//! but exerts no force, so a punch trajectory is not bent by the pad (the punch study compares
+//! A target is a **sensor** volume: it detects overlap with the robot's colliders but exerts
+//! no force, so a punch trajectory is not bent by the pad (the punch study compares
 //! trajectories; a solid pad would stop the fist and disturb the whole-body controller for a
-//! measurement that only needs the moment and speed of impact).
+//! measurement that only needs the moment and speed of impact). It is not a rapier collider:
+//! after each step the plant tests it against the robot's colliders with parry at the poses
+//! of that step (an AABB test, then the exact contact query), because rapier's narrow phase
+//! runs at the start of a step and would report an entry one to two ticks late.
 //!
-//! A **touch** is recorded when a robot body's collider starts overlapping the box (after the
-//! step in which it entered): which model body and URDF link, the tick, the contact point and
-//! the **impact speed**, the velocity of that body's material point at the contact point along
-//! the inward normal of the face it entered through (the target is static, so this is the
-//! relative normal speed). The contact comes from parry's shape-against-shape contact query
-//! (deepest point, face normal). A touch is a **hit** when that speed reaches the target's
-//! `hit_speed_threshold_m_per_s`. A body must leave the box before it can touch it again.
+//! A **touch** is recorded when a robot body starts overlapping the box: which model body
+//! and URDF link, the tick, the contact point and the **impact speed**, the velocity of that
+//! body's material point at the contact point along the inward normal of the face it entered
+//! through (the target is static, so this is the relative normal speed). The contact is
+//! parry's shape-against-shape contact (deepest point, face normal). A touch is a **hit** when
+//! that speed reaches the target's `hit_speed_threshold_m_per_s`. A body must leave the box
+//! before it can touch it again.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rapier3d_f64::dynamics::RigidBodyBuilder;
-use rapier3d_f64::geometry::{ColliderBuilder, ColliderHandle};
+use rapier3d_f64::geometry::ColliderHandle;
+use rapier3d_f64::math::Pose;
+use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d_f64::parry::query;
+use rapier3d_f64::parry::shape::Cuboid;
 use rapier3d_f64::pipeline::PhysicsWorld;
 
 use super::PlantError;
-use super::rapier::{ENVIRONMENT_GROUPS, na, robot_collider_owner};
+use super::rapier::{glam, na, pose};
 use crate::robot::FrameIndex;
 use crate::scenario::schema::PunchTarget;
 
@@ -55,31 +60,39 @@ pub struct TargetTouch {
     pub is_hit: bool,
 }
 
-/// One target in the rapier world.
+/// A robot collider and its owner, for the overlap tests.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct RobotCollider {
+    pub collider: ColliderHandle,
+    /// Model body.
+    pub body: usize,
+    /// Model frame of the URDF link.
+    pub link: FrameIndex,
+}
+
+/// One target: its box and the overlap state of every robot body.
 #[derive(Debug, Clone)]
 pub(super) struct TargetBody {
     pub pose: Isometry3<f64>,
     pub half_extents: Vector3<f64>,
     threshold: f64,
-    pub collider: ColliderHandle,
+    shape: Cuboid,
+    shape_pose: Pose,
+    aabb: Aabb,
     /// Per model body: overlapping after the previous step.
     inside: Vec<bool>,
-    /// Per model body: an overlapping collider after this step (scratch).
-    entering: Vec<Option<(ColliderHandle, FrameIndex)>>,
+    /// Per model body: overlapping after this step (scratch).
+    overlapping: Vec<bool>,
 }
 
 impl TargetBody {
-    pub fn build(
-        world: &mut PhysicsWorld,
-        target: &PunchTarget,
-        n_bodies: usize,
-    ) -> Result<TargetBody, PlantError> {
+    pub fn build(target: &PunchTarget, n_bodies: usize) -> Result<TargetBody, PlantError> {
         let invalid = |field, value: String, expected| PlantError::InvalidConfig {
             field,
             value,
             expected,
         };
-        let pose = crate::scenario::pose_of(&target.pose)
+        let pose_of = crate::scenario::pose_of(&target.pose)
             .filter(|p| p.translation.vector.iter().all(|x| x.is_finite()))
             .ok_or_else(|| {
                 invalid(
@@ -105,80 +118,58 @@ impl TargetBody {
         }
         let [x, y, z] = target.size_m;
         let half_extents = Vector3::new(0.5 * x, 0.5 * y, 0.5 * z);
-        let body = world
-            .bodies
-            .insert(RigidBodyBuilder::fixed().pose(super::rapier::pose(&pose)));
-        let collider = world.colliders.insert_with_parent(
-            ColliderBuilder::cuboid(half_extents.x, half_extents.y, half_extents.z)
-                .sensor(true)
-                .collision_groups(ENVIRONMENT_GROUPS),
-            body,
-            &mut world.bodies,
-        );
+        let shape = Cuboid::new(glam(&half_extents));
+        let shape_pose = pose(&pose_of);
+        let aabb = shape.aabb(&shape_pose);
         Ok(TargetBody {
-            pose,
+            pose: pose_of,
             half_extents,
             threshold,
-            collider,
+            shape,
+            shape_pose,
+            aabb,
             inside: vec![false; n_bodies],
-            entering: vec![None; n_bodies],
+            overlapping: vec![false; n_bodies],
         })
     }
 
-    /// Records the touches of this step into `touches` (bodies in model order).
+    /// Records the touches of this step into `touches` (robot colliders in the given order,
+    /// bodies in model order).
     pub fn detect(
         &mut self,
         world: &PhysicsWorld,
+        robot: &[RobotCollider],
         id: TargetId,
         tick: u64,
         touches: &mut Vec<TargetTouch>,
     ) {
-        for slot in &mut self.entering {
-            *slot = None;
+        for slot in &mut self.overlapping {
+            *slot = false;
         }
-        for (h1, c1, h2, c2, intersecting) in world.intersection_pairs_with(self.collider) {
-            if !intersecting {
+        for rc in robot {
+            let c = &world.colliders[rc.collider];
+            if !c.compute_aabb().intersects(&self.aabb) {
                 continue;
             }
-            let (other, collider) = if h1 == self.collider {
-                (h2, c2)
-            } else {
-                (h1, c1)
-            };
-            if let Some((body, link)) = robot_collider_owner(collider.user_data)
-                && body < self.entering.len()
-            {
-                // Keep the lowest collider handle: independent of the pair iteration order.
-                match self.entering[body] {
-                    Some((h, _)) if h.into_raw_parts() <= other.into_raw_parts() => {}
-                    _ => self.entering[body] = Some((other, link)),
-                }
-            }
-        }
-        for body in 0..self.entering.len() {
-            let now = self.entering[body];
-            let was_inside = self.inside[body];
-            self.inside[body] = now.is_some();
-            let Some((collider, link)) = now else {
-                continue;
-            };
-            if was_inside {
-                continue;
-            }
-            let c = &world.colliders[collider];
-            let target = &world.colliders[self.collider];
             let Ok(Some(contact)) = query::contact(
-                target.position(),
-                target.shape(),
+                &self.shape_pose,
+                &self.shape,
                 c.position(),
                 c.shape(),
                 0.0,
             ) else {
                 continue;
             };
+            if contact.dist >= 0.0 {
+                continue;
+            }
+            let first_this_step = !self.overlapping[rc.body];
+            self.overlapping[rc.body] = true;
+            if self.inside[rc.body] || !first_this_step {
+                continue;
+            }
             // normal1 points out of the target; inward is its opposite.
             let normal = -na(contact.normal1);
-            let point = Point3::from(na(contact.point2));
             let velocity = c
                 .parent()
                 .map(|rb| na(world.bodies[rb].velocity_at_point(contact.point2)))
@@ -187,14 +178,15 @@ impl TargetBody {
             touches.push(TargetTouch {
                 target: id,
                 tick,
-                body,
-                link,
-                point,
+                body: rc.body,
+                link: rc.link,
+                point: Point3::from(na(contact.point2)),
                 normal,
                 impact_speed_m_per_s: speed,
                 is_hit: speed >= self.threshold,
             });
         }
+        std::mem::swap(&mut self.inside, &mut self.overlapping);
     }
 
     /// Forgets every overlap (a new trial).
