@@ -177,6 +177,9 @@ pub trait Plant {
 
     /// Puts the robot at `(q, v)` and sets the tick count to 0; commands are kept, the contact
     /// read-out is cleared until the next step (the backend's own contact cache may persist).
+    /// World objects start a new trial: doors shut, latched and at rest with no wrench, grasps
+    /// released and the last grasp attempts and target touches forgotten. A gripper commanded
+    /// closed stays closed on nothing until it is opened and closed again.
     fn reset(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<(), PlantError>;
 
     /// Commands the joint torques (length n, joint order), held until the next call. Each is

@@ -227,7 +227,6 @@ pub(super) fn isometry(pose: &Pose) -> Isometry3<f64> {
     (*pose).into()
 }
 
-
 /// World pose of model body `k` from its rigid body.
 fn body_pose(
     world: &PhysicsWorld,

@@ -151,13 +151,9 @@ impl TargetBody {
             if !c.compute_aabb().intersects(&self.aabb) {
                 continue;
             }
-            let Ok(Some(contact)) = query::contact(
-                &self.shape_pose,
-                &self.shape,
-                c.position(),
-                c.shape(),
-                0.0,
-            ) else {
+            let Ok(Some(contact)) =
+                query::contact(&self.shape_pose, &self.shape, c.position(), c.shape(), 0.0)
+            else {
                 continue;
             };
             if contact.dist >= 0.0 {
