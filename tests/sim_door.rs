@@ -415,3 +415,69 @@ fn door_runs_are_bit_identical() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn marker_and_boxes_are_the_files_at_shut_and_move_with_the_leaf() {
+    let mut b = Bench::new("scenarios/door-feasibility.toml");
+    let s = b.state();
+    let spec = teleassist::scenario::pose_of(&b.door.marker.pose).expect("a valid marker pose");
+    let expected = b.geometry.door_pose * spec;
+    assert!((s.marker_pose.translation.vector - expected.translation.vector).norm() < 1e-9);
+    assert!(s.marker_pose.rotation.angle_to(&expected.rotation) < 1e-9);
+    let mut boxes = Vec::new();
+    b.plant.world_boxes_into(&mut boxes);
+    // Leaf, two jambs and the head.
+    assert_eq!(boxes.len(), 4);
+    let leaf = boxes[0];
+    assert_eq!(leaf.kind, teleassist::sim::WorldBoxKind::DoorLeaf(b.id));
+    let centre = b.geometry.door_pose * Point3::new(0.0, 0.0, 0.5 * b.door.height_m);
+    assert!((leaf.pose.translation.vector - centre.coords).norm() < 1e-9);
+    assert!(
+        (leaf.half_extents
+            - 0.5 * Vector3::new(b.door.thickness_m, b.door.width_m, b.door.height_m))
+        .norm()
+            < 1e-12
+    );
+    open_past_success(&mut b, 40.0);
+    let s = b.state();
+    let expected = s.leaf_pose * spec;
+    assert!((s.marker_pose.translation.vector - expected.translation.vector).norm() < 1e-9);
+    b.plant.world_boxes_into(&mut boxes);
+    let moved = boxes[0].pose.translation.vector - leaf.pose.translation.vector;
+    assert!(moved.norm() > 0.05, "the leaf box stayed put");
+    assert_eq!(boxes[1].pose, frame_box_pose(&b, 1));
+}
+
+/// The frame boxes do not move.
+fn frame_box_pose(b: &Bench, k: usize) -> nalgebra::Isometry3<f64> {
+    b.geometry.door_pose * b.geometry.frame_boxes[k - 1].0
+}
+
+#[test]
+fn doors_the_physics_cannot_use_are_refused_with_their_field() {
+    let base = support::door_of(&support::scenario("scenarios/door-feasibility.toml"));
+    let (model, text) = support::urdf();
+    let q = support::standing_configuration(&model, [0.9, 0.0], 0.0);
+    let mut plant = RapierPlant::new(model, &text, RapierConfig::default(), &q).expect("builds");
+    let cases: [(&str, fn(&mut Door)); 4] = [
+        ("door.width_m", |d| d.width_m = -0.9),
+        ("door.unlatch_angle_rad", |d| {
+            d.unlatch_angle_rad = d.handle_range_rad
+        }),
+        ("door.leaf_mass_kg", |d| d.leaf_mass_kg = f64::NAN),
+        ("door.pose", |d| {
+            d.pose.orientation_xyzw = [0.0, 0.0, 0.0, 0.0]
+        }),
+    ];
+    for (field, spoil) in cases {
+        let mut door = base.clone();
+        spoil(&mut door);
+        match plant.add_door(&door) {
+            Err(teleassist::sim::PlantError::InvalidConfig { field: f, .. }) => {
+                assert_eq!(f, field)
+            }
+            other => panic!("{field}: expected InvalidConfig, got {other:?}"),
+        }
+    }
+    assert_eq!(plant.door_count(), 0, "nothing half-built");
+}

@@ -264,22 +264,17 @@ impl DoorGeometry {
                 "a fraction in [0, 1)",
             ));
         }
+        let bad_pose = |field, spec: &crate::scenario::PoseSpec| PlantError::InvalidConfig {
+            field,
+            value: format!("{spec:?}"),
+            expected: "a finite position and a unit [x, y, z, w] quaternion",
+        };
         let door_pose = crate::scenario::pose_of(&door.pose)
-            .ok_or_else(|| invalid("door.pose.orientation_xyzw", f64::NAN, "a unit quaternion"))?;
-        if !door_pose.translation.vector.iter().all(|x| x.is_finite()) {
-            return Err(invalid(
-                "door.pose.position_m",
-                f64::NAN,
-                "finite coordinates",
-            ));
-        }
-        let marker_in_leaf = crate::scenario::pose_of(&door.marker.pose).ok_or_else(|| {
-            invalid(
-                "door.marker.pose.orientation_xyzw",
-                f64::NAN,
-                "a unit quaternion",
-            )
-        })?;
+            .filter(|p| p.translation.vector.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| bad_pose("door.pose", &door.pose))?;
+        let marker_in_leaf = crate::scenario::pose_of(&door.marker.pose)
+            .filter(|p| p.translation.vector.iter().all(|x| x.is_finite()))
+            .ok_or_else(|| bad_pose("door.marker.pose", &door.marker.pose))?;
 
         // +1 when the hinge is on the +Y (right) side.
         let hinge_sign = match door.hinge_side {
