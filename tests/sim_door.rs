@@ -453,13 +453,16 @@ fn frame_box_pose(b: &Bench, k: usize) -> nalgebra::Isometry3<f64> {
     b.geometry.door_pose * b.geometry.frame_boxes[k - 1].0
 }
 
+/// Breaks one field of a door.
+type Spoil = fn(&mut Door);
+
 #[test]
 fn doors_the_physics_cannot_use_are_refused_with_their_field() {
     let base = support::door_of(&support::scenario("scenarios/door-feasibility.toml"));
     let (model, text) = support::urdf();
     let q = support::standing_configuration(&model, [0.9, 0.0], 0.0);
     let mut plant = RapierPlant::new(model, &text, RapierConfig::default(), &q).expect("builds");
-    let cases: [(&str, fn(&mut Door)); 4] = [
+    let cases: [(&str, Spoil); 4] = [
         ("door.width_m", |d| d.width_m = -0.9),
         ("door.unlatch_angle_rad", |d| {
             d.unlatch_angle_rad = d.handle_range_rad
