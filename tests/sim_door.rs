@@ -484,3 +484,75 @@ fn doors_the_physics_cannot_use_are_refused_with_their_field() {
     }
     assert_eq!(plant.door_count(), 0, "nothing half-built");
 }
+
+/// The robot thrown at 1 m/s forward and 4.4 m/s up (joints at rest, base 3 m up: the apex of
+/// its flight, 1 m higher, comes at 0.45 s, when the torso meets the leaf) into the
+/// feasibility door placed 2.9 m up in front of it, so the leaf covers the robot from its feet
+/// to its head during the contact (and the door head is above it); returns the door state and the robot's centre-of-mass
+/// forward velocity after 0.7 s.
+fn fly_into_door(unlatch: bool) -> (DoorState, f64) {
+    let mut door = support::door_of(&support::scenario("scenarios/door-feasibility.toml"));
+    door.pose.position_m = [0.6, 0.0, 2.9];
+    let (model, text) = support::urdf();
+    let mut q = model.neutral_configuration();
+    q[2] = 3.0;
+    let mut plant = RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q)
+        .expect("the plant builds");
+    let id = plant.add_door(&door).expect("the door builds");
+    let axis_in_handle = plant.door_geometry(id).expect("door").handle_axis;
+    let mut v = nalgebra::DVector::zeros(model.nv());
+    v[0] = 1.0;
+    v[2] = 4.4;
+    plant.reset(&q, &v).expect("a valid state");
+    let torque = spring_torque(
+        &door,
+        0.5 * (door.unlatch_angle_rad + door.handle_range_rad),
+    );
+    for _ in 0..700 {
+        if unlatch {
+            let s = plant.door_state(id).expect("door");
+            let axis = s.handle_pose.rotation * axis_in_handle;
+            plant
+                .set_object_wrench(
+                    ObjectBody::DoorHandle(id),
+                    Force {
+                        linear: Vector3::zeros(),
+                        angular: axis * torque,
+                    },
+                )
+                .expect("a lever");
+        }
+        plant.step();
+    }
+    let mut data = teleassist::robot::Data::new(&model);
+    teleassist::robot::center_of_mass_with_velocity(
+        &model,
+        &mut data,
+        plant.configuration(),
+        plant.velocity(),
+    );
+    (plant.door_state(id).expect("door"), data.vcom.x)
+}
+
+#[test]
+fn the_robot_body_pushes_an_unlatched_leaf_open_and_is_stopped_by_a_latched_one() {
+    let (latched, latched_forward) = fly_into_door(false);
+    let (open, open_forward) = fly_into_door(true);
+    eprintln!(
+        "latched: leaf {:.4} rad, CoM forward {latched_forward:.3} m/s; \
+         unlatched: leaf {:.3} rad, CoM forward {open_forward:.3} m/s",
+        latched.opening_angle_rad, open.opening_angle_rad
+    );
+    assert!(latched.latched && latched.opening_angle_rad.abs() < 1e-3);
+    assert!(
+        latched_forward < 0.2,
+        "the latched leaf did not stop the robot ({latched_forward} m/s)"
+    );
+    // Unlatched, the leaf (about 40 kg at the impact point against 86 kg) swings away and
+    // the robot keeps going.
+    assert!(!open.latched && open.opening_angle_rad > 0.1);
+    assert!(
+        open_forward > 0.3,
+        "the robot stopped at an unlatched leaf ({open_forward} m/s)"
+    );
+}
