@@ -23,6 +23,11 @@
 //! - Colliders are the URDF `<collision>` primitives (box, cylinder, sphere, capsule). They
 //!   collide with the environment only (collision groups), never with each other.
 //! - The ground is a fixed box whose top face is the plane z = 0.
+//! - World objects (see [`super::door`], [`super::grasp`], [`super::target`]): door frames are
+//!   fixed environment colliders; door leaves collide with the robot only (not the floor or
+//!   their frame); levers have no collider; a grasp is an impulse `FixedJoint` between the
+//!   palm's body and the lever; punch targets are not rapier colliders but parry shapes tested
+//!   after each step. Per step, after rapier's: the latch update and the target overlap tests.
 
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{
