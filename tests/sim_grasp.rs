@@ -45,14 +45,22 @@ impl Bench {
     /// Adds the feasibility door with its lever's grasp frame at the left palm, then moved
     /// by `shift` (world) and turned by `yaw` about the vertical through the palm.
     fn door_at_left_palm(&mut self, shift: Vector3<f64>, yaw: f64) -> DoorId {
+        self.door_at_palm(Side::Left, shift, yaw)
+    }
+
+    /// The same beside either hand: the leaf outside that hand, its approach side facing it.
+    fn door_at_palm(&mut self, hand: Side, shift: Vector3<f64>, yaw: f64) -> DoorId {
         let mut door: Door =
             support::door_of(&support::scenario("scenarios/door-feasibility.toml"));
-        let palm = self.plant.palm_pose(Side::Left);
+        let palm = self.plant.palm_pose(hand);
         door.handle_height_m = palm.translation.vector.z;
-        // Door X (the approach side) toward the robot (−Y), so the lever runs along world X,
-        // the palm's grasp axis at the nominal pose.
-        let rotation =
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -std::f64::consts::FRAC_PI_2 + yaw);
+        // Door X (the approach side) toward the robot (−Y beside the left hand, +Y beside the
+        // right), so the lever runs along world X, the palm's grasp axis at the nominal pose.
+        let facing = match hand {
+            Side::Left => -std::f64::consts::FRAC_PI_2,
+            Side::Right => std::f64::consts::FRAC_PI_2,
+        };
+        let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), facing + yaw);
         let geometry = DoorGeometry::new(&door, &self.plant.config().door).expect("a valid door");
         let grasp = geometry.grasp_in_door().translation.vector;
         let position = palm.translation.vector - rotation * grasp + shift;
@@ -133,6 +141,25 @@ fn closing_within_tolerance_attaches_and_the_hand_carries_the_lever() {
         drift < 2e-3,
         "palm {drift} m off the grasp frame while held"
     );
+    // The right hand, at a door of its own beside it, grasps its lever and only its lever.
+    let right = b.door_at_palm(Side::Right, Vector3::zeros(), 0.0);
+    b.plant.set_gripper(Side::Right, GripperCommand::Closed);
+    assert_eq!(b.plant.held_door(Side::Right), Some(right));
+    assert_eq!(b.plant.held_door(Side::Left), Some(id));
+}
+
+#[test]
+fn grasp_runs_are_bit_identical() {
+    let run = || {
+        let mut b = Bench::new();
+        let id = b.door_at_left_palm(Vector3::zeros(), 0.0);
+        b.plant.set_gripper(Side::Left, GripperCommand::Closed);
+        load_lever(&mut b, id, 1.0, 0.2);
+        b.plant.set_gripper(Side::Left, GripperCommand::Open);
+        b.run(0.1);
+        b.plant.configuration().map(f64::to_bits)
+    };
+    assert_eq!(run(), run());
 }
 
 #[test]
