@@ -165,6 +165,11 @@ fn latched_leaf_stays_shut_when_pushed_with_handle_untouched_or_short_of_unlatch
         b.turn_handle(torque);
     });
     let s = b.state();
+    eprintln!(
+        "latched under 80 N: leaf {:.2e} rad (handle untouched), {:.2e} rad (lever at {:.4} rad, \
+         spring equilibrium {short:.4} rad)",
+        pushed.opening_angle_rad, s.opening_angle_rad, s.handle_angle_rad
+    );
     assert!(s.latched);
     assert!(
         (s.handle_angle_rad - short).abs() < 0.02 * short,
