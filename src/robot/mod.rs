@@ -43,7 +43,8 @@
 //! `data.m` (and `data.j`), [`rnea`] → `data.tau`, [`nonlinear_effects`] → `data.nle`,
 //! [`compute_generalized_gravity`] → `data.g`, [`ccrba`] → `data.ag`, `data.hg`, `data.com`,
 //! `data.vcom`, [`ccrba_with_drift`] → also `data.dag_v`, [`jacobian_center_of_mass`] →
-//! `data.jcom`, frame placements → `data.o_m_f`.
+//! `data.jcom`, [`compute_acceleration_drift`] → `data.v`, `data.a` at q̈ = 0 (read a frame's
+//! `J̇ v` with [`frame_acceleration_drift`]), frame placements → `data.o_m_f`.
 //!
 //! A `Data` belongs to the model it was made for. q, v, a are `DVector<f64>` of the sizes
 //! above; a wrong length panics (a programming
@@ -62,6 +63,7 @@ mod com;
 mod crba;
 mod data;
 mod energy;
+mod frame_acceleration;
 mod jacobian;
 mod joint_configuration;
 mod kinematics;
@@ -75,6 +77,7 @@ pub use com::{center_of_mass, center_of_mass_with_velocity, jacobian_center_of_m
 pub use crba::crba;
 pub use data::Data;
 pub use energy::kinetic_energy;
+pub use frame_acceleration::{compute_acceleration_drift, frame_acceleration_drift};
 pub use jacobian::{
     ReferenceFrame, compute_frame_jacobian, compute_joint_jacobians, frame_jacobian,
 };
