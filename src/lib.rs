@@ -12,7 +12,8 @@
 //! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
 //! - [`scenario`] — scenario files: schema, loading, validation (DESIGN §9).
 //! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
-//!   (DESIGN §6.2).
+//!   (DESIGN §6.2), the whole-body momentum QP.
+//! - [`study`] — scripted developer runs of the control chain on the plant (issue 4).
 
 pub mod control;
 pub mod pose;
@@ -20,3 +21,4 @@ pub mod promp;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod study;

@@ -30,6 +30,8 @@ use teleassist::promp::{
     Basis, BasisPreset, DataError, Decision, LearnOptions, MotionStartDetector, ObservedPrefix,
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
+use teleassist::study::scripted::nadia_urdf_path;
+use teleassist::study::{Script, TrialError, TrialOptions, run_script};
 
 #[derive(Parser)]
 #[command(
@@ -142,6 +144,16 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
     },
+    /// Run a scripted trial of the control chain (IK → whole-body QP → rapier plant) on nadia
+    /// and print its tracking and balance figures.
+    Trial {
+        /// stand, reach, reach-both, push or punch.
+        #[arg(long)]
+        script: Script,
+        /// Simulated seconds (default: the script's own).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -154,6 +166,8 @@ enum CliError {
         value: String,
         reason: String,
     },
+    #[error(transparent)]
+    Trial(#[from] TrialError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -224,6 +238,7 @@ fn main() -> ExitCode {
         Command::PrompRealData { data, out } => promp_real_data(&data, &out),
         Command::PrompDemo { seed, out } => promp_demo(seed, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
+        Command::Trial { script, duration } => trial(script, duration),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -232,6 +247,16 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn trial(script: Script, duration: Option<f64>) -> Result<(), CliError> {
+    let options = TrialOptions {
+        duration,
+        ..TrialOptions::default()
+    };
+    let figures = run_script(script, &nadia_urdf_path(), &options)?;
+    print!("{}", figures.render());
+    Ok(())
 }
 
 fn argument_error(option: &str, value: impl ToString, reason: impl ToString) -> CliError {

@@ -1,0 +1,881 @@
+//! The whole-body momentum QP (DESIGN §6.2; paper §II-G; Koolen et al., "Design of a
+//! momentum-based control framework and application to the humanoid robot Atlas", IJHR 2016):
+//! at every controller tick, the joint and base accelerations `q̈` (nv) and the contact force
+//! magnitudes `ρ` (4 friction-pyramid basis vectors at each of the 4 sole corners of each foot)
+//! that best realize the desired momentum rate and task accelerations under the floating-base
+//! dynamics, friction and the torque limits; then the joint torques by inverse dynamics.
+//!
+//! ```text
+//! minimize   ½ Σ_k w_k ‖J_k q̈ + J̇_k v − a_k‖²                       (tasks, eq. below)
+//!            + ½ w_G ‖(A_G q̈ + Ȧ_G v − ḣ_des) / m‖²                 (momentum rate)
+//!            + ½ w_post ‖q̈_j − q̈_post‖² + ½ ε_q̈ ‖q̈‖² + ½ ε_ρ ‖ρ‖²
+//! subject to M_base q̈ + h_base = Σ_c J_c,baseᵀ B_c ρ_c + τ_ext,base   (6 rows)
+//!            J_sole q̈ + J̇_sole v = −k_foot J_sole v                  (12 rows, both feet)
+//!            −τ_max ≤ M_j q̈ + h_j + d q̇_j − Σ_c J_c,jᵀ B_c ρ_c − τ_ext,j ≤ τ_max
+//!            q̈_min ≤ q̈_j ≤ q̈_max,   ρ ≥ ρ_min
+//! ```
+//!
+//! - Task accelerations are PD laws, `a = kp e + kd (ν_ref − J v)` with `e` the world-frame
+//!   pose error (position difference; rotation vector `log(R_ref Rᵀ)`), `LocalWorldAligned`
+//!   Jacobians and the drift `J̇ v` of [`crate::robot::frame_acceleration_drift`]. The palms
+//!   and chest track the IK's targets ([`IkTargets`]); the joints track the IK's ghost robot
+//!   (`q_g, q̇_g`) with `q̈_post = kp (q_g − q) + kd (q̇_g − q̇)` — the backbone: the ghost is
+//!   already a consistent whole-body solution, the task rows only remove the residual.
+//! - The momentum rate: linear `m (kp (c_g − c) + kd (ċ_g − ċ))` toward the ghost's centre of
+//!   mass, angular `−k_L h_ang` (damping of the centroidal angular momentum).
+//! - `B_c` holds the basis vectors `β = normalize(n ± μ t)` of the friction pyramid at corner
+//!   c (n the sole normal, t its x and y axes), J_c the corner's linear `LocalWorldAligned`
+//!   Jacobian, so contact forces stay inside the friction cone for any `ρ ≥ 0`.
+//! - `q̈` bounds keep joints inside their position limits (braking within a horizon) and
+//!   velocity limits (within one tick), and under an acceleration limit.
+//!
+//! The model is the plant's: [`WbcSettings::armature`] is added to M ([`Model::with_armature`])
+//! and the torque adds the plant's viscous joint damping `d q̇`, so that the commanded torque
+//! produces the planned acceleration on [`crate::sim::RapierPlant`].
+//!
+//! A failed solve (infeasible, iteration limit, bad data) is reported in
+//! [`WbcOutput::status`] and answered by a safe hold: the last solved torques for up to
+//! [`WbcSettings::hold_last_ticks`] consecutive failures, then (or when nothing was solved yet)
+//! the gravity-compensating joint hold of [`JointHold`] toward the initial posture; torques are
+//! always saturated at the effort limits. It never panics on a failed solve.
+//!
+//! The tick allocates nothing itself (all buffers live in [`WholeBodyController`]); Clarabel
+//! allocates its own workspace in every solve (see [`super::qp::ClarabelQp`]). Vectors of the
+//! wrong length panic, as in [`crate::robot`] (a programming error, not user input).
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
+
+use super::ik::{
+    CHEST, FrameTarget, IkTargets, LEFT_PALM, LEFT_SOLE, RIGHT_PALM, RIGHT_SOLE, SOLE_CORNERS,
+};
+use super::qp::{ClarabelQp, QpProblem, QpSolution, QpSolver, QpStatus};
+use crate::pose::so3_log;
+use crate::robot::{
+    ArmatureError, Data, Force, FrameIndex, Model, ReferenceFrame, ccrba_with_drift,
+    center_of_mass_with_velocity, compute_acceleration_drift, crba, frame_acceleration_drift,
+    frame_jacobian, nonlinear_effects, rnea,
+};
+use crate::sim::{JointHold, JointHoldGains, PlantError};
+
+/// Contact points (sole corners) and basis vectors per point.
+const CONTACT_POINTS: usize = 8;
+const BASIS_PER_POINT: usize = 4;
+const N_RHO: usize = CONTACT_POINTS * BASIS_PER_POINT;
+/// Floating-base dynamics rows + both soles' rows.
+const N_EQ: usize = 6 + 12;
+
+/// Gains and weights of the whole-body QP. Defaults: IHMC's Valkyrie weights where DESIGN §6.2
+/// gives them; the others are this project's choices, with the reason.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WbcSettings {
+    /// Controller tick, s. Default 0.002 (500 Hz; the plant steps at 1 kHz and the torques are
+    /// held in between).
+    pub dt: f64,
+    /// Friction coefficient of the pyramid. Default 0.65, below the plant's 0.8 so that planned
+    /// forces keep a margin against slip (the pyramid is inscribed in the cone as well).
+    pub friction_coefficient: f64,
+    /// Lower bound of every ρ, N. Default 4 (IHMC): each corner keeps ≥ 4·4·cos(atan μ) ≈ 13 N
+    /// of normal force, so no corner of a loaded foot unloads and the foot cannot tip.
+    pub rho_min: f64,
+    /// Weight of `‖ρ‖²`. Default 1e-5 (IHMC): spreads the forces over the corners.
+    pub rho_weight: f64,
+    /// Weight of `‖q̈‖²`. Default 0.005 (IHMC).
+    pub acceleration_weight: f64,
+    /// Weight of the linear momentum rate row (CoM acceleration units). Default 10: the
+    /// balance objective outranks the hands (5), which it must never give way to.
+    pub linear_momentum_weight: f64,
+    /// Weight of the angular momentum rate row (angular momentum / mass units). Default 0.5:
+    /// damping only; reaching and punching arms need to move angular momentum around.
+    pub angular_momentum_weight: f64,
+    /// CoM stiffness toward the ghost's CoM, 1/s². Default 40 (ω ≈ 6.3 rad/s, faster than the
+    /// inverted-pendulum's own √(g/z) ≈ 3.1 rad/s, slow enough for contact forces to follow).
+    pub com_kp: f64,
+    /// CoM damping, 1/s. Default 2√kp (critical).
+    pub com_kd: f64,
+    /// Angular-momentum damping gain, 1/s. Default 5.
+    pub angular_momentum_gain: f64,
+    /// Palm linear task weight. Default 5 (IHMC).
+    pub hand_linear_weight: f64,
+    /// Palm angular task weight. Default 0.5 (IHMC).
+    pub hand_angular_weight: f64,
+    /// Palm task stiffness, 1/s². Default 400 (ω = 20 rad/s: the palms settle in ≈ 0.25 s).
+    pub hand_kp: f64,
+    /// Palm task damping, 1/s. Default 2√kp = 40.
+    pub hand_kd: f64,
+    /// Chest angular weights about world x, y, z. Default (15, 10, 5) (IHMC; the robot faces
+    /// +x, so world x, y, z are the chest's roll, pitch, yaw near upright).
+    pub chest_angular_weights: Vector3<f64>,
+    /// Chest orientation stiffness, 1/s². Default 200.
+    pub chest_kp: f64,
+    /// Chest orientation damping, 1/s. Default 2√kp ≈ 28.3.
+    pub chest_kd: f64,
+    /// Joint-space posture weight toward the ghost (per joint). Default 1: the backbone, under
+    /// the tasks' weights so they correct the last millimetres.
+    pub posture_weight: f64,
+    /// Joint stiffness toward the ghost, 1/s². Default 400.
+    pub posture_kp: f64,
+    /// Joint damping toward the ghost, 1/s. Default 2√kp = 40.
+    pub posture_kd: f64,
+    /// Damping of the sole velocities in the foot rows, 1/s. Default 20: a sliding or rocking
+    /// foot is brought to rest in ~50 ms without fighting the contact solver.
+    pub foot_damping: f64,
+    /// Joint acceleration limit, rad/s². Default 200 (far above the tasks' needs; bounds a
+    /// runaway solution).
+    pub max_joint_acceleration: f64,
+    /// Horizon over which a joint must be able to stop before its position limit, s. Default
+    /// 0.05 (25 ticks): the bound `q + q̇ T + ½ q̈ T² ∈ [q_min, q_max]`.
+    pub limit_horizon: f64,
+    /// Fraction of each joint's URDF velocity limit the WBC may reach. Default 0.95 (rapier's
+    /// limit constraints are solved, not exact).
+    pub velocity_limit_fraction: f64,
+    /// Fraction of each joint's effort limit the torque rows allow. Default 1.
+    pub torque_limit_fraction: f64,
+    /// Reflected rotor inertia per joint, kg·m² (the plant's, [`crate::sim::RapierConfig`]).
+    /// Default 0.02.
+    pub armature: f64,
+    /// Viscous joint damping of the plant, N·m·s/rad, added to the torques. Default 0.1.
+    pub joint_damping: f64,
+    /// Solve first without the 31 torque rows and the joint acceleration bounds, and add them
+    /// only when that solution breaks one. Default true: those dense rows and 74 bound rows
+    /// are most of Clarabel's KKT system and are rarely active while balancing, so most ticks
+    /// cost about a third of the full solve (measured on nadia standing: 1.2 vs 2.9 ms under
+    /// load); a solution of the relaxed QP that satisfies the set-aside constraints is the
+    /// full QP's solution (it is feasible there and optimal over a larger set), so the result
+    /// is the same and the limits hold in both cases.
+    pub lazy_constraints: bool,
+    /// Consecutive failed ticks during which the last solved torques are held before the
+    /// controller falls back to the joint hold. Default 10 (20 ms): a single failed tick
+    /// (numerical trouble) passes unnoticed, while open-loop torques are never held long
+    /// enough for the state to wander far from where they were computed.
+    pub hold_last_ticks: u32,
+}
+
+impl Default for WbcSettings {
+    fn default() -> Self {
+        WbcSettings {
+            dt: 0.002,
+            friction_coefficient: 0.65,
+            rho_min: 4.0,
+            rho_weight: 1e-5,
+            acceleration_weight: 0.005,
+            linear_momentum_weight: 10.0,
+            angular_momentum_weight: 0.5,
+            com_kp: 40.0,
+            com_kd: 2.0 * 40.0_f64.sqrt(),
+            angular_momentum_gain: 5.0,
+            hand_linear_weight: 5.0,
+            hand_angular_weight: 0.5,
+            hand_kp: 400.0,
+            hand_kd: 40.0,
+            chest_angular_weights: Vector3::new(15.0, 10.0, 5.0),
+            chest_kp: 200.0,
+            chest_kd: 2.0 * 200.0_f64.sqrt(),
+            posture_weight: 1.0,
+            posture_kp: 400.0,
+            posture_kd: 40.0,
+            foot_damping: 20.0,
+            max_joint_acceleration: 200.0,
+            limit_horizon: 0.05,
+            velocity_limit_fraction: 0.95,
+            torque_limit_fraction: 1.0,
+            armature: 0.02,
+            joint_damping: 0.1,
+            lazy_constraints: true,
+            hold_last_ticks: 10,
+        }
+    }
+}
+
+/// Why a [`WholeBodyController`] could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WbcError {
+    #[error("the model has no frame `{0}`, which the whole-body controller needs")]
+    MissingFrame(&'static str),
+    #[error("whole-body setting `{field}` is {value}, expected {expected}")]
+    InvalidSetting {
+        field: &'static str,
+        value: f64,
+        expected: &'static str,
+    },
+    #[error("armature: {0}")]
+    Armature(#[from] ArmatureError),
+    #[error("safe-hold controller: {0}")]
+    Hold(#[from] PlantError),
+}
+
+impl WbcSettings {
+    /// Every setting finite; dt, the horizon, the friction coefficient and the limit
+    /// fractions positive, the rest non-negative.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        let s = self;
+        let check = |field, value: f64, ok: bool, expected| {
+            if ok && value.is_finite() {
+                Ok(())
+            } else {
+                Err(WbcError::InvalidSetting {
+                    field,
+                    value,
+                    expected,
+                })
+            }
+        };
+        for (field, value) in [
+            ("dt", s.dt),
+            ("friction_coefficient", s.friction_coefficient),
+            ("limit_horizon", s.limit_horizon),
+            ("velocity_limit_fraction", s.velocity_limit_fraction),
+            ("torque_limit_fraction", s.torque_limit_fraction),
+            ("acceleration_weight", s.acceleration_weight),
+            ("rho_weight", s.rho_weight),
+            ("max_joint_acceleration", s.max_joint_acceleration),
+        ] {
+            check(field, value, value > 0.0, "a finite value > 0")?;
+        }
+        for (field, value) in [
+            ("rho_min", s.rho_min),
+            ("linear_momentum_weight", s.linear_momentum_weight),
+            ("angular_momentum_weight", s.angular_momentum_weight),
+            ("com_kp", s.com_kp),
+            ("com_kd", s.com_kd),
+            ("angular_momentum_gain", s.angular_momentum_gain),
+            ("hand_linear_weight", s.hand_linear_weight),
+            ("hand_angular_weight", s.hand_angular_weight),
+            ("hand_kp", s.hand_kp),
+            ("hand_kd", s.hand_kd),
+            ("chest_angular_weights.x", s.chest_angular_weights.x),
+            ("chest_angular_weights.y", s.chest_angular_weights.y),
+            ("chest_angular_weights.z", s.chest_angular_weights.z),
+            ("chest_kp", s.chest_kp),
+            ("chest_kd", s.chest_kd),
+            ("posture_weight", s.posture_weight),
+            ("posture_kp", s.posture_kp),
+            ("posture_kd", s.posture_kd),
+            ("foot_damping", s.foot_damping),
+            ("armature", s.armature),
+            ("joint_damping", s.joint_damping),
+        ] {
+            check(field, value, value >= 0.0, "a finite value ≥ 0")?;
+        }
+        Ok(())
+    }
+}
+
+/// What the whole-body controller tracks at one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct WbcReferences<'a> {
+    /// The ghost robot's configuration (nq) and velocity (nv), from the IK.
+    pub ghost_q: &'a DVector<f64>,
+    pub ghost_v: &'a DVector<f64>,
+    /// The task targets the IK was given (palms, chest; forearms are left to the posture).
+    pub targets: &'a IkTargets,
+}
+
+/// How the torques of a tick were obtained.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WbcCommand {
+    /// Inverse dynamics of this tick's QP solution.
+    Solved,
+    /// The QP failed; the torques of the last solved tick are held.
+    HoldLast,
+    /// The QP failed and none had been solved yet, or it has failed for longer than
+    /// [`WbcSettings::hold_last_ticks`]: the gravity-compensating joint hold toward the
+    /// initial posture.
+    JointHold,
+}
+
+/// The result of one tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WbcOutput {
+    /// Joint torques to command (n_joints), within the effort limits.
+    pub tau: DVector<f64>,
+    /// Planned accelerations (nv; zero when holding).
+    pub qdd: DVector<f64>,
+    /// Planned contact force of each sole corner (world, N; zero when holding), in
+    /// [`SOLE_CORNERS`] order.
+    pub contact_forces: [Vector3<f64>; CONTACT_POINTS],
+    /// Largest `|τ_j| / τ_max,j` of the torques before the final saturation (≤ 1 up to the
+    /// solver tolerance when solved: the torque rows hold).
+    pub effort_ratio: f64,
+    /// Status of the QP.
+    pub status: QpStatus,
+    /// Whether the solution came from the full QP (always, unless
+    /// [`WbcSettings::lazy_constraints`] found the set-aside rows inactive).
+    pub full_qp_solved: bool,
+    pub command: WbcCommand,
+    /// Interior-point iterations of the solve.
+    pub iterations: u32,
+}
+
+struct Frames {
+    left_palm: FrameIndex,
+    right_palm: FrameIndex,
+    chest: FrameIndex,
+    soles: [FrameIndex; 2],
+    corners: [FrameIndex; CONTACT_POINTS],
+}
+
+/// An external wrench the controller knows about (a feed-forward in the dynamics rows).
+#[derive(Debug, Clone, Copy)]
+struct KnownWrench {
+    frame: FrameIndex,
+    /// World axes, moment about the frame origin.
+    wrench: Force,
+}
+
+/// The whole-body momentum QP with its workspace. Generic over the [`QpSolver`].
+pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
+    settings: WbcSettings,
+    /// The model with the plant's armature.
+    model: Model,
+    solver: S,
+    frames: Frames,
+    data: Data,
+    problem: QpProblem,
+    /// The same QP without the torque rows and joint acceleration bounds (see
+    /// [`WbcSettings::lazy_constraints`]).
+    problem_without_torque_rows: QpProblem,
+    solution: QpSolution,
+    jacobian: Matrix6xX<f64>,
+    /// Column i: generalized force of a unit ρ_i, `J_cᵀ β_i` (nv × 32).
+    contact_map: DMatrix<f64>,
+    /// Basis vectors (world) of each ρ.
+    basis: [Vector3<f64>; N_RHO],
+    /// Generalized force of the known external wrench, nv.
+    external: DVector<f64>,
+    known_wrench: Option<KnownWrench>,
+    /// Inverse-dynamics scratch.
+    qdd: DVector<f64>,
+    output: WbcOutput,
+    has_solved: bool,
+    hold: JointHold,
+    failures: u64,
+    consecutive_failures: u32,
+}
+
+fn frame(model: &Model, name: &'static str) -> Result<FrameIndex, WbcError> {
+    model.frame_index(name).ok_or(WbcError::MissingFrame(name))
+}
+
+impl WholeBodyController<ClarabelQp> {
+    /// A controller with Clarabel at its default settings; `q0` is the posture of the safe
+    /// joint hold.
+    pub fn new(model: &Model, settings: WbcSettings, q0: &DVector<f64>) -> Result<Self, WbcError> {
+        WholeBodyController::with_solver(model, settings, ClarabelQp::default(), q0)
+    }
+}
+
+/// Position error of the hold PD at which it reaches a joint's effort limit, rad, and its
+/// damping ratio: the rule of the plant's stand test (`tests/sim_stand.rs`).
+const HOLD_SATURATION_ERROR: f64 = 0.1;
+const HOLD_DAMPING_RATIO: f64 = 1.0;
+
+impl<S: QpSolver> WholeBodyController<S> {
+    /// A controller solving with `solver` for `model` (its armature is replaced by
+    /// [`WbcSettings::armature`]); `q0` is the posture of the safe joint hold.
+    pub fn with_solver(
+        model: &Model,
+        settings: WbcSettings,
+        solver: S,
+        q0: &DVector<f64>,
+    ) -> Result<Self, WbcError> {
+        settings.validate()?;
+        let model = model
+            .clone()
+            .with_armature(&vec![settings.armature; model.n_joints()])?;
+        let mut corners = [0; CONTACT_POINTS];
+        for (slot, name) in corners.iter_mut().zip(SOLE_CORNERS) {
+            *slot = frame(&model, name)?;
+        }
+        let frames = Frames {
+            left_palm: frame(&model, LEFT_PALM)?,
+            right_palm: frame(&model, RIGHT_PALM)?,
+            chest: frame(&model, CHEST)?,
+            soles: [frame(&model, LEFT_SOLE)?, frame(&model, RIGHT_SOLE)?],
+            corners,
+        };
+        // The hold's gains see the armature through `from_effort_limits`, so it gets the
+        // model without it.
+        let plain = model.clone().with_armature(&vec![0.0; model.n_joints()])?;
+        let gains = JointHoldGains::from_effort_limits(
+            &plain,
+            q0,
+            settings.armature,
+            HOLD_SATURATION_ERROR,
+            HOLD_DAMPING_RATIO,
+        )?;
+        let hold = JointHold::new(&plain, q0.clone(), gains, [LEFT_SOLE, RIGHT_SOLE])?;
+        let nv = model.nv();
+        let n = model.n_joints();
+        Ok(WholeBodyController {
+            frames,
+            data: Data::new(&model),
+            problem: QpProblem::new(nv + N_RHO, N_EQ, n),
+            problem_without_torque_rows: QpProblem::new(nv + N_RHO, N_EQ, 0),
+            solution: QpSolution::new(nv + N_RHO),
+            jacobian: Matrix6xX::zeros(nv),
+            contact_map: DMatrix::zeros(nv, N_RHO),
+            basis: [Vector3::zeros(); N_RHO],
+            external: DVector::zeros(nv),
+            known_wrench: None,
+            qdd: DVector::zeros(nv),
+            output: WbcOutput {
+                tau: DVector::zeros(n),
+                qdd: DVector::zeros(nv),
+                contact_forces: [Vector3::zeros(); CONTACT_POINTS],
+                status: QpStatus::Unsolved,
+                effort_ratio: 0.0,
+                full_qp_solved: false,
+                command: WbcCommand::JointHold,
+                iterations: 0,
+            },
+            has_solved: false,
+            hold,
+            failures: 0,
+            consecutive_failures: 0,
+            settings,
+            model,
+            solver,
+        })
+    }
+
+    pub fn settings(&self) -> &WbcSettings {
+        &self.settings
+    }
+
+    /// The controller's model (the plant's armature included).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The QP of the last tick, as handed to the solver (for cross-checking other solvers and
+    /// for benchmarks).
+    pub fn problem(&self) -> &QpProblem {
+        &self.problem
+    }
+
+    /// The last tick's output.
+    pub fn output(&self) -> &WbcOutput {
+        &self.output
+    }
+
+    /// Ticks whose QP failed since construction.
+    pub fn failures(&self) -> u64 {
+        self.failures
+    }
+
+    /// Tells the controller about an external wrench on a frame (world axes, moment about the
+    /// frame origin), compensated as a feed-forward in the dynamics; `None` forgets it. An
+    /// unknown push is left to the feedback.
+    pub fn set_known_external_wrench(&mut self, wrench: Option<(FrameIndex, Force)>) {
+        self.known_wrench = wrench.map(|(frame, wrench)| KnownWrench { frame, wrench });
+    }
+
+    /// One tick from the measured state `(q, v)` toward `references`; the result is also kept
+    /// in [`WholeBodyController::output`].
+    pub fn compute_torques(
+        &mut self,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        references: &WbcReferences,
+    ) -> &WbcOutput {
+        self.assemble(q, v, references);
+        let mut status = QpStatus::Unsolved;
+        let mut solved_relaxed = false;
+        if self.settings.lazy_constraints {
+            let (full, free) = (&self.problem, &mut self.problem_without_torque_rows);
+            free.p.copy_from(&full.p);
+            free.q.copy_from(&full.q);
+            free.a_eq.copy_from(&full.a_eq);
+            free.b_eq.copy_from(&full.b_eq);
+            // Only the ρ bounds stay (they are active at unloaded corners).
+            let nv = self.model.nv();
+            free.x_lower
+                .rows_mut(nv, N_RHO)
+                .copy_from(&full.x_lower.rows(nv, N_RHO));
+            free.x_upper
+                .rows_mut(nv, N_RHO)
+                .copy_from(&full.x_upper.rows(nv, N_RHO));
+            status = self.solver.solve(free, &mut self.solution);
+            solved_relaxed = status.has_solution() && satisfies_constraints(full, &self.solution.x);
+        }
+        if !solved_relaxed {
+            status = self.solver.solve(&self.problem, &mut self.solution);
+        }
+        self.output.full_qp_solved = !solved_relaxed;
+        self.output.status = status;
+        self.output.iterations = self.solution.iterations;
+        let n = self.model.n_joints();
+        let nv = self.model.nv();
+        if status.has_solution() && self.solution.x.iter().all(|x| x.is_finite()) {
+            // Torques by inverse dynamics of the solution: τ = RNEA(q, v, q̈) − Σ J_cᵀ f − τ_ext
+            // (+ the plant's damping, which it subtracts again).
+            self.qdd.copy_from(&self.solution.x.rows(0, nv));
+            rnea(&self.model, &mut self.data, q, v, &self.qdd);
+            for j in 0..n {
+                let mut tau = self.data.tau[6 + j] - self.external[6 + j]
+                    + self.settings.joint_damping * v[6 + j];
+                for r in 0..N_RHO {
+                    tau -= self.contact_map[(6 + j, r)] * self.solution.x[nv + r].max(0.0);
+                }
+                self.output.tau[j] = tau;
+            }
+            self.output.qdd.copy_from(&self.qdd);
+            for (c, force) in self.output.contact_forces.iter_mut().enumerate() {
+                *force = Vector3::zeros();
+                for i in 0..BASIS_PER_POINT {
+                    let r = BASIS_PER_POINT * c + i;
+                    *force += self.basis[r] * self.solution.x[nv + r].max(0.0);
+                }
+            }
+            self.output.command = WbcCommand::Solved;
+            self.has_solved = true;
+            self.consecutive_failures = 0;
+        } else {
+            self.failures += 1;
+            self.consecutive_failures = self.consecutive_failures.saturating_add(1);
+            self.output.qdd.fill(0.0);
+            self.output.contact_forces = [Vector3::zeros(); CONTACT_POINTS];
+            if self.has_solved && self.consecutive_failures <= self.settings.hold_last_ticks {
+                // `output.tau` still holds the last solved torques.
+                self.output.command = WbcCommand::HoldLast;
+            } else {
+                let tau = self.hold.torques(&self.model, q, v);
+                self.output.tau.copy_from(tau);
+                self.output.command = WbcCommand::JointHold;
+            }
+        }
+        self.output.effort_ratio = 0.0;
+        for (tau, joint) in self.output.tau.iter_mut().zip(self.model.joints()) {
+            let limit = joint.effort_limit;
+            self.output.effort_ratio = self.output.effort_ratio.max(tau.abs() / limit);
+            *tau = if tau.is_finite() {
+                tau.clamp(-limit, limit)
+            } else {
+                0.0
+            };
+        }
+        &self.output
+    }
+
+    fn assemble(&mut self, q: &DVector<f64>, v: &DVector<f64>, references: &WbcReferences) {
+        let model = &self.model;
+        let s = &self.settings;
+        let nv = model.nv();
+        let data = &mut self.data;
+        let problem = &mut self.problem;
+        problem.clear();
+
+        // The ghost's centre of mass and its velocity.
+        center_of_mass_with_velocity(model, data, references.ghost_q, references.ghost_v);
+        let (ghost_com, ghost_vcom) = (data.com, data.vcom);
+        // h(q, v), then A_G and Ȧ_G v, then the body drifts, then M and the joint Jacobians
+        // (each call runs its own forward kinematics; crba leaves data.v and data.a alone).
+        nonlinear_effects(model, data, q, v);
+        ccrba_with_drift(model, data, q, v);
+        let (com, vcom, mass) = (data.com, data.vcom, data.mass);
+        let (ag, dag_v, hg) = (&data.ag, data.dag_v, data.hg);
+
+        // Momentum rate: ½ w ‖(A_G q̈ + Ȧ_G v − ḣ_des)/m‖², per row.
+        let com_acc = (ghost_com - com) * s.com_kp + (ghost_vcom - vcom) * s.com_kd;
+        for r in 0..6 {
+            let (weight, target) = if r < 3 {
+                (s.linear_momentum_weight, com_acc[r])
+            } else {
+                let h_ang = hg[r] / mass;
+                (s.angular_momentum_weight, -s.angular_momentum_gain * h_ang)
+            };
+            if weight == 0.0 {
+                continue;
+            }
+            add_row_objective(
+                problem,
+                nv,
+                |c| ag[(r, c)] / mass,
+                weight,
+                target - dag_v[r] / mass,
+            );
+        }
+
+        compute_acceleration_drift(model, data, q, v);
+        crba(model, data, q);
+
+        // Palm and chest tasks: ½ w ‖J q̈ + J̇ v − a_des‖² in LocalWorldAligned.
+        let tasks: [Task; 3] = [
+            (
+                self.frames.left_palm,
+                references.targets.left_palm,
+                Vector3::repeat(s.hand_linear_weight),
+                Vector3::repeat(s.hand_angular_weight),
+                s.hand_kp,
+                s.hand_kd,
+            ),
+            (
+                self.frames.right_palm,
+                references.targets.right_palm,
+                Vector3::repeat(s.hand_linear_weight),
+                Vector3::repeat(s.hand_angular_weight),
+                s.hand_kp,
+                s.hand_kd,
+            ),
+            (
+                self.frames.chest,
+                references.targets.chest,
+                Vector3::zeros(),
+                s.chest_angular_weights,
+                s.chest_kp,
+                s.chest_kd,
+            ),
+        ];
+        for (frame, target, linear_weights, angular_weights, kp, kd) in tasks {
+            let Some(target) = target else { continue };
+            frame_jacobian(
+                model,
+                data,
+                frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jacobian,
+            );
+            let drift = frame_acceleration_drift(model, data, frame);
+            let placement = data.o_m_f[frame];
+            let twist = &self.jacobian * v;
+            let jacobian = &self.jacobian;
+            if let Some(position) = target.position {
+                for r in 0..3 {
+                    if linear_weights[r] == 0.0 {
+                        continue;
+                    }
+                    let a = kp * (position[r] - placement.translation[r])
+                        + kd * (target.linear_velocity[r] - twist[r]);
+                    add_row_objective(
+                        problem,
+                        nv,
+                        |c| jacobian[(r, c)],
+                        linear_weights[r],
+                        a - drift[r],
+                    );
+                }
+            }
+            if let Some(orientation) = target.orientation {
+                let error = orientation_error(&orientation, &placement.rotation);
+                for r in 0..3 {
+                    if angular_weights[r] == 0.0 {
+                        continue;
+                    }
+                    let a = kp * error[r] + kd * (target.angular_velocity[r] - twist[3 + r]);
+                    add_row_objective(
+                        problem,
+                        nv,
+                        |c| jacobian[(3 + r, c)],
+                        angular_weights[r],
+                        a - drift[3 + r],
+                    );
+                }
+            }
+        }
+
+        // Joint posture toward the ghost, regularization.
+        for j in 0..model.n_joints() {
+            let i = 6 + j;
+            let target = s.posture_kp * (references.ghost_q[7 + j] - q[7 + j])
+                + s.posture_kd * (references.ghost_v[i] - v[i]);
+            problem.p[(i, i)] += s.posture_weight;
+            problem.q[i] -= s.posture_weight * target;
+        }
+        for i in 0..nv {
+            problem.p[(i, i)] += s.acceleration_weight;
+        }
+        for r in 0..N_RHO {
+            problem.p[(nv + r, nv + r)] += s.rho_weight;
+            problem.x_lower[nv + r] = s.rho_min;
+        }
+
+        // Feet held: J_sole q̈ = −J̇_sole v − k J_sole v (rows 6..18).
+        for side in 0..2 {
+            let frame = self.frames.soles[side];
+            frame_jacobian(
+                model,
+                data,
+                frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jacobian,
+            );
+            let drift = frame_acceleration_drift(model, data, frame);
+            let twist = &self.jacobian * v;
+            let rows = 6 + 6 * side;
+            problem
+                .a_eq
+                .view_mut((rows, 0), (6, nv))
+                .copy_from(&self.jacobian);
+            for r in 0..6 {
+                problem.b_eq[rows + r] = -drift[r] - s.foot_damping * twist[r];
+            }
+        }
+
+        // Contact map J_cᵀ β for every basis vector of every corner.
+        let mu = s.friction_coefficient;
+        for (c, &corner) in self.frames.corners.iter().enumerate() {
+            frame_jacobian(
+                model,
+                data,
+                corner,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jacobian,
+            );
+            let axes = data.o_m_f[corner].rotation;
+            let (normal, t1, t2) = (
+                axes.column(2).into_owned(),
+                axes.column(0).into_owned(),
+                axes.column(1).into_owned(),
+            );
+            let tangents = [t1, -t1, t2, -t2];
+            for (i, tangent) in tangents.iter().enumerate() {
+                let r = BASIS_PER_POINT * c + i;
+                let beta = (normal + tangent * mu).normalize();
+                self.basis[r] = beta;
+                let linear = self.jacobian.fixed_rows::<3>(0);
+                let mut column = self.contact_map.column_mut(r);
+                column.gemv_tr(1.0, &linear, &beta, 0.0);
+            }
+        }
+
+        // Known external wrench: τ_ext = J_fᵀ w.
+        self.external.fill(0.0);
+        if let Some(known) = self.known_wrench {
+            frame_jacobian(
+                model,
+                data,
+                known.frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jacobian,
+            );
+            let w = Vector6::new(
+                known.wrench.linear.x,
+                known.wrench.linear.y,
+                known.wrench.linear.z,
+                known.wrench.angular.x,
+                known.wrench.angular.y,
+                known.wrench.angular.z,
+            );
+            self.external.gemv_tr(1.0, &self.jacobian, &w, 0.0);
+        }
+
+        // Floating-base dynamics (rows 0..6): M_base q̈ − Σ J_c,baseᵀ B ρ = τ_ext,base − h_base.
+        problem
+            .a_eq
+            .view_mut((0, 0), (6, nv))
+            .copy_from(&data.m.view((0, 0), (6, nv)));
+        for r in 0..6 {
+            for k in 0..N_RHO {
+                problem.a_eq[(r, nv + k)] = -self.contact_map[(r, k)];
+            }
+        }
+        for r in 0..6 {
+            problem.b_eq[r] = self.external[r] - data.nle[r];
+        }
+
+        // Torque rows: τ_j = M_j q̈ + h_j + d q̇_j − Σ J_c,jᵀ B ρ − τ_ext,j within ±τ_max.
+        for (j, joint) in model.joints().iter().enumerate() {
+            let i = 6 + j;
+            for c in 0..nv {
+                problem.c[(j, c)] = data.m[(i, c)];
+            }
+            for r in 0..N_RHO {
+                problem.c[(j, nv + r)] = -self.contact_map[(i, r)];
+            }
+            let offset = data.nle[i] + s.joint_damping * v[i] - self.external[i];
+            let limit = joint.effort_limit * s.torque_limit_fraction;
+            problem.l[j] = -limit - offset;
+            problem.u[j] = limit - offset;
+        }
+
+        // Acceleration bounds: acceleration limit, velocity limit within a tick, position
+        // limits within the horizon.
+        let horizon = s.limit_horizon;
+        for (j, joint) in model.joints().iter().enumerate() {
+            let i = 6 + j;
+            let (position, rate) = (q[7 + j], v[i]);
+            let v_max = joint.velocity_limit * s.velocity_limit_fraction;
+            let brake = 2.0 / (horizon * horizon);
+            let mut lower = (-s.max_joint_acceleration)
+                .max((-v_max - rate) / s.dt)
+                .max(brake * (joint.lower_limit - position - rate * horizon));
+            let mut upper = s
+                .max_joint_acceleration
+                .min((v_max - rate) / s.dt)
+                .min(brake * (joint.upper_limit - position - rate * horizon));
+            if lower > upper {
+                // Past a limit already (or moving too fast toward it): the position bound wins,
+                // widened to an interval the interior-point method can work in.
+                let middle = 0.5 * (lower + upper);
+                lower = middle - 1.0;
+                upper = middle + 1.0;
+            }
+            problem.x_lower[i] = lower;
+            problem.x_upper[i] = upper;
+        }
+
+        // The objectives filled the upper triangle; mirror it so that P is symmetric for any
+        // solver.
+        for c in 0..problem.p.ncols() {
+            for r in 0..c {
+                problem.p[(c, r)] = problem.p[(r, c)];
+            }
+        }
+    }
+}
+
+/// Whether `l ≤ C x ≤ u` and `x_lower ≤ x ≤ x_upper` hold for every row.
+fn satisfies_constraints(problem: &QpProblem, x: &DVector<f64>) -> bool {
+    let rows = (0..problem.c.nrows()).all(|r| {
+        let value: f64 = problem
+            .c
+            .row(r)
+            .iter()
+            .zip(x.iter())
+            .map(|(a, b)| a * b)
+            .sum();
+        value >= problem.l[r] && value <= problem.u[r]
+    });
+    let bounds = (0..x.len()).all(|i| x[i] >= problem.x_lower[i] && x[i] <= problem.x_upper[i]);
+    rows && bounds
+}
+
+/// One frame task: frame, target, linear and angular weights per world axis, kp, kd.
+type Task = (
+    FrameIndex,
+    Option<FrameTarget>,
+    Vector3<f64>,
+    Vector3<f64>,
+    f64,
+    f64,
+);
+
+/// Adds `½ w (aᵀ x − b)²` over the first `nv` variables, with `a_c = row(c)`.
+fn add_row_objective(
+    problem: &mut QpProblem,
+    nv: usize,
+    row: impl Fn(usize) -> f64,
+    weight: f64,
+    target: f64,
+) {
+    for c in 0..nv {
+        let a_c = row(c);
+        if a_c == 0.0 {
+            continue;
+        }
+        let wa = weight * a_c;
+        problem.q[c] -= wa * target;
+        for d in c..nv {
+            let a_d = row(d);
+            if a_d != 0.0 {
+                problem.p[(c, d)] += wa * a_d;
+            }
+        }
+    }
+}
+
+/// World rotation vector taking `current` to `target`: `log(R_target R_currentᵀ)`.
+fn orientation_error(target: &UnitQuaternion<f64>, current: &Matrix3<f64>) -> Vector3<f64> {
+    let current = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*current));
+    so3_log(&(target * current.inverse()))
+}

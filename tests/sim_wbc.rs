@@ -1,0 +1,216 @@
+//! Issue 4 acceptance on the rapier plant: the control chain (IK 200 Hz → whole-body QP
+//! 500 Hz → RapierPlant 1 kHz) stands, reaches with one and both arms, withstands a 40 N push
+//! and punches, with joint position, velocity and torque limits holding at every tick; and an
+//! infeasible task set yields a reported status and a safe hold.
+//!
+//! Every figure is measured on the plant at every 1 ms tick by `study::scripted::run_script`
+//! (maxima over the run), so asserting a maximum asserts every tick. `--nocapture` prints the
+//! figures.
+
+use nalgebra::DVector;
+use teleassist::control::{
+    IkTargets, QpStatus, WbcCommand, WbcReferences, WbcSettings, WholeBodyController,
+};
+use teleassist::robot::Model;
+use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
+use teleassist::study::{Script, TrialFigures, TrialOptions, run_script};
+
+/// Slack on the joint position limits: rapier solves its limit constraints, it does not
+/// project onto them (tests/sim_stand.rs).
+const POSITION_LIMIT_SLACK: f64 = 1e-3;
+/// Slack on the torque ratio for the interior-point tolerance of the torque rows.
+const TORQUE_RATIO_SLACK: f64 = 1e-6;
+/// Issue 4 thresholds.
+const STAND_COM_DRIFT: f64 = 5e-3;
+const STAND_PELVIS_HEIGHT: f64 = 1e-2;
+const MAX_SLIP: f64 = 2e-3;
+const MAX_LIFT: f64 = 1e-3;
+const PALM_POSITION: f64 = 5e-3;
+const PALM_ORIENTATION: f64 = 0.05;
+const CHEST_ORIENTATION: f64 = 0.05;
+
+fn run(script: Script) -> TrialFigures {
+    let figures = run_script(script, &nadia_urdf_path(), &TrialOptions::default())
+        .expect("the scripted run starts");
+    println!("{}", figures.render());
+    figures
+}
+
+/// Limits at every tick, no QP failure, no fall.
+fn assert_limits_and_solves(f: &TrialFigures) {
+    assert!(
+        f.max_position_limit_violation <= POSITION_LIMIT_SLACK,
+        "joint position limit exceeded by {} rad",
+        f.max_position_limit_violation
+    );
+    assert!(
+        f.max_velocity_ratio <= 1.0,
+        "joint velocity at {} of its limit",
+        f.max_velocity_ratio
+    );
+    assert!(
+        f.max_effort_ratio <= 1.0 + TORQUE_RATIO_SLACK,
+        "torque at {} of its limit",
+        f.max_effort_ratio
+    );
+    assert_eq!(f.wbc_failures, 0, "WBC QP failures");
+    assert_eq!(f.ik_failures, 0, "IK QP failures");
+    assert!(!f.fell);
+}
+
+fn assert_feet_planted(f: &TrialFigures) {
+    assert!(f.foot_slip <= MAX_SLIP, "foot slip {} m", f.foot_slip);
+    assert!(f.foot_lift < MAX_LIFT, "foot lift {} m", f.foot_lift);
+}
+
+fn assert_balanced(f: &TrialFigures) {
+    assert!(
+        f.min_com_margin > 0.0,
+        "CoM left the support polygon by {} m",
+        -f.min_com_margin
+    );
+    assert_feet_planted(f);
+}
+
+fn assert_palms_settled(f: &TrialFigures) {
+    let position = f.palm_position_error_max.expect("palms are tracked");
+    let orientation = f.palm_orientation_error_max.expect("palms are tracked");
+    assert!(
+        position < PALM_POSITION,
+        "palm position error {position} m from 2 s on"
+    );
+    assert!(
+        orientation < PALM_ORIENTATION,
+        "palm orientation error {orientation} rad from 2 s on"
+    );
+}
+
+#[test]
+fn stands_ten_seconds_without_drift_slip_or_lift() {
+    let f = run(Script::Stand);
+    assert_eq!(f.simulated_seconds, 10.0);
+    assert_limits_and_solves(&f);
+    assert!(f.com_drift < STAND_COM_DRIFT, "CoM drift {} m", f.com_drift);
+    assert!(
+        f.pelvis_height_change < STAND_PELVIS_HEIGHT,
+        "pelvis height change {} m",
+        f.pelvis_height_change
+    );
+    assert_feet_planted(&f);
+}
+
+#[test]
+fn right_palm_reaches_its_goal_and_stays_balanced() {
+    let f = run(Script::Reach);
+    assert_limits_and_solves(&f);
+    assert_palms_settled(&f);
+    assert_balanced(&f);
+}
+
+#[test]
+fn both_palms_reach_their_goals_and_stay_balanced() {
+    let f = run(Script::ReachBoth);
+    assert_limits_and_solves(&f);
+    assert_palms_settled(&f);
+    assert_balanced(&f);
+}
+
+#[test]
+fn a_40_newton_push_on_the_palm_keeps_the_com_inside_without_slip() {
+    let f = run(Script::Push);
+    assert_limits_and_solves(&f);
+    assert_balanced(&f);
+}
+
+#[test]
+fn punch_keeps_balance_and_reaches_the_chest_orientation() {
+    let f = run(Script::Punch);
+    assert_limits_and_solves(&f);
+    let chest = f.chest_orientation_error_end.expect("the chest is tracked");
+    assert!(
+        chest < CHEST_ORIENTATION,
+        "chest orientation error {chest} rad at the end"
+    );
+}
+
+/// Contradictory constraints: every friction-pyramid force ≥ 1000 N (ρ_min) demands ≥ 27 kN of
+/// ground reaction, i.e. an upward CoM acceleration of ≈ 260 m/s² with the feet held and the
+/// joint accelerations bounded — no q̈ meets it. Every tick's QP is infeasible and reported,
+/// the gravity-compensating joint hold takes over from the first tick, the robot keeps
+/// standing, and nothing panics.
+#[test]
+fn contradictory_constraints_report_infeasible_and_hold() {
+    let options = TrialOptions {
+        duration: Some(1.0),
+        wbc: WbcSettings {
+            rho_min: 1000.0,
+            ..WbcSettings::default()
+        },
+        ..TrialOptions::default()
+    };
+    let f = run_script(Script::Stand, &nadia_urdf_path(), &options).expect("the run starts");
+    println!("{}", f.render());
+    assert_eq!(f.wbc_failures, f.wbc_ticks, "every tick's QP fails");
+    assert!(
+        matches!(f.last_wbc_failure, Some(QpStatus::Infeasible)),
+        "reported status {:?}",
+        f.last_wbc_failure
+    );
+    assert_eq!(
+        f.wbc_joint_hold_ticks, f.wbc_ticks,
+        "the joint hold answers every tick"
+    );
+    assert!(!f.fell);
+    assert!(f.pelvis_height_change < STAND_PELVIS_HEIGHT);
+    assert_feet_planted(&f);
+}
+
+/// A QP that fails after solved ticks (here malformed: a NaN reference) is reported and the
+/// last solved torques are held; the next good tick solves again.
+#[test]
+fn failed_solve_after_solved_ticks_holds_the_last_torques() {
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia loads");
+    let q = nominal_configuration(&model);
+    let v = DVector::zeros(model.nv());
+    let targets = IkTargets::default();
+    let mut wbc =
+        WholeBodyController::new(&model, WbcSettings::default(), &q).expect("the WBC builds");
+    let good = WbcReferences {
+        ghost_q: &q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let solved = wbc.compute_torques(&q, &v, &good).clone();
+    assert_eq!(solved.command, WbcCommand::Solved);
+    assert!(solved.status.has_solution());
+
+    let mut bad_q = q.clone();
+    bad_q[7 + 3] = f64::NAN;
+    let bad = WbcReferences {
+        ghost_q: &bad_q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let held = wbc.compute_torques(&q, &v, &bad).clone();
+    assert_eq!(held.status, QpStatus::InvalidProblem);
+    assert_eq!(held.command, WbcCommand::HoldLast);
+    assert_eq!(held.tau, solved.tau);
+    assert_eq!(wbc.failures(), 1);
+
+    let again = wbc.compute_torques(&q, &v, &good);
+    assert_eq!(again.command, WbcCommand::Solved);
+}
+
+/// Same inputs, bit-identical outputs (DESIGN §4): two runs of a short reach.
+#[test]
+fn scripted_runs_are_deterministic() {
+    let options = TrialOptions {
+        duration: Some(0.3),
+        ..TrialOptions::default()
+    };
+    let a = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");
+    let b = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");
+    assert_eq!(a.com_drift.to_bits(), b.com_drift.to_bits());
+    assert_eq!(a.foot_slip.to_bits(), b.foot_slip.to_bits());
+    assert_eq!(a.max_effort_ratio.to_bits(), b.max_effort_ratio.to_bits());
+}
