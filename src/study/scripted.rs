@@ -121,6 +121,9 @@ pub struct TrialOptions {
     /// Whether the WBC is told about the push (a feed-forward); default false: the push is an
     /// unknown disturbance left to the feedback.
     pub push_known: bool,
+    /// Record the wall time of every WBC tick in [`TrialFigures::wbc_tick_seconds`] (for the
+    /// benchmark's percentiles).
+    pub record_wbc_tick_times: bool,
 }
 
 /// Why a run could not start.
@@ -191,6 +194,8 @@ pub struct TrialFigures {
     pub wbc_full_qp_solves: u64,
     /// Wall time of the WBC ticks (assembly + solve + inverse dynamics) and of the whole run, s.
     pub wbc_wall_seconds: f64,
+    /// Wall time of each WBC tick, s (only with [`TrialOptions::record_wbc_tick_times`]).
+    pub wbc_tick_seconds: Vec<f64>,
     pub wall_seconds: f64,
     /// Simulated seconds per wall second.
     pub real_time_factor: f64,
@@ -482,6 +487,11 @@ pub fn run_script(
     let mut ghost_time = 0.0;
     let mut setpoint = Setpoint::default();
     let mut polygon = Vec::new();
+    if options.record_wbc_tick_times {
+        figures
+            .wbc_tick_seconds
+            .reserve(steps.div_ceil(wbc_every) as usize);
+    }
     let (mut position_sq, mut orientation_sq, mut samples) = (0.0, 0.0, 0u64);
     let (mut position_max, mut orientation_max) = (0.0_f64, 0.0_f64);
 
@@ -520,7 +530,11 @@ pub fn run_script(
             };
             let tick_start = Instant::now();
             let output = wbc.compute_torques(plant.configuration(), plant.velocity(), &references);
-            figures.wbc_wall_seconds += tick_start.elapsed().as_secs_f64();
+            let tick_seconds = tick_start.elapsed().as_secs_f64();
+            figures.wbc_wall_seconds += tick_seconds;
+            if options.record_wbc_tick_times {
+                figures.wbc_tick_seconds.push(tick_seconds);
+            }
             figures.wbc_ticks += 1;
             figures.wbc_full_qp_solves += u64::from(output.full_qp_solved);
             if !output.status.has_solution() {
