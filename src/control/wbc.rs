@@ -442,6 +442,11 @@ impl<S: QpSolver> WholeBodyController<S> {
         &self.settings
     }
 
+    /// The QP solver (to change its settings between ticks, or to inspect it).
+    pub fn solver_mut(&mut self) -> &mut S {
+        &mut self.solver
+    }
+
     /// The controller's model (the plant's armature included).
     pub fn model(&self) -> &Model {
         &self.model

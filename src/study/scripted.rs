@@ -190,6 +190,9 @@ pub struct TrialFigures {
     /// WBC ticks answered by the joint hold (failures beyond the hold-last window).
     pub wbc_joint_hold_ticks: u64,
     pub wbc_ticks: u64,
+    /// Most interior-point iterations of a WBC tick (both solves of a lazy tick counted as the
+    /// last one's).
+    pub wbc_max_iterations: u32,
     /// WBC ticks that needed the full QP (a set-aside limit was active).
     pub wbc_full_qp_solves: u64,
     /// Wall time of the WBC ticks (assembly + solve + inverse dynamics) and of the whole run, s.
@@ -264,8 +267,8 @@ impl TrialFigures {
             self.ik_failures
         );
         s += &format!(
-            "full-QP solves              {} of {} WBC ticks\n",
-            self.wbc_full_qp_solves, self.wbc_ticks
+            "full-QP solves              {} of {} WBC ticks (≤ {} IPM iterations a tick)\n",
+            self.wbc_full_qp_solves, self.wbc_ticks, self.wbc_max_iterations
         );
         s += &format!(
             "WBC tick (mean)             {:.0} µs\n",
@@ -537,6 +540,7 @@ pub fn run_script(
             }
             figures.wbc_ticks += 1;
             figures.wbc_full_qp_solves += u64::from(output.full_qp_solved);
+            figures.wbc_max_iterations = figures.wbc_max_iterations.max(output.iterations);
             if !output.status.has_solution() {
                 figures.last_wbc_failure = Some(output.status);
             }
