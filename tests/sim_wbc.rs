@@ -214,3 +214,57 @@ fn scripted_runs_are_deterministic() {
     assert_eq!(a.foot_slip.to_bits(), b.foot_slip.to_bits());
     assert_eq!(a.max_effort_ratio.to_bits(), b.max_effort_ratio.to_bits());
 }
+
+/// The planned motion obeys Newton's law for the whole robot, `Σ f_contact + F_ext + m g =
+/// d/dt(linear momentum) = A_G,lin q̈ + (Ȧ_G v)_lin`, exactly (it is the QP's floating-base
+/// equality), with and without a known 40 N push on the right palm; the push is carried by the
+/// ground (the planned contact forces change by −F_ext up to the momentum change).
+#[test]
+fn planned_forces_obey_newtons_law_with_a_known_push() {
+    use nalgebra::Vector3;
+    use teleassist::control::ik::RIGHT_PALM;
+    use teleassist::robot::{Data, Force, ccrba_with_drift};
+
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia loads");
+    let q = nominal_configuration(&model);
+    let v = DVector::zeros(model.nv());
+    let targets = IkTargets::default();
+    let references = WbcReferences {
+        ghost_q: &q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let palm = model.frame_index(RIGHT_PALM).expect("palm frame");
+    let mut wbc = WholeBodyController::new(&model, WbcSettings::default(), &q).expect("builds");
+    let mut data = Data::new(wbc.model());
+    let weight = Vector3::new(0.0, 0.0, -9.81 * model.total_mass());
+    let mut sums = Vec::new();
+    for push in [Vector3::zeros(), Vector3::new(-40.0, 0.0, 0.0)] {
+        wbc.set_known_external_wrench(Some((
+            palm,
+            Force {
+                linear: push,
+                angular: Vector3::zeros(),
+            },
+        )));
+        let out = wbc.compute_torques(&q, &v, &references).clone();
+        assert_eq!(out.command, WbcCommand::Solved);
+        ccrba_with_drift(wbc.model(), &mut data, &q, &v);
+        let momentum_rate =
+            (&data.ag * &out.qdd).fixed_rows::<3>(0).into_owned() + data.dag_v.fixed_rows::<3>(0);
+        let contact: Vector3<f64> = out.contact_forces.iter().sum();
+        let residual = contact + push + weight - momentum_rate;
+        assert!(
+            residual.norm() < 1e-4,
+            "Newton residual {residual:?} N with push {push:?}"
+        );
+        sums.push(contact);
+    }
+    // Standing still with the CoM on target, the ground takes the push.
+    assert!(
+        (sums[1].x - sums[0].x - 40.0).abs() < 5.0,
+        "contact x {} → {}",
+        sums[0].x,
+        sums[1].x
+    );
+}
