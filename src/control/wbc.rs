@@ -452,8 +452,9 @@ impl<S: QpSolver> WholeBodyController<S> {
         &self.model
     }
 
-    /// The QP of the last tick, as handed to the solver (for cross-checking other solvers and
-    /// for benchmarks).
+    /// The full QP of the last tick (for cross-checking other solvers and for benchmarks). With
+    /// [`WbcSettings::lazy_constraints`] the solver first sees it without the torque rows and
+    /// the joint acceleration bounds.
     pub fn problem(&self) -> &QpProblem {
         &self.problem
     }
