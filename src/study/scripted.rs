@@ -19,7 +19,9 @@ use crate::control::{
     WbcError, WbcReferences, WbcSettings, WholeBodyController,
 };
 use crate::pose::geodesic_angle;
-use crate::robot::{Data, Force, Model, UrdfError, center_of_mass, integrate};
+use crate::robot::{
+    Data, Force, Model, UrdfError, center_of_mass, frames_forward_kinematics, integrate,
+};
 use crate::sim::{Plant, PlantError, RapierConfig, RapierPlant};
 
 /// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
@@ -176,6 +178,8 @@ pub struct TrialFigures {
     pub fell: bool,
     /// Chest orientation error to its target at the end (`None` without a chest target).
     pub chest_orientation_error_end: Option<f64>,
+    /// The same for the IK's ghost robot: the part of the chest error the WBC inherits.
+    pub ghost_chest_orientation_error_end: Option<f64>,
     /// Largest |τ|/limit the WBC asked for (before saturation).
     pub max_effort_ratio: f64,
     /// Largest excursion of a joint beyond its position limits (0: none).
@@ -246,8 +250,9 @@ impl TrialFigures {
         );
         s += &format!("fell                        {}\n", self.fell);
         s += &format!(
-            "chest orientation error end {}\n",
-            opt(self.chest_orientation_error_end, 1.0, "rad")
+            "chest orientation error end {} (ghost {})\n",
+            opt(self.chest_orientation_error_end, 1.0, "rad"),
+            opt(self.ghost_chest_orientation_error_end, 1.0, "rad")
         );
         s += &format!("max |τ|/limit               {:.3}\n", self.max_effort_ratio);
         s += &format!(
@@ -629,6 +634,9 @@ pub fn run_script(
     if tracked_chest {
         let chest_now = pose(&plant, chest).rotation;
         figures.chest_orientation_error_end = Some(geodesic_angle(&chest_now, &plan.chest));
+        frames_forward_kinematics(&model, &mut data, &ghost_q);
+        let ghost_chest = data.o_m_f[chest].to_isometry().rotation;
+        figures.ghost_chest_orientation_error_end = Some(geodesic_angle(&ghost_chest, &plan.chest));
     }
     Ok(figures)
 }
