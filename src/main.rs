@@ -151,7 +151,7 @@ enum Command {
         #[arg(long)]
         script: Script,
         /// Simulated seconds (default: the script's own).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         duration: Option<f64>,
     },
 }

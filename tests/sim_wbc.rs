@@ -268,3 +268,80 @@ fn planned_forces_obey_newtons_law_with_a_known_push() {
         sums[1].x
     );
 }
+
+/// A setting outside its range is refused with its name, not used.
+#[test]
+fn invalid_settings_are_refused_by_name() {
+    use teleassist::control::WbcError;
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia loads");
+    let q = nominal_configuration(&model);
+    for (settings, field) in [
+        (
+            WbcSettings {
+                dt: 0.0,
+                ..WbcSettings::default()
+            },
+            "dt",
+        ),
+        (
+            WbcSettings {
+                friction_coefficient: f64::NAN,
+                ..WbcSettings::default()
+            },
+            "friction_coefficient",
+        ),
+        (
+            WbcSettings {
+                posture_kp: -1.0,
+                ..WbcSettings::default()
+            },
+            "posture_kp",
+        ),
+    ] {
+        match WholeBodyController::new(&model, settings, &q) {
+            Err(WbcError::InvalidSetting { field: f, .. }) => assert_eq!(f, field),
+            Err(other) => panic!("unexpected error {other}"),
+            Ok(_) => panic!("`{field}` out of range was accepted"),
+        }
+    }
+}
+
+/// `teleassist trial` prints the figures; a bad duration is an error naming it, nothing else.
+#[test]
+fn trial_command_prints_figures_and_refuses_a_bad_duration() {
+    let exe = env!("CARGO_BIN_EXE_teleassist");
+    let ok = std::process::Command::new(exe)
+        .args(["trial", "--script", "stand", "--duration", "0.05"])
+        .output()
+        .expect("runs");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&ok.stdout);
+    for line in [
+        "CoM horizontal drift",
+        "foot slip / lift",
+        "QP failures",
+        "real-time factor",
+    ] {
+        assert!(stdout.contains(line), "missing `{line}` in\n{stdout}");
+    }
+    let bad = std::process::Command::new(exe)
+        .args(["trial", "--script", "stand", "--duration", "-1"])
+        .output()
+        .expect("runs");
+    assert!(!bad.status.success());
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("duration -1"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+    let unknown = std::process::Command::new(exe)
+        .args(["trial", "--script", "walk"])
+        .output()
+        .expect("runs");
+    assert!(!unknown.status.success());
+    assert!(String::from_utf8_lossy(&unknown.stderr).contains("unknown script `walk`"));
+}
