@@ -208,11 +208,16 @@ fn scripted_runs_are_deterministic() {
         duration: Some(0.3),
         ..TrialOptions::default()
     };
-    let a = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");
-    let b = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");
-    assert_eq!(a.com_drift.to_bits(), b.com_drift.to_bits());
-    assert_eq!(a.foot_slip.to_bits(), b.foot_slip.to_bits());
-    assert_eq!(a.max_effort_ratio.to_bits(), b.max_effort_ratio.to_bits());
+    let run = || {
+        let mut f = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");
+        // Wall-clock figures are the only ones allowed to differ.
+        (f.wall_seconds, f.real_time_factor, f.wbc_wall_seconds) = (0.0, 0.0, 0.0);
+        f
+    };
+    let (a, b) = (run(), run());
+    assert!(a.com_drift > 0.0 && a.wbc_ticks == 150);
+    // Bit-identical: f64 equality of every figure (none is NaN).
+    assert_eq!(a, b);
 }
 
 /// The planned motion obeys Newton's law for the whole robot, `Σ f_contact + F_ext + m g =
