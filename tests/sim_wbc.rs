@@ -350,3 +350,67 @@ fn trial_command_prints_figures_and_refuses_a_bad_duration() {
     assert!(!unknown.status.success());
     assert!(String::from_utf8_lossy(&unknown.stderr).contains("unknown script `walk`"));
 }
+
+/// The lazy constraint rows give the full QP's answer: with the right arm held forward the
+/// shoulder needs a torque; halving the torque limits below it makes the relaxed solution
+/// break a torque row, so the full QP is solved, the limit holds, and the torques agree with
+/// the non-lazy controller's to solver tolerance.
+#[test]
+fn lazy_torque_rows_enforce_the_limits_like_the_full_qp() {
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia loads");
+    let mut q = nominal_configuration(&model);
+    let shoulder = model
+        .joint_index("RIGHT_SHOULDER_Y")
+        .expect("shoulder joint");
+    q[7 + shoulder] = -1.2; // arm swung forward
+    let v = DVector::zeros(model.nv());
+    let targets = IkTargets::default();
+    let references = WbcReferences {
+        ghost_q: &q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let free = WholeBodyController::new(&model, WbcSettings::default(), &q)
+        .expect("builds")
+        .compute_torques(&q, &v, &references)
+        .clone();
+    assert!(!free.full_qp_solved);
+    let needed = free.effort_ratio;
+    assert!(
+        needed > 0.05,
+        "the forward arm needs torque (ratio {needed})"
+    );
+
+    let limited = |lazy| {
+        let settings = WbcSettings {
+            torque_limit_fraction: needed / 2.0,
+            lazy_constraints: lazy,
+            ..WbcSettings::default()
+        };
+        WholeBodyController::new(&model, settings, &q)
+            .expect("builds")
+            .compute_torques(&q, &v, &references)
+            .clone()
+    };
+    let (lazy, full) = (limited(true), limited(false));
+    for out in [&lazy, &full] {
+        assert_eq!(out.command, WbcCommand::Solved);
+        assert!(out.full_qp_solved);
+        assert!(
+            out.effort_ratio <= needed / 2.0 + 1e-6,
+            "ratio {} > {}",
+            out.effort_ratio,
+            needed / 2.0
+        );
+    }
+    for (j, joint) in model.joints().iter().enumerate() {
+        let difference = (lazy.tau[j] - full.tau[j]).abs() / joint.effort_limit;
+        assert!(
+            difference < 1e-6,
+            "{}: {} vs {}",
+            joint.name,
+            lazy.tau[j],
+            full.tau[j]
+        );
+    }
+}
