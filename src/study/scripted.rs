@@ -197,6 +197,8 @@ pub struct TrialFigures {
     /// Most interior-point iterations of a WBC tick (both solves of a lazy tick counted as the
     /// last one's).
     pub wbc_max_iterations: u32,
+    /// WBC ticks whose solve met only Clarabel's reduced tolerances (`AlmostSolved`, applied).
+    pub wbc_almost_solved: u64,
     /// WBC ticks that needed the full QP (a set-aside limit was active).
     pub wbc_full_qp_solves: u64,
     /// Wall time of the WBC ticks (assembly + solve + inverse dynamics) and of the whole run, s.
@@ -272,8 +274,11 @@ impl TrialFigures {
             self.ik_failures
         );
         s += &format!(
-            "full-QP solves              {} of {} WBC ticks (≤ {} IPM iterations a tick)\n",
-            self.wbc_full_qp_solves, self.wbc_ticks, self.wbc_max_iterations
+            "full-QP solves              {} of {} WBC ticks (≤ {} IPM iterations a tick, {} almost solved)\n",
+            self.wbc_full_qp_solves,
+            self.wbc_ticks,
+            self.wbc_max_iterations,
+            self.wbc_almost_solved
         );
         s += &format!(
             "WBC tick (mean)             {:.0} µs\n",
@@ -546,6 +551,7 @@ pub fn run_script(
             figures.wbc_ticks += 1;
             figures.wbc_full_qp_solves += u64::from(output.full_qp_solved);
             figures.wbc_max_iterations = figures.wbc_max_iterations.max(output.iterations);
+            figures.wbc_almost_solved += u64::from(output.status == QpStatus::AlmostSolved);
             if !output.status.has_solution() {
                 figures.last_wbc_failure = Some(output.status);
             }
