@@ -14,7 +14,8 @@
 //! - [`scenario`] — scenario files: schema, loading, validation (DESIGN §9).
 //! - [`assist`] — the assistance stack: ProMP-to-template blending (paper §II-F).
 //! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
-//!   (DESIGN §6.2).
+//!   (DESIGN §6.2), the whole-body momentum QP.
+//! - [`study`] — scripted developer runs of the control chain on the plant (issue 4).
 
 pub mod assist;
 pub mod control;
@@ -25,3 +26,4 @@ pub mod random;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod study;
