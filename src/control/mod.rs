@@ -1,11 +1,14 @@
-//! The control chain (DESIGN §6.2; paper §II-G): QPs behind one interface ([`qp`]), the IK QP
+//! The control chain (DESIGN §6.2; paper §II-G): QPs behind one interface ([`qp`]; Clarabel as the reference, a
+//! warm-started dense active-set solver for the ticks, [`active_set`]), the IK QP
 //! that streams the ghost robot ([`ik`]), and minimum-jerk references for targets
 //! ([`reference`]). The whole-body momentum QP comes next (issue 4).
 
+pub mod active_set;
 pub mod ik;
 pub mod qp;
 pub mod reference;
 
+pub use active_set::{ActiveSetQp, ActiveSetSettings, Constraint};
 pub use ik::{FrameTarget, IkError, IkOutput, IkSettings, IkSolver, IkTargets};
 pub use qp::{ClarabelQp, ClarabelSettings, QpProblem, QpSolution, QpSolver, QpStatus};
 pub use reference::MinimumJerkPose;

@@ -1,0 +1,834 @@
+//! A dense, warm-started active-set solver for the strictly convex QPs of the controllers,
+//! behind the [`QpSolver`] interface (DESIGN §6.2; issue 4: "a warm-started dense active-set
+//! solver behind the same interface, as IHMC's controller core does").
+//!
+//! # Algorithm
+//!
+//! The dual method of Goldfarb & Idnani ("A numerically stable dual method for solving
+//! strictly convex quadratic programs", Math. Programming 27, 1983). Every constraint is
+//! written as a one-sided row `nᵀx ≥ b` (an equality is a row that is always active):
+//! `l ≤ cᵢx` is `(cᵢ, lᵢ)`, `cᵢx ≤ u` is `(−cᵢ, −uᵢ)`, and bounds are `(±eᵢ, ±x_boundᵢ)`.
+//! The rows are never copied into a doubled matrix: a [`Constraint`] names a row and a side,
+//! and its normal is read from the problem (a bound's normal is a column of the identity,
+//! so `Jᵀeᵢ` is a row of `J`, O(n) instead of O(n²)).
+//!
+//! With `P = UᵀU` (Cholesky; `U` upper triangular) and the active normals `N` (n × q), the
+//! solver keeps `J = U⁻¹ Q` and the upper-triangular `R` (q × q) such that `U⁻ᵀN = Q [R; 0]`,
+//! `Q` orthogonal. Then `J₁ = J[:, ..q]`, `J₂ = J[:, q..]` give the primal step direction
+//! `z = J₂J₂ᵀ n` (the step that moves `nᵀx` and keeps every active row) and the dual
+//! direction `r = R⁻¹J₁ᵀn`. Adding a row appends a column to `R` and rotates `J` by Givens
+//! rotations; dropping one removes a column of `R` and restores its triangle by Givens
+//! rotations: O(n²) per change, never a refactorization, and orthogonal updates only (the
+//! numerical stability the method is named for).
+//!
+//! A solve starts at the unconstrained minimizer `x₀ = −P⁻¹q`, puts the equalities in the
+//! active set, and then repeats: pick the most violated row (violation divided by the row's
+//! norm), step along `z` while the multipliers of the active inequality rows stay ≥ 0 (a
+//! *partial* step drops the row whose multiplier reaches zero; a *full* step makes the chosen
+//! row active). No phase 1: infeasibility shows as a violated row with `z = 0` and no
+//! active inequality that can be dropped (the problem's dual is then unbounded).
+//!
+//! Invariants between iterations: `x` minimizes the objective subject to the active rows held
+//! as equalities, every active inequality multiplier is ≥ 0 (dual feasibility), and the active
+//! normals are linearly independent (so at most n rows are active).
+//!
+//! # Warm start
+//!
+//! After a solve, the active inequality rows are remembered. The next solve puts the
+//! equalities and then those rows (those still linearly independent and finite) into the
+//! factorization, computes the minimizer on that set directly,
+//! `x = x₀ + J₁R⁻ᵀ(b_A − Nᵀx₀)` with multipliers `R⁻¹R⁻ᵀ(b_A − Nᵀx₀)`, and drops the row of
+//! most negative multiplier until all are ≥ 0. That point satisfies the invariants above, so
+//! the dual iterations continue from it; on consecutive ticks of a controller the remembered
+//! set is usually the answer and no iteration is needed at all. If a warm-started solve ends in
+//! anything but [`QpStatus::Solved`], the solve is repeated cold, so the reported status never
+//! depends on the history.
+//!
+//! # Tolerances (see [`ActiveSetSettings`])
+//!
+//! - A row is violated when `(b − nᵀx)/‖n‖ > 1e-9`: the point is the exact minimizer on its
+//!   active set, so this is the only tolerance on the result; it is 10× below Clarabel's
+//!   feasibility tolerance in [`crate::control::ClarabelQp`] and far above the rounding of `nᵀx`
+//!   for the controllers' magnitudes.
+//! - A new row is linearly dependent on the active ones when the part of `Jᵀn` outside the
+//!   active columns has norm ≤ 1e-10 ‖Jᵀn‖ (exactly 0 in exact arithmetic; rounding leaves
+//!   ~1e-16 times the conditioning).
+//! - `P` must be positive definite: a Cholesky pivot ≤ 1e-14 · max(1, max Pᵢᵢ) reports
+//!   [`QpStatus::NumericalError`] (use [`crate::control::ClarabelQp`] for semidefinite
+//!   problems). No regularization is added by default: the IK and whole-body QPs carry their
+//!   own (IK `regularization`, WBC q̈ and ρ weights), and a silent one would change their
+//!   solutions. [`ActiveSetSettings::regularization`] adds `δ I` for callers who want it.
+//!
+//! # Cost
+//!
+//! Per solve: the Cholesky (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set change and
+//! O(n·n_in) per iteration to find the most violated row. Workspace is sized on the first
+//! solve of a (n, n_eq, n_in) and reused: no allocation per solve after that.
+
+use nalgebra::DVector;
+
+use crate::control::qp::{QpProblem, QpSolution, QpSolver, QpStatus};
+
+/// Settings of [`ActiveSetQp`]; the defaults and their reasons are in the module docs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveSetSettings {
+    /// Start from the previous solve's active set. Default on.
+    pub warm_start: bool,
+    /// Limit on active-set changes per solve (each add or drop counts one). Default 1000: the
+    /// controllers' QPs need tens; the limit bounds the worst-case tick if degeneracy cycles.
+    pub max_iterations: u32,
+    /// Largest accepted violation of a row, in units of `x` along the row's unit normal.
+    /// Default 1e-9.
+    pub feasibility_tolerance: f64,
+    /// Relative size below which a row counts as linearly dependent on the active rows.
+    /// Default 1e-10.
+    pub dependence_tolerance: f64,
+    /// Added to the diagonal of `P` before the factorization. Default 0.
+    pub regularization: f64,
+}
+
+impl Default for ActiveSetSettings {
+    fn default() -> Self {
+        ActiveSetSettings {
+            warm_start: true,
+            max_iterations: 1000,
+            feasibility_tolerance: 1e-9,
+            dependence_tolerance: 1e-10,
+            regularization: 0.0,
+        }
+    }
+}
+
+/// One side of one row of a [`QpProblem`], as a constraint `nᵀx ≥ b`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Constraint {
+    /// Equality row `i` (always active).
+    Equality(usize),
+    /// Inequality row `i`: `C x ≥ l` (`upper == false`) or `C x ≤ u` (`upper == true`).
+    Row { index: usize, upper: bool },
+    /// Variable bound: `x ≥ x_lower` or `x ≤ x_upper`.
+    Bound { index: usize, upper: bool },
+}
+
+/// The dense Goldfarb–Idnani solver with its workspace; see the module docs.
+#[derive(Debug, Clone)]
+pub struct ActiveSetQp {
+    settings: ActiveSetSettings,
+    n: usize,
+    n_eq: usize,
+    n_in: usize,
+    /// `U⁻¹`, n × n column-major, kept for a cold restart.
+    j0: Vec<f64>,
+    /// `J = U⁻¹Q`, n × n column-major.
+    j: Vec<f64>,
+    /// `R`, n × n column-major; its leading q × q upper triangle is used.
+    r: Vec<f64>,
+    /// Unconstrained minimizer.
+    x0: Vec<f64>,
+    x: Vec<f64>,
+    /// `Jᵀn`, the primal direction and the dual direction (length ≤ q used).
+    d: Vec<f64>,
+    z: Vec<f64>,
+    dual_step: Vec<f64>,
+    work: Vec<f64>,
+    /// Equality and inequality rows transposed (each row contiguous) and their norms.
+    a_eq_rows: Vec<f64>,
+    c_rows: Vec<f64>,
+    eq_norms: Vec<f64>,
+    c_norms: Vec<f64>,
+    /// Whether a side of each row / bound is active.
+    row_active: Vec<bool>,
+    bound_active: Vec<bool>,
+    active: Vec<Constraint>,
+    multipliers: Vec<f64>,
+    redundant_equalities: Vec<usize>,
+    warm: Vec<Constraint>,
+}
+
+impl Default for ActiveSetQp {
+    fn default() -> Self {
+        ActiveSetQp::new(ActiveSetSettings::default())
+    }
+}
+
+enum Outcome {
+    Solved,
+    Infeasible,
+    MaxIterations,
+}
+
+impl ActiveSetQp {
+    pub fn new(settings: ActiveSetSettings) -> ActiveSetQp {
+        ActiveSetQp {
+            settings,
+            n: usize::MAX,
+            n_eq: 0,
+            n_in: 0,
+            j0: Vec::new(),
+            j: Vec::new(),
+            r: Vec::new(),
+            x0: Vec::new(),
+            x: Vec::new(),
+            d: Vec::new(),
+            z: Vec::new(),
+            dual_step: Vec::new(),
+            work: Vec::new(),
+            a_eq_rows: Vec::new(),
+            c_rows: Vec::new(),
+            eq_norms: Vec::new(),
+            c_norms: Vec::new(),
+            row_active: Vec::new(),
+            bound_active: Vec::new(),
+            active: Vec::new(),
+            multipliers: Vec::new(),
+            redundant_equalities: Vec::new(),
+            warm: Vec::new(),
+        }
+    }
+
+    /// A solver with its workspace already sized for `(n, n_eq, n_in)`.
+    pub fn with_capacity(
+        settings: ActiveSetSettings,
+        n: usize,
+        n_eq: usize,
+        n_in: usize,
+    ) -> ActiveSetQp {
+        let mut solver = ActiveSetQp::new(settings);
+        solver.ensure_workspace(n, n_eq, n_in);
+        solver
+    }
+
+    pub fn settings(&self) -> &ActiveSetSettings {
+        &self.settings
+    }
+
+    /// The active set of the last solve (equalities first), with one multiplier per entry
+    /// (`P x + q = Σ λᵢ nᵢ`, λ ≥ 0 for inequalities, normals as in [`Constraint`]). Empty
+    /// after a solve that did not end [`QpStatus::Solved`].
+    pub fn active_set(&self) -> (&[Constraint], &[f64]) {
+        (&self.active, &self.multipliers)
+    }
+
+    /// Forgets the remembered active set: the next solve starts cold.
+    pub fn forget_warm_start(&mut self) {
+        self.warm.clear();
+    }
+
+    fn ensure_workspace(&mut self, n: usize, n_eq: usize, n_in: usize) {
+        if (self.n, self.n_eq, self.n_in) == (n, n_eq, n_in) {
+            return;
+        }
+        self.n = n;
+        self.n_eq = n_eq;
+        self.n_in = n_in;
+        let zeros = |len: usize| vec![0.0; len];
+        self.j0 = zeros(n * n);
+        self.j = zeros(n * n);
+        self.r = zeros(n * n);
+        self.x0 = zeros(n);
+        self.x = zeros(n);
+        self.d = zeros(n);
+        self.z = zeros(n);
+        self.dual_step = zeros(n);
+        self.work = zeros(n.max(n_eq + n));
+        self.a_eq_rows = zeros(n * n_eq);
+        self.c_rows = zeros(n * n_in);
+        self.eq_norms = zeros(n_eq);
+        self.c_norms = zeros(n_in);
+        self.row_active = vec![false; n_in];
+        self.bound_active = vec![false; n];
+        self.active = Vec::with_capacity(n);
+        self.multipliers = Vec::with_capacity(n);
+        self.redundant_equalities = Vec::with_capacity(n_eq);
+        self.warm = Vec::with_capacity(n);
+    }
+
+    /// Copies the rows transposed, factors `P` and forms `U⁻¹` and `x₀`. False when `P` is not
+    /// positive definite.
+    fn prepare(&mut self, problem: &QpProblem) -> bool {
+        let (n, n_eq, n_in) = (self.n, self.n_eq, self.n_in);
+        for i in 0..n_eq {
+            let row = &mut self.a_eq_rows[i * n..(i + 1) * n];
+            for (k, value) in row.iter_mut().enumerate() {
+                *value = problem.a_eq[(i, k)];
+            }
+            self.eq_norms[i] = norm(row);
+        }
+        for i in 0..n_in {
+            let row = &mut self.c_rows[i * n..(i + 1) * n];
+            for (k, value) in row.iter_mut().enumerate() {
+                *value = problem.c[(i, k)];
+            }
+            self.c_norms[i] = norm(row);
+        }
+
+        // Cholesky P = UᵀU from the upper triangle, U into `r` temporarily.
+        let u = &mut self.r;
+        let max_diagonal = (0..n).map(|i| problem.p[(i, i)]).fold(1.0f64, f64::max);
+        let pivot_floor = 1e-14 * max_diagonal;
+        for col in 0..n {
+            for row in 0..col {
+                let dot = dot(&u[row * n..row * n + row], &u[col * n..col * n + row]);
+                u[row + col * n] = (problem.p[(row, col)] - dot) / u[row + row * n];
+            }
+            let column = &u[col * n..col * n + col];
+            let pivot = problem.p[(col, col)] + self.settings.regularization - dot(column, column);
+            if pivot.is_nan() || pivot <= pivot_floor {
+                return false;
+            }
+            u[col + col * n] = pivot.sqrt();
+            for row in col + 1..n {
+                u[row + col * n] = 0.0;
+            }
+        }
+        // U⁻¹ column by column (back substitution, column oriented).
+        let j0 = &mut self.j0;
+        j0.fill(0.0);
+        for col in 0..n {
+            let column = &mut j0[col * n..(col + 1) * n];
+            column[col] = 1.0;
+            for k in (0..=col).rev() {
+                column[k] /= u[k + k * n];
+                let factor = column[k];
+                for i in 0..k {
+                    column[i] -= factor * u[i + k * n];
+                }
+            }
+        }
+        // x₀ = −U⁻¹U⁻ᵀq.
+        for k in 0..n {
+            self.work[k] = dot(&j0[k * n..(k + 1) * n], problem.q.as_slice());
+        }
+        self.x0.fill(0.0);
+        for k in 0..n {
+            axpy(-self.work[k], &j0[k * n..(k + 1) * n], &mut self.x0);
+        }
+        true
+    }
+
+    /// `(nᵀx − b)` for `constraint` at `x` and the norm of its normal.
+    fn slack(&self, problem: &QpProblem, constraint: Constraint, x: &[f64]) -> (f64, f64) {
+        let n = self.n;
+        match constraint {
+            Constraint::Equality(i) => (
+                dot(&self.a_eq_rows[i * n..(i + 1) * n], x) - problem.b_eq[i],
+                self.eq_norms[i],
+            ),
+            Constraint::Row { index, upper } => {
+                let value = dot(&self.c_rows[index * n..(index + 1) * n], x);
+                if upper {
+                    (problem.u[index] - value, self.c_norms[index])
+                } else {
+                    (value - problem.l[index], self.c_norms[index])
+                }
+            }
+            Constraint::Bound { index, upper } => {
+                if upper {
+                    (problem.x_upper[index] - x[index], 1.0)
+                } else {
+                    (x[index] - problem.x_lower[index], 1.0)
+                }
+            }
+        }
+    }
+
+    /// `d = Jᵀn` for the normal of `constraint`; returns ‖d‖².
+    fn compute_d(&mut self, constraint: Constraint) -> f64 {
+        let n = self.n;
+        let (j, d) = (&self.j, &mut self.d);
+        match constraint {
+            Constraint::Equality(i) => {
+                let row = &self.a_eq_rows[i * n..(i + 1) * n];
+                for k in 0..n {
+                    d[k] = dot(&j[k * n..(k + 1) * n], row);
+                }
+            }
+            Constraint::Row { index, upper } => {
+                let row = &self.c_rows[index * n..(index + 1) * n];
+                let sign = if upper { -1.0 } else { 1.0 };
+                for k in 0..n {
+                    d[k] = sign * dot(&j[k * n..(k + 1) * n], row);
+                }
+            }
+            Constraint::Bound { index, upper } => {
+                let sign = if upper { -1.0 } else { 1.0 };
+                for k in 0..n {
+                    d[k] = sign * j[index + k * n];
+                }
+            }
+        }
+        dot(d, d)
+    }
+
+    /// ‖d[q..]‖²: the squared size of the new normal outside the span of the active ones.
+    fn outside_norm_squared(&self) -> f64 {
+        let q = self.active.len();
+        dot(&self.d[q..self.n], &self.d[q..self.n])
+    }
+
+    /// Appends the constraint whose `d = Jᵀn` is in `self.d` to the factorization: rotates
+    /// `d[q..]` onto `d[q]` (and `J` alike) and stores `d[..=q]` as R's new column.
+    fn append_to_factorization(&mut self, constraint: Constraint, multiplier: f64) {
+        let (n, q) = (self.n, self.active.len());
+        for k in (q + 1..n).rev() {
+            let (a, b) = (self.d[k - 1], self.d[k]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (c, s) = (a / h, b / h);
+            self.d[k - 1] = h;
+            self.d[k] = 0.0;
+            rotate_columns(&mut self.j, n, k - 1, k, c, s);
+        }
+        self.r[q * n..q * n + q + 1].copy_from_slice(&self.d[..=q]);
+        self.active.push(constraint);
+        self.multipliers.push(multiplier);
+        self.set_active_flag(constraint, true);
+    }
+
+    /// Removes the active constraint at position `k` and restores R's triangle.
+    fn drop_from_factorization(&mut self, k: usize) {
+        let (n, q) = (self.n, self.active.len());
+        // Shift R's columns k+1.. left by one.
+        for col in k..q - 1 {
+            let (left, right) = self.r.split_at_mut((col + 1) * n);
+            left[col * n..col * n + col + 2].copy_from_slice(&right[..col + 2]);
+        }
+        // Zero the subdiagonal entries R[col+1, col] by rotations of rows col, col+1.
+        for col in k..q - 1 {
+            let (a, b) = (self.r[col + col * n], self.r[col + 1 + col * n]);
+            if b == 0.0 {
+                continue;
+            }
+            let h = a.hypot(b);
+            let (c, s) = (a / h, b / h);
+            self.r[col + col * n] = h;
+            self.r[col + 1 + col * n] = 0.0;
+            for other in col + 1..q - 1 {
+                let (top, bottom) = (self.r[col + other * n], self.r[col + 1 + other * n]);
+                self.r[col + other * n] = c * top + s * bottom;
+                self.r[col + 1 + other * n] = -s * top + c * bottom;
+            }
+            rotate_columns(&mut self.j, n, col, col + 1, c, s);
+        }
+        let constraint = self.active.remove(k);
+        self.multipliers.remove(k);
+        self.set_active_flag(constraint, false);
+    }
+
+    fn set_active_flag(&mut self, constraint: Constraint, active: bool) {
+        match constraint {
+            Constraint::Equality(_) => {}
+            Constraint::Row { index, .. } => self.row_active[index] = active,
+            Constraint::Bound { index, .. } => self.bound_active[index] = active,
+        }
+    }
+
+    /// Sets `x` to the minimizer with the active rows held as equalities and the multipliers
+    /// to theirs: `w = R⁻ᵀ(b_A − Nᵀx₀)`, `x = x₀ + J₁w`, `λ = R⁻¹w`.
+    fn minimize_on_active_set(&mut self, problem: &QpProblem) {
+        let (n, q) = (self.n, self.active.len());
+        for i in 0..q {
+            let (slack, _) = self.slack(problem, self.active[i], &self.x0);
+            self.work[i] = -slack;
+        }
+        // Forward substitution with Rᵀ.
+        for i in 0..q {
+            let column = &self.r[i * n..i * n + i];
+            self.work[i] = (self.work[i] - dot(column, &self.work[..i])) / self.r[i + i * n];
+        }
+        self.x.copy_from_slice(&self.x0);
+        for k in 0..q {
+            axpy(self.work[k], &self.j[k * n..(k + 1) * n], &mut self.x);
+        }
+        self.multipliers.copy_from_slice(&self.work[..q]);
+        back_substitute(&self.r, n, q, &mut self.multipliers);
+    }
+
+    /// The most violated inactive row at `x` (by normalized violation), if any exceeds the
+    /// tolerance; returns it with its slack `nᵀx − b` (negative).
+    fn most_violated(&self, problem: &QpProblem) -> Option<(Constraint, f64)> {
+        let (n, n_in) = (self.n, self.n_in);
+        let tolerance = self.settings.feasibility_tolerance;
+        let mut worst: Option<(Constraint, f64)> = None;
+        let mut worst_violation = tolerance;
+        let mut consider = |constraint: Constraint, slack: f64, norm: f64| {
+            let violation = if norm > 0.0 { -slack / norm } else { -slack };
+            if violation > worst_violation {
+                worst_violation = violation;
+                worst = Some((constraint, slack));
+            }
+        };
+        for i in 0..n_in {
+            if self.row_active[i] {
+                continue;
+            }
+            let value = dot(&self.c_rows[i * n..(i + 1) * n], &self.x);
+            let norm = self.c_norms[i];
+            if problem.l[i].is_finite() {
+                consider(
+                    Constraint::Row {
+                        index: i,
+                        upper: false,
+                    },
+                    value - problem.l[i],
+                    norm,
+                );
+            }
+            if problem.u[i].is_finite() {
+                consider(
+                    Constraint::Row {
+                        index: i,
+                        upper: true,
+                    },
+                    problem.u[i] - value,
+                    norm,
+                );
+            }
+        }
+        for i in 0..n {
+            if self.bound_active[i] {
+                continue;
+            }
+            if problem.x_lower[i].is_finite() {
+                consider(
+                    Constraint::Bound {
+                        index: i,
+                        upper: false,
+                    },
+                    self.x[i] - problem.x_lower[i],
+                    1.0,
+                );
+            }
+            if problem.x_upper[i].is_finite() {
+                consider(
+                    Constraint::Bound {
+                        index: i,
+                        upper: true,
+                    },
+                    problem.x_upper[i] - self.x[i],
+                    1.0,
+                );
+            }
+        }
+        worst
+    }
+
+    /// One solve from the equalities alone (`warm == false`) or from the equalities plus the
+    /// remembered rows; `iterations` counts active-set changes.
+    fn run(&mut self, problem: &QpProblem, warm: bool, iterations: &mut u32) -> Outcome {
+        let n = self.n;
+        self.j.copy_from_slice(&self.j0);
+        self.active.clear();
+        self.multipliers.clear();
+        self.redundant_equalities.clear();
+        self.row_active.fill(false);
+        self.bound_active.fill(false);
+        let dependence = self.settings.dependence_tolerance;
+        let dependence_squared = dependence * dependence;
+
+        for i in 0..self.n_eq {
+            let constraint = Constraint::Equality(i);
+            let total = self.compute_d(constraint);
+            if self.outside_norm_squared() <= dependence_squared * total || total == 0.0 {
+                self.redundant_equalities.push(i);
+            } else {
+                self.append_to_factorization(constraint, 0.0);
+            }
+        }
+        if warm {
+            for w in 0..self.warm.len() {
+                let constraint = self.warm[w];
+                let finite = match constraint {
+                    Constraint::Equality(_) => false,
+                    Constraint::Row { index, upper } => {
+                        index < self.n_in
+                            && !self.row_active[index]
+                            && if upper { problem.u[index] } else { problem.l[index] }.is_finite()
+                    }
+                    Constraint::Bound { index, upper } => {
+                        index < n
+                            && !self.bound_active[index]
+                            && if upper {
+                                problem.x_upper[index]
+                            } else {
+                                problem.x_lower[index]
+                            }
+                            .is_finite()
+                    }
+                };
+                if !finite || self.active.len() == n {
+                    continue;
+                }
+                let total = self.compute_d(constraint);
+                if self.outside_norm_squared() > dependence_squared * total && total > 0.0 {
+                    self.append_to_factorization(constraint, 0.0);
+                }
+            }
+        }
+        self.minimize_on_active_set(problem);
+        if warm {
+            // Drop the remembered rows that pull the wrong way, most negative first.
+            loop {
+                let mut most_negative: Option<(usize, f64)> = None;
+                for (k, &lambda) in self.multipliers.iter().enumerate() {
+                    let is_equality = matches!(self.active[k], Constraint::Equality(_));
+                    if !is_equality && lambda < most_negative.map_or(0.0, |(_, m)| m) {
+                        most_negative = Some((k, lambda));
+                    }
+                }
+                let Some((k, _)) = most_negative else {
+                    break;
+                };
+                self.drop_from_factorization(k);
+                self.minimize_on_active_set(problem);
+                *iterations += 1;
+            }
+        }
+        // A dependent equality is a combination of the independent ones, so its residual is
+        // the same at every point satisfying them.
+        let tolerance = self.settings.feasibility_tolerance;
+        for k in 0..self.redundant_equalities.len() {
+            let i = self.redundant_equalities[k];
+            let (slack, norm) = self.slack(problem, Constraint::Equality(i), &self.x);
+            let residual = if norm > 0.0 { slack / norm } else { slack };
+            if residual.abs() > tolerance {
+                return Outcome::Infeasible;
+            }
+        }
+
+        loop {
+            if *iterations >= self.settings.max_iterations {
+                return Outcome::MaxIterations;
+            }
+            let Some((constraint, mut slack)) = self.most_violated(problem) else {
+                return Outcome::Solved;
+            };
+            let mut added_multiplier = 0.0;
+            loop {
+                if *iterations >= self.settings.max_iterations {
+                    return Outcome::MaxIterations;
+                }
+                *iterations += 1;
+                let total = self.compute_d(constraint);
+                let q = self.active.len();
+                let outside = self.outside_norm_squared();
+                let dependent = outside <= dependence_squared * total || total == 0.0;
+                // Dual direction r = R⁻¹ d[..q].
+                self.dual_step[..q].copy_from_slice(&self.d[..q]);
+                back_substitute(&self.r, n, q, &mut self.dual_step[..q]);
+                let r_max = self.dual_step[..q]
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                // Partial step: the largest step keeping the inequality multipliers ≥ 0.
+                let mut partial: Option<(usize, f64)> = None;
+                for k in 0..q {
+                    if matches!(self.active[k], Constraint::Equality(_)) {
+                        continue;
+                    }
+                    let rk = self.dual_step[k];
+                    if rk > f64::EPSILON * r_max {
+                        let step = self.multipliers[k].max(0.0) / rk;
+                        if partial.is_none_or(|(_, best)| step < best) {
+                            partial = Some((k, step));
+                        }
+                    }
+                }
+                // Full step: makes the row active (zero when rounding in a partial step has
+                // already satisfied it).
+                let full = (!dependent).then(|| (-slack).max(0.0) / outside);
+                let take_full = match (full, partial) {
+                    (Some(full), Some((_, t))) => full <= t,
+                    (Some(_), None) => true,
+                    (None, _) => false,
+                };
+                if let (true, Some(full)) = (take_full, full) {
+                    self.step_primal(full, q);
+                    self.step_dual(full, q);
+                    added_multiplier += full;
+                    self.append_to_factorization(constraint, added_multiplier);
+                    break;
+                }
+                let Some((k, t)) = partial else {
+                    // The row cannot be moved (z = 0) and no multiplier limits the dual
+                    // step: the dual is unbounded, the primal infeasible.
+                    return Outcome::Infeasible;
+                };
+                if full.is_some() {
+                    self.step_primal(t, q);
+                }
+                self.step_dual(t, q);
+                added_multiplier += t;
+                self.multipliers[k] = 0.0;
+                self.drop_from_factorization(k);
+                slack = self.slack(problem, constraint, &self.x).0;
+            }
+        }
+    }
+
+    /// `x += t z` with `z = J₂ d[q..]`.
+    fn step_primal(&mut self, t: f64, q: usize) {
+        let n = self.n;
+        self.z.fill(0.0);
+        for k in q..n {
+            axpy(self.d[k], &self.j[k * n..(k + 1) * n], &mut self.z);
+        }
+        axpy(t, &self.z, &mut self.x);
+    }
+
+    /// `λ_A −= t r`.
+    fn step_dual(&mut self, t: f64, q: usize) {
+        for k in 0..q {
+            self.multipliers[k] -= t * self.dual_step[k];
+        }
+    }
+}
+
+impl QpSolver for ActiveSetQp {
+    fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
+        let n = problem.n();
+        if solution.x.len() != n {
+            solution.x = DVector::zeros(n);
+        }
+        solution.x.fill(0.0);
+        solution.objective = f64::NAN;
+        solution.iterations = 0;
+        if !problem.is_well_formed() || !self.settings.regularization.is_finite() {
+            solution.status = QpStatus::InvalidProblem;
+            return solution.status;
+        }
+        self.ensure_workspace(n, problem.a_eq.nrows(), problem.c.nrows());
+        if !self.prepare(problem) {
+            self.active.clear();
+            self.multipliers.clear();
+            self.warm.clear();
+            solution.status = QpStatus::NumericalError;
+            return solution.status;
+        }
+        let mut iterations = 0;
+        let warm = self.settings.warm_start && !self.warm.is_empty();
+        let mut outcome = self.run(problem, warm, &mut iterations);
+        if warm && !matches!(outcome, Outcome::Solved) {
+            outcome = self.run(problem, false, &mut iterations);
+        }
+        solution.iterations = iterations;
+        solution.status = match outcome {
+            Outcome::Solved => QpStatus::Solved,
+            Outcome::Infeasible => QpStatus::Infeasible,
+            Outcome::MaxIterations => QpStatus::MaxIterations,
+        };
+        self.warm.clear();
+        if solution.status == QpStatus::Solved {
+            if !self.x.iter().all(|v| v.is_finite()) {
+                solution.status = QpStatus::NumericalError;
+                self.active.clear();
+                self.multipliers.clear();
+                return solution.status;
+            }
+            solution.x.copy_from_slice(&self.x);
+            solution.objective = objective(problem, &self.x);
+            for &constraint in &self.active {
+                if !matches!(constraint, Constraint::Equality(_)) {
+                    self.warm.push(constraint);
+                }
+            }
+        } else {
+            self.active.clear();
+            self.multipliers.clear();
+        }
+        solution.status
+    }
+}
+
+/// `½ xᵀPx + qᵀx` from P's upper triangle.
+fn objective(problem: &QpProblem, x: &[f64]) -> f64 {
+    let n = x.len();
+    let mut quadratic = 0.0;
+    for col in 0..n {
+        let mut column = 0.0;
+        for row in 0..col {
+            column += problem.p[(row, col)] * x[row];
+        }
+        quadratic += x[col] * (2.0 * column + problem.p[(col, col)] * x[col]);
+    }
+    0.5 * quadratic + dot(problem.q.as_slice(), x)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// `y += alpha x`.
+fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+/// Solves `R v = b` in place for R's leading q × q upper triangle (column-major, stride n).
+fn back_substitute(r: &[f64], n: usize, q: usize, b: &mut [f64]) {
+    for k in (0..q).rev() {
+        b[k] /= r[k + k * n];
+        let factor = b[k];
+        for i in 0..k {
+            b[i] -= factor * r[i + k * n];
+        }
+    }
+}
+
+/// Columns `a`, `b` of the n-row column-major `m` become `c·a + s·b`, `−s·a + c·b`.
+fn rotate_columns(m: &mut [f64], n: usize, a: usize, b: usize, c: f64, s: f64) {
+    let (left, right) = m.split_at_mut(b * n);
+    let column_a = &mut left[a * n..(a + 1) * n];
+    let column_b = &mut right[..n];
+    for (x, y) in column_a.iter_mut().zip(column_b.iter_mut()) {
+        let (xa, xb) = (*x, *y);
+        *x = c * xa + s * xb;
+        *y = -s * xa + c * xb;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    #[test]
+    fn factorization_updates_keep_j_transpose_n_triangular() {
+        // After adding rows and dropping one, Jᵀ N must equal [R; 0] for the active normals.
+        let n = 4;
+        let mut problem = QpProblem::new(n, 0, 3);
+        problem.p = DMatrix::from_fn(n, n, |i, j| if i == j { 2.0 + i as f64 } else { 0.3 });
+        problem.c = DMatrix::from_fn(3, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+        let mut solver = ActiveSetQp::default();
+        solver.ensure_workspace(n, 0, 3);
+        assert!(solver.prepare(&problem));
+        solver.j.copy_from_slice(&solver.j0);
+        for i in 0..3 {
+            let constraint = Constraint::Row {
+                index: i,
+                upper: false,
+            };
+            solver.compute_d(constraint);
+            solver.append_to_factorization(constraint, 0.0);
+        }
+        solver.drop_from_factorization(0);
+        let check = |solver: &mut ActiveSetQp| {
+            let q = solver.active.len();
+            for (k, &constraint) in solver.active.clone().iter().enumerate() {
+                solver.compute_d(constraint);
+                assert!(k < q);
+                for i in 0..n {
+                    let expected = if i <= k { solver.r[i + k * n] } else { 0.0 };
+                    assert!((solver.d[i] - expected).abs() < 1e-12, "{i} {k}");
+                }
+            }
+        };
+        check(&mut solver);
+    }
+}
