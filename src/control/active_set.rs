@@ -16,9 +16,9 @@
 //! solver keeps `J = U⁻¹ Q` and the upper-triangular `R` (q × q) such that `U⁻ᵀN = Q [R; 0]`,
 //! `Q` orthogonal. Then `J₁ = J[:, ..q]`, `J₂ = J[:, q..]` give the primal step direction
 //! `z = J₂J₂ᵀ n` (the step that moves `nᵀx` and keeps every active row) and the dual
-//! direction `r = R⁻¹J₁ᵀn`. Adding a row appends a column to `R` and rotates `J` by Givens
-//! rotations; dropping one removes a column of `R` and restores its triangle by Givens
-//! rotations: O(n²) per change, never a refactorization, and orthogonal updates only (the
+//! direction `r = R⁻¹J₁ᵀn`. Adding a row appends a column to `R` and reflects `J₂` by one
+//! Householder reflection; dropping one removes a column of `R` and restores its triangle by
+//! Givens rotations: O(n²) per change, never a refactorization, and orthogonal updates only (the
 //! numerical stability the method is named for).
 //!
 //! A solve starts at the unconstrained minimizer `x₀ = −P⁻¹q`, puts the equalities in the
@@ -366,20 +366,31 @@ impl ActiveSetQp {
         dot(&self.d[q..self.n], &self.d[q..self.n])
     }
 
-    /// Appends the constraint whose `d = Jᵀn` is in `self.d` to the factorization: rotates
-    /// `d[q..]` onto `d[q]` (and `J` alike) and stores `d[..=q]` as R's new column.
+    /// Appends the constraint whose `d = Jᵀn` is in `self.d` to the factorization: one
+    /// Householder reflection `H` maps `d[q..]` onto `d[q]`, `J₂ ← J₂H` (a matrix-vector
+    /// product and a rank-1 update, both vectorizable), and `d[..=q]` becomes R's new column.
     fn append_to_factorization(&mut self, constraint: Constraint, multiplier: f64) {
         let (n, q) = (self.n, self.active.len());
-        for k in (q + 1..n).rev() {
-            let (a, b) = (self.d[k - 1], self.d[k]);
-            if b == 0.0 {
-                continue;
+        let tail = &self.d[q..n];
+        let sigma = dot(tail, tail).sqrt();
+        if q + 1 < n && sigma > 0.0 {
+            // u = d[q..] − α e₀ with α = −sign(d[q]) σ (no cancellation), H = I − 2uuᵀ/uᵀu.
+            let alpha = if self.d[q] > 0.0 { -sigma } else { sigma };
+            let u = &mut self.work[..n - q];
+            u.copy_from_slice(&self.d[q..n]);
+            u[0] -= alpha;
+            let beta = 2.0 / dot(u, u);
+            // w = J₂ u, then J₂ −= β w uᵀ.
+            let w = &mut self.z;
+            w.fill(0.0);
+            for (k, &uk) in u.iter().enumerate() {
+                axpy(uk, &self.j[(q + k) * n..(q + k + 1) * n], w);
             }
-            let h = a.hypot(b);
-            let (c, s) = (a / h, b / h);
-            self.d[k - 1] = h;
-            self.d[k] = 0.0;
-            rotate_columns(&mut self.j, n, k - 1, k, c, s);
+            for (k, &uk) in u.iter().enumerate() {
+                axpy(-beta * uk, w, &mut self.j[(q + k) * n..(q + k + 1) * n]);
+            }
+            self.d[q] = alpha;
+            self.d[q + 1..n].fill(0.0);
         }
         self.r[q * n..q * n + q + 1].copy_from_slice(&self.d[..=q]);
         self.active.push(constraint);
@@ -401,7 +412,8 @@ impl ActiveSetQp {
             if b == 0.0 {
                 continue;
             }
-            let h = a.hypot(b);
+            // |a|, |b| ≤ ‖R‖, far from overflow for these problems; libm's hypot costs 8 %.
+            let h = (a * a + b * b).sqrt();
             let (c, s) = (a / h, b / h);
             self.r[col + col * n] = h;
             self.r[col + 1 + col * n] = 0.0;
@@ -755,8 +767,26 @@ fn objective(problem: &QpProblem, x: &[f64]) -> f64 {
     0.5 * quadratic + dot(problem.q.as_slice(), x)
 }
 
+/// `aᵀb` with four independent partial sums: a single running sum is bound by the latency of
+/// the floating-point add (the compiler may not reorder it), four chains keep the unit busy.
+/// The summation order is fixed, so results stay bit-identical run to run.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let len = a.len().min(b.len());
+    let (a, b) = (&a[..len], &b[..len]);
+    let mut sums = [0.0f64; 4];
+    let (a_chunks, b_chunks) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a_chunks
+        .remainder()
+        .iter()
+        .zip(b_chunks.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a_chunks.zip(b_chunks) {
+        for k in 0..4 {
+            sums[k] += x[k] * y[k];
+        }
+    }
+    (sums[0] + sums[1]) + (sums[2] + sums[3]) + tail
 }
 
 fn norm(a: &[f64]) -> f64 {
