@@ -79,8 +79,8 @@ fn bench_tick<S: QpSolver>(
     targets: &IkTargets,
     solver: S,
 ) -> (QpProblem, u32) {
-    let mut ik = IkSolver::with_solver(model, IkSettings::default(), solver, nominal)
-        .expect("IK builds");
+    let mut ik =
+        IkSolver::with_solver(model, IkSettings::default(), solver, nominal).expect("IK builds");
     let mut q = nominal.clone();
     for _ in 0..60 {
         q = ik.solve_tick(model, &q, targets).q.clone();
@@ -133,11 +133,56 @@ fn bench_ik(c: &mut Criterion) {
         group.bench_function(format!("{name}_active_set_cold_solve_only"), |b| {
             b.iter(|| black_box(active_set.solve(black_box(&problem), &mut solution)))
         });
+        for (solver_name, solver, solves) in [
+            ("clarabel", &mut clarabel as &mut dyn QpSolver, 300),
+            ("active_set_cold", &mut active_set, 2000),
+        ] {
+            let (p50, p99) = cpu_percentiles(solver, &problem, &mut solution, solves);
+            println!(
+                "solve_only_cpu {name} {solver_name} cpu_p50_us={p50:.2} cpu_p99_us={p99:.2} solves={solves}"
+            );
+        }
     }
     group.finish();
 }
 
-/// Per-tick wall times (ns) of `repeats` minimum-jerk reach runs of `ticks` ticks.
+/// Thread-CPU p50 and p99 (µs) of `solves` solves of `problem` (criterion's wall clock
+/// includes the preemption of a shared machine).
+fn cpu_percentiles(
+    solver: &mut dyn QpSolver,
+    problem: &QpProblem,
+    solution: &mut QpSolution,
+    solves: usize,
+) -> (f64, f64) {
+    let mut times: Vec<f64> = (0..solves)
+        .map(|_| {
+            let begin = thread_cpu_ns();
+            black_box(solver.solve(black_box(problem), solution));
+            thread_cpu_ns() - begin
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    (
+        percentile(&times, 0.5) / 1e3,
+        percentile(&times, 0.99) / 1e3,
+    )
+}
+
+/// CPU time of the calling thread (ns): excludes the time the scheduler gives other processes,
+/// which on a shared machine dominates wall-clock percentiles.
+fn thread_cpu_ns() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid, writable timespec; the clock id is a constant Linux supports.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    t.tv_sec as f64 * 1e9 + t.tv_nsec as f64
+}
+
+/// Per-tick times of `repeats` minimum-jerk reach runs of `ticks` ticks: wall-clock and
+/// thread-CPU (ns, each sorted), and the solver iterations summed.
 fn reach_tick_times<S: QpSolver>(
     model: &Model,
     nominal: &DVector<f64>,
@@ -145,7 +190,7 @@ fn reach_tick_times<S: QpSolver>(
     make_solver: &dyn Fn() -> S,
     ticks: usize,
     repeats: usize,
-) -> (Vec<f64>, u64) {
+) -> (Vec<f64>, Vec<f64>, u64) {
     let start = palm_pose(model, nominal, RIGHT_PALM);
     let reference = MinimumJerkPose {
         start,
@@ -155,6 +200,7 @@ fn reach_tick_times<S: QpSolver>(
     let settings = IkSettings::default();
     let dt = settings.dt;
     let mut times = Vec::with_capacity(ticks * repeats);
+    let mut cpu_times = Vec::with_capacity(ticks * repeats);
     let mut iterations = 0u64;
     for _ in 0..repeats {
         let mut ik = IkSolver::with_solver(model, settings.clone(), make_solver(), nominal)
@@ -171,15 +217,17 @@ fn reach_tick_times<S: QpSolver>(
                 }),
                 ..IkTargets::default()
             };
-            let begin = Instant::now();
+            let (begin, cpu_begin) = (Instant::now(), thread_cpu_ns());
             let output = ik.solve_tick(model, black_box(&q), &targets);
             times.push(begin.elapsed().as_nanos() as f64);
+            cpu_times.push(thread_cpu_ns() - cpu_begin);
             iterations += u64::from(output.iterations);
             q.copy_from(&output.q);
         }
     }
     times.sort_by(f64::total_cmp);
-    (times, iterations)
+    cpu_times.sort_by(f64::total_cmp);
+    (times, cpu_times, iterations)
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
@@ -188,7 +236,8 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Own timed loop: p50 / p99 / max of the IK tick over whole reaches, both solvers, printed
-/// as `reach_percentiles <reach> <solver> p50_us=… p99_us=… max_us=… iterations_per_tick=…`.
+/// as `reach_percentiles <reach> <solver> p50_us=… p99_us=… max_us=… cpu_p50_us=… cpu_p99_us=…
+/// iterations_per_tick=…`.
 fn ik_reach_percentiles(_c: &mut Criterion) {
     let (model, nominal) = nadia();
     let far = |start: &Isometry3<f64>| {
@@ -197,22 +246,19 @@ fn ik_reach_percentiles(_c: &mut Criterion) {
     let handle = |start: &Isometry3<f64>| handle_goal(start, -1.0);
     let (ticks, repeats) = (400, 10);
     for (reach, goal) in [
-        ("handle", &handle as &dyn Fn(&Isometry3<f64>) -> Isometry3<f64>),
+        (
+            "handle",
+            &handle as &dyn Fn(&Isometry3<f64>) -> Isometry3<f64>,
+        ),
         ("far", &far),
     ] {
-        let mut p50 = [0.0; 2];
-        let runs: [(&str, Box<dyn Fn() -> (Vec<f64>, u64)>); 3] = [
+        let (mut p50, mut cpu_p50) = ([0.0; 2], [0.0; 2]);
+        type Run<'a> = Box<dyn Fn() -> (Vec<f64>, Vec<f64>, u64) + 'a>;
+        let runs: [(&str, Run); 3] = [
             (
                 "clarabel",
                 Box::new(|| {
-                    reach_tick_times(
-                        &model,
-                        &nominal,
-                        goal,
-                        &ClarabelQp::default,
-                        ticks,
-                        repeats,
-                    )
+                    reach_tick_times(&model, &nominal, goal, &ClarabelQp::default, ticks, repeats)
                 }),
             ),
             (
@@ -236,23 +282,28 @@ fn ik_reach_percentiles(_c: &mut Criterion) {
             ),
         ];
         for (k, (solver, run)) in runs.iter().enumerate() {
-            let (times, iterations) = run();
+            let (times, cpu_times, iterations) = run();
             let (median, p99) = (percentile(&times, 0.5), percentile(&times, 0.99));
+            let (cpu_median, cpu_p99) = (percentile(&cpu_times, 0.5), percentile(&cpu_times, 0.99));
             if k < 2 {
                 p50[k] = median;
+                cpu_p50[k] = cpu_median;
             }
             println!(
-                "reach_percentiles {reach} {solver} p50_us={:.2} p99_us={:.2} max_us={:.2} iterations_per_tick={:.2} ticks={}",
+                "reach_percentiles {reach} {solver} p50_us={:.2} p99_us={:.2} max_us={:.2} cpu_p50_us={:.2} cpu_p99_us={:.2} iterations_per_tick={:.2} ticks={}",
                 median / 1e3,
                 p99 / 1e3,
                 times[times.len() - 1] / 1e3,
+                cpu_median / 1e3,
+                cpu_p99 / 1e3,
                 iterations as f64 / times.len() as f64,
                 times.len()
             );
         }
         println!(
-            "reach_percentiles {reach} ratio_active_set_over_clarabel_p50={:.4}",
-            p50[1] / p50[0]
+            "reach_percentiles {reach} ratio_active_set_over_clarabel_p50={:.4} cpu_p50={:.4}",
+            p50[1] / p50[0],
+            cpu_p50[1] / cpu_p50[0]
         );
     }
 }
@@ -282,7 +333,13 @@ fn wbc_shaped_problem() -> QpProblem {
         p[(i, i)] += 1e-5;
     }
     problem.p = p;
-    problem.q = DVector::from_fn(n, |i, _| if i < n_qdd { 5.0 * uniform() } else { 1e-3 * uniform() });
+    problem.q = DVector::from_fn(n, |i, _| {
+        if i < n_qdd {
+            5.0 * uniform()
+        } else {
+            1e-3 * uniform()
+        }
+    });
     problem.a_eq = DMatrix::from_fn(n_eq, n, |_, _| uniform());
     problem.b_eq = DVector::from_fn(n_eq, |_, _| 50.0 * uniform());
     problem.c = DMatrix::from_fn(n_in, n, |_, j| if j < n_qdd { uniform() } else { 0.0 });
@@ -303,7 +360,10 @@ fn bench_wbc_shaped_solve(c: &mut Criterion) {
     let mut solution = QpSolution::new(problem.n());
     let mut clarabel = ClarabelQp::default();
     let status = clarabel.solve(&problem, &mut solution);
-    println!("wbc_shaped clarabel {status:?} {} iterations", solution.iterations);
+    println!(
+        "wbc_shaped clarabel {status:?} {} iterations",
+        solution.iterations
+    );
     group.bench_function("clarabel_solve", |b| {
         b.iter(|| black_box(clarabel.solve(black_box(&problem), &mut solution)))
     });
@@ -322,7 +382,20 @@ fn bench_wbc_shaped_solve(c: &mut Criterion) {
         b.iter(|| black_box(warm.solve(black_box(&problem), &mut solution)))
     });
     group.finish();
+    for (name, solver, solves) in [
+        ("clarabel", &mut clarabel as &mut dyn QpSolver, 300),
+        ("active_set_cold", &mut cold, 2000),
+        ("active_set_warm_same_problem", &mut warm, 2000),
+    ] {
+        let (p50, p99) = cpu_percentiles(solver, &problem, &mut solution, solves);
+        println!("wbc_shaped_cpu {name} cpu_p50_us={p50:.2} cpu_p99_us={p99:.2} solves={solves}");
+    }
 }
 
-criterion_group!(benches, bench_ik, ik_reach_percentiles, bench_wbc_shaped_solve);
+criterion_group!(
+    benches,
+    bench_ik,
+    ik_reach_percentiles,
+    bench_wbc_shaped_solve
+);
 criterion_main!(benches);

@@ -67,7 +67,9 @@ fn clarabel() -> ClarabelQp {
 }
 
 fn objective(problem: &QpProblem, x: &DVector<f64>) -> f64 {
-    let p = DMatrix::from_fn(problem.n(), problem.n(), |i, j| problem.p[(i.min(j), i.max(j))]);
+    let p = DMatrix::from_fn(problem.n(), problem.n(), |i, j| {
+        problem.p[(i.min(j), i.max(j))]
+    });
     0.5 * x.dot(&(&p * x)) + problem.q.dot(x)
 }
 
@@ -142,8 +144,16 @@ fn unconstrained_minimizer_solves_p_x_equals_minus_q() {
     let symmetric = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0]);
     let solution = solve(&problem);
     assert_eq!(solution.status, QpStatus::Solved);
-    let expected = -symmetric.clone().lu().solve(&problem.q).expect("invertible");
-    assert!(close(&solution.x, expected.as_slice(), 1e-12), "{}", solution.x);
+    let expected = -symmetric
+        .clone()
+        .lu()
+        .solve(&problem.q)
+        .expect("invertible");
+    assert!(
+        close(&solution.x, expected.as_slice(), 1e-12),
+        "{}",
+        solution.x
+    );
     let f = 0.5 * solution.x.dot(&(&symmetric * &solution.x)) + problem.q.dot(&solution.x);
     assert!((solution.objective - f).abs() < 1e-12);
     assert_eq!(solution.iterations, 0);
@@ -157,7 +167,11 @@ fn equality_constrained_minimum_norm_point_is_the_projection() {
     problem.b_eq[0] = 3.0;
     let solution = solve(&problem);
     assert_eq!(solution.status, QpStatus::Solved);
-    assert!(close(&solution.x, &[1.0, 1.0, 1.0], 1e-12), "{}", solution.x);
+    assert!(
+        close(&solution.x, &[1.0, 1.0, 1.0], 1e-12),
+        "{}",
+        solution.x
+    );
 }
 
 #[test]
@@ -174,8 +188,11 @@ fn active_bounds_clip_the_unconstrained_minimizer() {
     let (active, multipliers) = solver.active_set();
     assert_eq!(active.len(), 2);
     // The multipliers are the gradient's pull against each bound: 1 and 2.
-    let mut pairs: Vec<(Constraint, f64)> =
-        active.iter().copied().zip(multipliers.iter().copied()).collect();
+    let mut pairs: Vec<(Constraint, f64)> = active
+        .iter()
+        .copied()
+        .zip(multipliers.iter().copied())
+        .collect();
     pairs.sort_by_key(|(c, _)| format!("{c:?}"));
     assert!((pairs[0].1 - 2.0).abs() < 1e-12 || (pairs[0].1 - 1.0).abs() < 1e-12);
     assert!(kkt_residual(&problem, &solver, &solution.x) < 1e-12);
@@ -274,7 +291,10 @@ fn solver_is_reusable_after_an_infeasible_problem_and_a_size_change() {
     problem.p.fill_with_identity();
     problem.a_eq = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
     problem.b_eq = DVector::from_row_slice(&[1.0, 2.0]);
-    assert_eq!(solve_with(&mut solver, &problem).status, QpStatus::Infeasible);
+    assert_eq!(
+        solve_with(&mut solver, &problem).status,
+        QpStatus::Infeasible
+    );
     problem.b_eq[1] = 1.0;
     let solution = solve_with(&mut solver, &problem);
     assert_eq!(solution.status, QpStatus::Solved);
@@ -286,7 +306,11 @@ fn solver_is_reusable_after_an_infeasible_problem_and_a_size_change() {
     bigger.u[0] = 1.5;
     let solution = solve_with(&mut solver, &bigger);
     assert_eq!(solution.status, QpStatus::Solved);
-    assert!(close(&solution.x, &[0.5, 0.5, 0.5], 1e-12), "{}", solution.x);
+    assert!(
+        close(&solution.x, &[0.5, 0.5, 0.5], 1e-12),
+        "{}",
+        solution.x
+    );
 }
 
 #[test]
@@ -343,7 +367,8 @@ fn box_qp_by_enumeration(problem: &QpProblem) -> DVector<f64> {
             best = Some((f, x));
         }
     }
-    best.expect("the enumeration always has a feasible member").1
+    best.expect("the enumeration always has a feasible member")
+        .1
 }
 
 /// A small deterministic generator (SplitMix64) for the random problems: proptest draws the
@@ -427,7 +452,12 @@ fn random_problem(
             let row = problem.c.row(0).clone_owned();
             let most = (0..n)
                 .map(|j| {
-                    row[j] * if row[j] > 0.0 { problem.x_upper[j] } else { problem.x_lower[j] }
+                    row[j]
+                        * if row[j] > 0.0 {
+                            problem.x_upper[j]
+                        } else {
+                            problem.x_lower[j]
+                        }
                 })
                 .sum::<f64>();
             problem.l[0] = most + 0.5;
@@ -734,7 +764,10 @@ fn warm_start_needs_fewer_iterations_on_consecutive_ik_ticks_and_gives_the_cold_
         assert_eq!(a.status, QpStatus::Solved, "tick {tick}");
         assert_eq!(b.status, QpStatus::Solved, "tick {tick}");
         let dx = (&a.x - &b.x).amax();
-        assert!(dx < 1e-9 * (1.0 + b.x.amax()), "tick {tick}: warm and cold differ by {dx}");
+        assert!(
+            dx < 1e-9 * (1.0 + b.x.amax()),
+            "tick {tick}: warm and cold differ by {dx}"
+        );
         warm_iterations += a.iterations;
         cold_iterations += b.iterations;
         largest_active = largest_active.max(cold.active_set().0.len());
@@ -769,7 +802,11 @@ fn reach_errors<S: QpSolver>(model: &Model, solver: S, reach: &Reach) -> (f64, f
     let goal = reach.reference.end;
     for tick in 0..600 {
         let t = (tick + 1) as f64 * dt;
-        let output = ik.solve_tick(model, &q, &targets_at(std::slice::from_ref(reach), false, t));
+        let output = ik.solve_tick(
+            model,
+            &q,
+            &targets_at(std::slice::from_ref(reach), false, t),
+        );
         assert_eq!(output.status, QpStatus::Solved, "tick {tick}");
         for (j, joint) in model.joints().iter().enumerate() {
             let qj = output.q[7 + j];
@@ -810,17 +847,22 @@ fn solves_allocate_nothing_once_the_workspace_is_sized() {
     let problems = ik_problems(&model, ClarabelQp::default(), &reaches, false, 1.0);
     let mut infeasible = problems[0].clone();
     infeasible.b_eq[0] += 10.0;
-    infeasible.a_eq.row_mut(1).copy_from(&problems[0].a_eq.row(0).clone_owned());
+    infeasible
+        .a_eq
+        .row_mut(1)
+        .copy_from(&problems[0].a_eq.row(0).clone_owned());
     infeasible.b_eq[1] = problems[0].b_eq[0];
     let mut solver = ActiveSetQp::default();
     let mut solution = QpSolution::new(problems[0].n());
     // The counter sees allocations at all.
-    assert!(allocations_during(|| drop(ActiveSetQp::with_capacity(
-        ActiveSetSettings::default(),
-        37,
-        12,
-        8
-    ))) > 0);
+    assert!(
+        allocations_during(|| drop(ActiveSetQp::with_capacity(
+            ActiveSetSettings::default(),
+            37,
+            12,
+            8
+        ))) > 0
+    );
     solver.solve(&problems[0], &mut solution);
     let allocations = allocations_during(|| {
         for problem in &problems {

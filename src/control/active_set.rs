@@ -557,7 +557,12 @@ impl ActiveSetQp {
                     Constraint::Row { index, upper } => {
                         index < self.n_in
                             && !self.row_active[index]
-                            && if upper { problem.u[index] } else { problem.l[index] }.is_finite()
+                            && if upper {
+                                problem.u[index]
+                            } else {
+                                problem.l[index]
+                            }
+                            .is_finite()
                     }
                     Constraint::Bound { index, upper } => {
                         index < n
@@ -758,10 +763,11 @@ fn objective(problem: &QpProblem, x: &[f64]) -> f64 {
     let n = x.len();
     let mut quadratic = 0.0;
     for col in 0..n {
-        let mut column = 0.0;
-        for row in 0..col {
-            column += problem.p[(row, col)] * x[row];
-        }
+        let column: f64 = x[..col]
+            .iter()
+            .enumerate()
+            .map(|(row, xr)| problem.p[(row, col)] * xr)
+            .sum();
         quadratic += x[col] * (2.0 * column + problem.p[(col, col)] * x[col]);
     }
     0.5 * quadratic + dot(problem.q.as_slice(), x)

@@ -13,7 +13,11 @@
 //! entries of `l`, `u`, `x_lower`, `x_upper` mean "no bound" and cost nothing.
 //!
 //! [`ClarabelQp`] is the reference implementation (Goulart & Chen, "Clarabel: An
-//! interior-point solver for conic programs with quadratic objectives", 2024).
+//! interior-point solver for conic programs with quadratic objectives", 2024). For the
+//! controllers' ticks, [`crate::control::ActiveSetQp`] (a warm-started dense Goldfarb–Idnani
+//! dual active-set method, strictly convex problems only) solves the same problems exactly on
+//! their active set, allocation-free, and is checked against Clarabel in
+//! tests/control_active_set.rs; select it with `IkSolver::with_solver`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
