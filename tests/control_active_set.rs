@@ -14,6 +14,7 @@ use teleassist::control::ik::{LEFT_PALM, RIGHT_PALM, SOLE_CORNERS};
 use teleassist::control::{
     ActiveSetQp, ActiveSetSettings, ClarabelQp, ClarabelSettings, Constraint, FrameTarget,
     IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpProblem, QpSolution, QpSolver, QpStatus,
+    SolveStart,
 };
 use teleassist::pose::geodesic_angle;
 use teleassist::robot::{Data, Model, frames_forward_kinematics};
@@ -757,7 +758,7 @@ fn warm_start_needs_fewer_iterations_on_consecutive_ik_ticks_and_gives_the_cold_
         ..ActiveSetSettings::default()
     });
     let (mut warm_iterations, mut cold_iterations) = (0, 0);
-    let mut largest_active = 0;
+    let (mut largest_active, mut direct) = (0, 0);
     for (tick, problem) in problems.iter().enumerate() {
         let a = solve_with(&mut warm, problem);
         let b = solve_with(&mut cold, problem);
@@ -768,14 +769,18 @@ fn warm_start_needs_fewer_iterations_on_consecutive_ik_ticks_and_gives_the_cold_
             dx < 1e-9 * (1.0 + b.x.amax()),
             "tick {tick}: warm and cold differ by {dx}"
         );
+        direct += usize::from(warm.last_start() == SolveStart::RememberedSetDirect);
+        assert_eq!(cold.last_start(), SolveStart::Cold);
         warm_iterations += a.iterations;
         cold_iterations += b.iterations;
         largest_active = largest_active.max(cold.active_set().0.len());
     }
     eprintln!(
-        "{} ticks: warm {warm_iterations} iterations, cold {cold_iterations}; largest active set {largest_active}",
+        "{} ticks: warm {warm_iterations} iterations ({direct} solved directly on the previous active set), cold {cold_iterations}; largest active set {largest_active}",
         problems.len()
     );
+    // The active set changes on few ticks: most are solved directly on the previous one.
+    assert!(direct * 10 > problems.len() * 9, "{direct} direct solves");
     assert!(
         largest_active > 12,
         "no inequality was ever active: the comparison is empty"

@@ -34,13 +34,20 @@
 //!
 //! # Warm start
 //!
-//! After a solve, the active inequality rows are remembered. The next solve puts the
+//! After a solve, the active inequality rows are remembered. The next solve first tries them
+//! as the answer ([`SolveStart::RememberedSetDirect`]): the active bounds' variables are fixed,
+//! and the QP with the equalities and the remembered rows held as equalities is solved directly
+//! on the free variables (Cholesky of `P_FF`, then of the Schur complement `A_F P_FF⁻¹ A_Fᵀ`;
+//! a pivot ≤ 1e-12 of its diagonal means a degenerate set and the path is abandoned). The point
+//! is accepted when it is the optimum — every inequality multiplier ≥ 0, bound multipliers
+//! from the stationarity residual on the fixed variables ≥ 0, no other row violated — which on
+//! consecutive controller ticks is the common case, at the cost of a factorization of the free
+//! block only. Otherwise ([`SolveStart::RememberedSetIterated`]) the solve puts the
 //! equalities and then those rows (those still linearly independent and finite) into the
 //! factorization, computes the minimizer on that set directly,
 //! `x = x₀ + J₁R⁻ᵀ(b_A − Nᵀx₀)` with multipliers `R⁻¹R⁻ᵀ(b_A − Nᵀx₀)`, and drops the row of
 //! most negative multiplier until all are ≥ 0. That point satisfies the invariants above, so
-//! the dual iterations continue from it; on consecutive ticks of a controller the remembered
-//! set is usually the answer and no iteration is needed at all. If a warm-started solve ends in
+//! the dual iterations continue from it. If a warm-started solve ends in
 //! anything but [`QpStatus::Solved`], the solve is repeated cold, so the reported status never
 //! depends on the history.
 //!
@@ -99,6 +106,17 @@ impl Default for ActiveSetSettings {
     }
 }
 
+/// How the last solve started (see the module docs, "Warm start").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SolveStart {
+    /// From the unconstrained minimizer and the equalities (no usable previous solve).
+    Cold,
+    /// The previous active set was the answer: solved directly on it, no iteration.
+    RememberedSetDirect,
+    /// From the previous active set, then dual iterations (and, had they failed, cold).
+    RememberedSetIterated,
+}
+
 /// One side of one row of a [`QpProblem`], as a constraint `nᵀx ≥ b`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Constraint {
@@ -143,6 +161,18 @@ pub struct ActiveSetQp {
     multipliers: Vec<f64>,
     redundant_equalities: Vec<usize>,
     warm: Vec<Constraint>,
+    /// Whether `warm` holds the active set of a solved problem of this size.
+    warm_valid: bool,
+    last_start: SolveStart,
+    /// Fast-path workspace: free variables, Cholesky factor of P_FF (stride n), the active rows
+    /// restricted to the free variables (stride n), `P_FF⁻¹` times them (stride n), their
+    /// Schur complement (stride n_eq + n) and its right-hand side.
+    free: Vec<usize>,
+    free_factor: Vec<f64>,
+    free_rows: Vec<f64>,
+    free_solves: Vec<f64>,
+    schur: Vec<f64>,
+    schur_rhs: Vec<f64>,
 }
 
 impl Default for ActiveSetQp {
@@ -183,6 +213,14 @@ impl ActiveSetQp {
             multipliers: Vec::new(),
             redundant_equalities: Vec::new(),
             warm: Vec::new(),
+            warm_valid: false,
+            last_start: SolveStart::Cold,
+            free: Vec::new(),
+            free_factor: Vec::new(),
+            free_rows: Vec::new(),
+            free_solves: Vec::new(),
+            schur: Vec::new(),
+            schur_rhs: Vec::new(),
         }
     }
 
@@ -209,9 +247,15 @@ impl ActiveSetQp {
         (&self.active, &self.multipliers)
     }
 
+    /// How the last solve started.
+    pub fn last_start(&self) -> SolveStart {
+        self.last_start
+    }
+
     /// Forgets the remembered active set: the next solve starts cold.
     pub fn forget_warm_start(&mut self) {
         self.warm.clear();
+        self.warm_valid = false;
     }
 
     fn ensure_workspace(&mut self, n: usize, n_eq: usize, n_in: usize) {
@@ -241,11 +285,18 @@ impl ActiveSetQp {
         self.multipliers = Vec::with_capacity(n);
         self.redundant_equalities = Vec::with_capacity(n_eq);
         self.warm = Vec::with_capacity(n);
+        self.warm_valid = false;
+        let m = n_eq + n;
+        self.free = Vec::with_capacity(n);
+        self.free_factor = zeros(n * n);
+        self.free_rows = zeros(m * n);
+        self.free_solves = zeros(m * n);
+        self.schur = zeros(m * m);
+        self.schur_rhs = zeros(m);
     }
 
-    /// Copies the rows transposed, factors `P` and forms `U⁻¹` and `x₀`. False when `P` is not
-    /// positive definite.
-    fn prepare(&mut self, problem: &QpProblem) -> bool {
+    /// Copies the rows transposed (each row contiguous) and their norms.
+    fn copy_rows(&mut self, problem: &QpProblem) {
         let (n, n_eq, n_in) = (self.n, self.n_eq, self.n_in);
         for i in 0..n_eq {
             let row = &mut self.a_eq_rows[i * n..(i + 1) * n];
@@ -261,7 +312,11 @@ impl ActiveSetQp {
             }
             self.c_norms[i] = norm(row);
         }
+    }
 
+    /// Factors `P` and forms `U⁻¹` and `x₀`. False when `P` is not positive definite.
+    fn factor(&mut self, problem: &QpProblem) -> bool {
+        let n = self.n;
         // Cholesky P = UᵀU from the upper triangle, U into `r` temporarily.
         let u = &mut self.r;
         let max_diagonal = (0..n).map(|i| problem.p[(i, i)]).fold(1.0f64, f64::max);
@@ -330,6 +385,225 @@ impl ActiveSetQp {
                 }
             }
         }
+    }
+
+    /// The warm fast path: holds the remembered active set as equalities and solves that
+    /// equality-constrained QP directly, with the active bounds' variables fixed and only the
+    /// free ones factored (`P_FF`, then the Schur complement `A_F P_FF⁻¹ A_Fᵀ` of the active
+    /// rows). Accepts the point when it is the optimum — every inequality multiplier ≥ 0 and no
+    /// other row violated — and leaves the active set and multipliers as a full solve would;
+    /// false (nothing accepted) when it is not, or when the set is degenerate (a pivot ≤
+    /// 1e-12 of its diagonal), and the Goldfarb–Idnani iterations take over.
+    fn solve_on_remembered_set(&mut self, problem: &QpProblem) -> bool {
+        let (n, n_eq) = (self.n, self.n_eq);
+        let p = |i: usize, j: usize| problem.p[(i.min(j), i.max(j))];
+        self.row_active.fill(false);
+        self.bound_active.fill(false);
+        self.x.fill(0.0);
+        let mut n_rows = 0;
+        for &constraint in &self.warm {
+            match constraint {
+                Constraint::Equality(_) => return false,
+                Constraint::Row { index, upper } => {
+                    let side = if upper {
+                        problem.u[index]
+                    } else {
+                        problem.l[index]
+                    };
+                    if !side.is_finite() || self.row_active[index] {
+                        return false;
+                    }
+                    self.row_active[index] = true;
+                    n_rows += 1;
+                }
+                Constraint::Bound { index, upper } => {
+                    let side = if upper {
+                        problem.x_upper[index]
+                    } else {
+                        problem.x_lower[index]
+                    };
+                    if !side.is_finite() || self.bound_active[index] {
+                        return false;
+                    }
+                    self.bound_active[index] = true;
+                    self.x[index] = side;
+                }
+            }
+        }
+        self.free.clear();
+        for i in 0..n {
+            if !self.bound_active[i] {
+                self.free.push(i);
+            }
+        }
+        let n_free = self.free.len();
+        let m = n_eq + n_rows;
+        if m > n_free {
+            return false;
+        }
+        // P_FF = UᵀU.
+        let max_diagonal = (0..n).map(|i| problem.p[(i, i)]).fold(1.0f64, f64::max);
+        let u = &mut self.free_factor;
+        for col in 0..n_free {
+            for row in 0..col {
+                let dot = dot(&u[row * n..row * n + row], &u[col * n..col * n + row]);
+                u[row + col * n] = (p(self.free[row], self.free[col]) - dot) / u[row + row * n];
+            }
+            let column = &u[col * n..col * n + col];
+            let pivot = p(self.free[col], self.free[col]) + self.settings.regularization
+                - dot(column, column);
+            if pivot.is_nan() || pivot <= 1e-14 * max_diagonal {
+                return false;
+            }
+            u[col + col * n] = pivot.sqrt();
+        }
+        // Active rows on the free variables, right-hand sides moved by the fixed variables:
+        // equalities first, then the remembered rows in order.
+        let mut k = 0;
+        for i in 0..n_eq {
+            let row = &self.a_eq_rows[i * n..(i + 1) * n];
+            let mut rhs = problem.b_eq[i];
+            for j in 0..n {
+                if self.bound_active[j] {
+                    rhs -= row[j] * self.x[j];
+                }
+            }
+            for (a, &j) in self.free.iter().enumerate() {
+                self.free_rows[k * n + a] = row[j];
+            }
+            self.schur_rhs[k] = rhs;
+            k += 1;
+        }
+        for w in 0..self.warm.len() {
+            let Constraint::Row { index, upper } = self.warm[w] else {
+                continue;
+            };
+            let (sign, side) = if upper {
+                (-1.0, -problem.u[index])
+            } else {
+                (1.0, problem.l[index])
+            };
+            let row = &self.c_rows[index * n..(index + 1) * n];
+            let mut rhs = side;
+            for j in 0..n {
+                if self.bound_active[j] {
+                    rhs -= sign * row[j] * self.x[j];
+                }
+            }
+            for (a, &j) in self.free.iter().enumerate() {
+                self.free_rows[k * n + a] = sign * row[j];
+            }
+            self.schur_rhs[k] = rhs;
+            k += 1;
+        }
+        // x_F0 = −P_FF⁻¹ (q_F + P_FB x_B), in `work`.
+        for (a, &i) in self.free.iter().enumerate() {
+            let mut g = problem.q[i];
+            for j in 0..n {
+                if self.bound_active[j] {
+                    g += p(i, j) * self.x[j];
+                }
+            }
+            self.work[a] = -g;
+        }
+        cholesky_solve(&self.free_factor, n, n_free, &mut self.work[..n_free]);
+        // Y = P_FF⁻¹ A_Fᵀ and the Schur complement S = A_F Y.
+        for k in 0..m {
+            let (rows, solves) = (&self.free_rows, &mut self.free_solves);
+            solves[k * n..k * n + n_free].copy_from_slice(&rows[k * n..k * n + n_free]);
+            cholesky_solve(
+                &self.free_factor,
+                n,
+                n_free,
+                &mut solves[k * n..k * n + n_free],
+            );
+        }
+        for col in 0..m {
+            for row in 0..=col {
+                self.schur[row + col * m] = dot(
+                    &self.free_rows[row * n..row * n + n_free],
+                    &self.free_solves[col * n..col * n + n_free],
+                );
+            }
+            let rhs = dot(
+                &self.free_rows[col * n..col * n + n_free],
+                &self.work[..n_free],
+            );
+            self.schur_rhs[col] -= rhs;
+        }
+        // S = VᵀV in place (upper triangle), then λ = S⁻¹ (b − A_F x_F0).
+        let v = &mut self.schur;
+        for col in 0..m {
+            let diagonal = v[col + col * m];
+            for row in 0..col {
+                let dot = dot(&v[row * m..row * m + row], &v[col * m..col * m + row]);
+                v[row + col * m] = (v[row + col * m] - dot) / v[row + row * m];
+            }
+            let column = &v[col * m..col * m + col];
+            let pivot = diagonal - dot(column, column);
+            if pivot.is_nan() || pivot <= 1e-12 * diagonal || diagonal <= 0.0 {
+                return false;
+            }
+            v[col + col * m] = pivot.sqrt();
+        }
+        cholesky_solve(&self.schur, m, m, &mut self.schur_rhs[..m]);
+        let lambda = &self.schur_rhs[..m];
+        if lambda[n_eq..].iter().any(|&l| l < 0.0) {
+            return false;
+        }
+        // x_F = x_F0 + Y λ.
+        for (a, &i) in self.free.iter().enumerate() {
+            self.x[i] = self.work[a];
+        }
+        for (k, &l) in lambda.iter().enumerate() {
+            for (a, &i) in self.free.iter().enumerate() {
+                self.x[i] += l * self.free_solves[k * n + a];
+            }
+        }
+        // The bounds' multipliers close the stationarity condition on the fixed variables:
+        // (P x + q − Σ λ n)ᵢ = ±μᵢ, μ ≥ 0.
+        self.active.clear();
+        self.multipliers.clear();
+        for i in 0..n_eq {
+            self.active.push(Constraint::Equality(i));
+            self.multipliers.push(lambda[i]);
+        }
+        let mut k = n_eq;
+        for w in 0..self.warm.len() {
+            if let constraint @ Constraint::Row { .. } = self.warm[w] {
+                self.active.push(constraint);
+                self.multipliers.push(lambda[k]);
+                k += 1;
+            }
+        }
+        for w in 0..self.warm.len() {
+            let Constraint::Bound { index, upper } = self.warm[w] else {
+                continue;
+            };
+            let mut residual = problem.q[index];
+            for j in 0..n {
+                residual += p(index, j) * self.x[j];
+            }
+            for i in 0..n_eq {
+                residual -= self.schur_rhs[i] * self.a_eq_rows[i * n + index];
+            }
+            let mut k = n_eq;
+            for &constraint in &self.warm {
+                if let Constraint::Row { index: row, upper } = constraint {
+                    let sign = if upper { -1.0 } else { 1.0 };
+                    residual -= self.schur_rhs[k] * sign * self.c_rows[row * n + index];
+                    k += 1;
+                }
+            }
+            let mu = if upper { -residual } else { residual };
+            if mu < 0.0 {
+                return false;
+            }
+            self.active.push(Constraint::Bound { index, upper });
+            self.multipliers.push(mu);
+        }
+        self.redundant_equalities.clear();
+        self.most_violated(problem).is_none()
     }
 
     /// `d = Jᵀn` for the normal of `constraint`; returns ‖d‖².
@@ -716,26 +990,39 @@ impl QpSolver for ActiveSetQp {
             return solution.status;
         }
         self.ensure_workspace(n, problem.a_eq.nrows(), problem.c.nrows());
-        if !self.prepare(problem) {
-            self.active.clear();
-            self.multipliers.clear();
-            self.warm.clear();
-            solution.status = QpStatus::NumericalError;
-            return solution.status;
-        }
+        self.copy_rows(problem);
         let mut iterations = 0;
-        let warm = self.settings.warm_start && !self.warm.is_empty();
-        let mut outcome = self.run(problem, warm, &mut iterations);
-        if warm && !matches!(outcome, Outcome::Solved) {
-            outcome = self.run(problem, false, &mut iterations);
-        }
+        let fast =
+            self.settings.warm_start && self.warm_valid && self.solve_on_remembered_set(problem);
+        self.last_start = SolveStart::RememberedSetDirect;
+        let outcome = if fast {
+            Outcome::Solved
+        } else {
+            self.last_start = SolveStart::Cold;
+            if !self.factor(problem) {
+                self.active.clear();
+                self.multipliers.clear();
+                self.forget_warm_start();
+                solution.status = QpStatus::NumericalError;
+                return solution.status;
+            }
+            let warm = self.settings.warm_start && !self.warm.is_empty();
+            if warm {
+                self.last_start = SolveStart::RememberedSetIterated;
+            }
+            let mut outcome = self.run(problem, warm, &mut iterations);
+            if warm && !matches!(outcome, Outcome::Solved) {
+                outcome = self.run(problem, false, &mut iterations);
+            }
+            outcome
+        };
         solution.iterations = iterations;
         solution.status = match outcome {
             Outcome::Solved => QpStatus::Solved,
             Outcome::Infeasible => QpStatus::Infeasible,
             Outcome::MaxIterations => QpStatus::MaxIterations,
         };
-        self.warm.clear();
+        self.forget_warm_start();
         if solution.status == QpStatus::Solved {
             if !self.x.iter().all(|v| v.is_finite()) {
                 solution.status = QpStatus::NumericalError;
@@ -743,6 +1030,7 @@ impl QpSolver for ActiveSetQp {
                 self.multipliers.clear();
                 return solution.status;
             }
+            self.warm_valid = true;
             solution.x.copy_from_slice(&self.x);
             solution.objective = objective(problem, &self.x);
             for &constraint in &self.active {
@@ -817,6 +1105,14 @@ fn back_substitute(r: &[f64], n: usize, q: usize, b: &mut [f64]) {
     }
 }
 
+/// Solves `UᵀU v = b` in place for the leading k × k upper triangle `U` (column-major, stride n).
+fn cholesky_solve(u: &[f64], n: usize, k: usize, b: &mut [f64]) {
+    for i in 0..k {
+        b[i] = (b[i] - dot(&u[i * n..i * n + i], &b[..i])) / u[i + i * n];
+    }
+    back_substitute(u, n, k, b);
+}
+
 /// Columns `a`, `b` of the n-row column-major `m` become `c·a + s·b`, `−s·a + c·b`.
 fn rotate_columns(m: &mut [f64], n: usize, a: usize, b: usize, c: f64, s: f64) {
     let (left, right) = m.split_at_mut(b * n);
@@ -843,7 +1139,8 @@ mod tests {
         problem.c = DMatrix::from_fn(3, n, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
         let mut solver = ActiveSetQp::default();
         solver.ensure_workspace(n, 0, 3);
-        assert!(solver.prepare(&problem));
+        solver.copy_rows(&problem);
+        assert!(solver.factor(&problem));
         solver.j.copy_from_slice(&solver.j0);
         for i in 0..3 {
             let constraint = Constraint::Row {

@@ -8,7 +8,7 @@ pub mod ik;
 pub mod qp;
 pub mod reference;
 
-pub use active_set::{ActiveSetQp, ActiveSetSettings, Constraint};
+pub use active_set::{ActiveSetQp, ActiveSetSettings, Constraint, SolveStart};
 pub use ik::{FrameTarget, IkError, IkOutput, IkSettings, IkSolver, IkTargets};
 pub use qp::{ClarabelQp, ClarabelSettings, QpProblem, QpSolution, QpSolver, QpStatus};
 pub use reference::MinimumJerkPose;
