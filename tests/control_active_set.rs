@@ -551,8 +551,9 @@ mod properties {
         }
 
         /// Random strictly convex QPs of 1–80 variables with equalities, two-sided rows and
-        /// bounds, some infeasible, against Clarabel; solved twice by one solver, so the second
-        /// solve is warm-started from the first's active set and must agree too.
+        /// bounds, some infeasible, against Clarabel; solved twice by one solver (the second
+        /// solve warm-started from the first's active set), then a different problem of the
+        /// same sizes (warm-started from a wrong guess); all must agree.
         #[test]
         fn random_qp_agrees_with_clarabel(
             seed in any::<u64>(),
@@ -576,6 +577,11 @@ mod properties {
             prop_assert!(cold.is_ok(), "cold: {:?}", cold);
             let warm = agrees_with_clarabel(&problem, &mut solver, &mut reference);
             prop_assert!(warm.is_ok(), "warm: {:?}", warm);
+            // Another problem of the same sizes: the remembered active set is now a wrong guess
+            // that the warm start must reject or repair.
+            let other = random_problem(seed ^ 0x5DEE_CE66, n, n_eq, n_in, infeasibility);
+            let next = agrees_with_clarabel(&other, &mut solver, &mut reference);
+            prop_assert!(next.is_ok(), "next problem: {:?}", next);
         }
     }
 }
