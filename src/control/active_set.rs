@@ -68,8 +68,11 @@
 //!
 //! # Cost
 //!
-//! Per solve: the Cholesky (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set change and
-//! O(n·n_in) per iteration to find the most violated row. Workspace is sized on the first
+//! A warm solve whose remembered set is right: the Cholesky of the free block (n_f³/3), the
+//! Schur complement of the m active rows (m·n_f² + m³/3) and one O(n·n_in) scan of the other
+//! rows. Otherwise: the Cholesky of P (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set
+//! change and O(n·n_in) per iteration to find the most violated row. Measured figures:
+//! results/bench-ik.md. Workspace is sized on the first
 //! solve of a (n, n_eq, n_in) and reused: no allocation per solve after that.
 
 use nalgebra::DVector;
@@ -463,9 +466,9 @@ impl ActiveSetQp {
         for i in 0..n_eq {
             let row = &self.a_eq_rows[i * n..(i + 1) * n];
             let mut rhs = problem.b_eq[i];
-            for j in 0..n {
-                if self.bound_active[j] {
-                    rhs -= row[j] * self.x[j];
+            for ((&a, &fixed), &x) in row.iter().zip(&self.bound_active).zip(&self.x) {
+                if fixed {
+                    rhs -= a * x;
                 }
             }
             for (a, &j) in self.free.iter().enumerate() {
@@ -485,9 +488,9 @@ impl ActiveSetQp {
             };
             let row = &self.c_rows[index * n..(index + 1) * n];
             let mut rhs = side;
-            for j in 0..n {
-                if self.bound_active[j] {
-                    rhs -= sign * row[j] * self.x[j];
+            for ((&a, &fixed), &x) in row.iter().zip(&self.bound_active).zip(&self.x) {
+                if fixed {
+                    rhs -= sign * a * x;
                 }
             }
             for (a, &j) in self.free.iter().enumerate() {
@@ -564,9 +567,9 @@ impl ActiveSetQp {
         // (P x + q − Σ λ n)ᵢ = ±μᵢ, μ ≥ 0.
         self.active.clear();
         self.multipliers.clear();
-        for i in 0..n_eq {
+        for (i, &l) in lambda[..n_eq].iter().enumerate() {
             self.active.push(Constraint::Equality(i));
-            self.multipliers.push(lambda[i]);
+            self.multipliers.push(l);
         }
         let mut k = n_eq;
         for w in 0..self.warm.len() {
