@@ -38,7 +38,8 @@
 //! as the answer ([`SolveStart::RememberedSetDirect`]): the active bounds' variables are fixed,
 //! and the QP with the equalities and the remembered rows held as equalities is solved directly
 //! on the free variables (Cholesky of `P_FF`, then of the Schur complement `A_F P_FF⁻¹ A_Fᵀ`;
-//! a pivot ≤ 1e-12 of its diagonal means a degenerate set and the path is abandoned). The point
+//! a Schur pivot ≤ 1e-12 of its diagonal means a degenerate set, e.g. a redundant equality,
+//! and the path is abandoned). The point
 //! is accepted when it is the optimum — every inequality multiplier ≥ 0, bound multipliers
 //! from the stationarity residual on the fixed variables ≥ 0, no other row violated — which on
 //! consecutive controller ticks is the common case, at the cost of a factorization of the free
@@ -50,6 +51,10 @@
 //! the dual iterations continue from it. If a warm-started solve ends in
 //! anything but [`QpStatus::Solved`], the solve is repeated cold, so the reported status never
 //! depends on the history.
+//!
+//! [`QpSolution::iterations`] counts active-set changes of the dual iterations (adds, drops,
+//! and drops of remembered rows); putting the equalities and remembered rows into the
+//! factorization is not counted, so a direct warm solve reports 0.
 //!
 //! # Tolerances (see [`ActiveSetSettings`])
 //!
@@ -72,8 +77,8 @@
 //! Schur complement of the m active rows (m·n_f² + m³/3) and one O(n·n_in) scan of the other
 //! rows. Otherwise: the Cholesky of P (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set
 //! change and O(n·n_in) per iteration to find the most violated row. Measured figures:
-//! results/bench-ik.md. Workspace is sized on the first
-//! solve of a (n, n_eq, n_in) and reused: no allocation per solve after that.
+//! results/bench-ik.md. Workspace is sized on the first solve of a (n, n_eq, n_in) and reused:
+//! no allocation per solve after that (a size change reallocates and forgets the warm start).
 
 use nalgebra::DVector;
 
