@@ -14,7 +14,7 @@ use teleassist::control::ik::{LEFT_PALM, RIGHT_PALM, SOLE_CORNERS};
 use teleassist::control::{
     ActiveSetQp, ActiveSetSettings, ClarabelQp, ClarabelSettings, Constraint, FrameTarget,
     IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpProblem, QpSolution, QpSolver, QpStatus,
-    SolveStart,
+    SolveStart, WbcReferences, WbcSettings, WholeBodyController,
 };
 use teleassist::pose::geodesic_angle;
 use teleassist::robot::{Data, Model, frames_forward_kinematics};
@@ -886,4 +886,113 @@ fn solves_allocate_nothing_once_the_workspace_is_sized() {
         assert_eq!(solver.solve(&problems[5], &mut solution), QpStatus::Solved);
     });
     assert_eq!(allocations, 0);
+}
+
+/// Every whole-body QP along two reaches, solved by the active-set solver (warm-started tick
+/// to tick, as in a controller) and by Clarabel. The WBC runs open loop on the IK's ghost with
+/// the measured state perturbed each tick (joints ±0.02 rad, base ±5 mm and ±0.01 rad,
+/// velocities ±0.1), so that the contact forces, the friction pyramids and the feet rows see
+/// the variety a closed loop gives. The WBC's own solver is Clarabel; `problem()` is its full
+/// QP (torque rows and acceleration bounds included).
+#[test]
+fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
+    use teleassist::robot::integrate;
+    let model = nadia();
+    let runs = [
+        (
+            vec![
+                handle_reach(&model, RIGHT_PALM, -1.0),
+                handle_reach(&model, LEFT_PALM, 1.0),
+            ],
+            true,
+        ),
+        (vec![far_reach(&model)], false),
+    ];
+    let mut noise = SplitMix(41);
+    let (mut compared, mut rows_active, mut bounds_active) = (0, 0, 0);
+    let mut worst = (0.0f64, 0.0f64);
+    for (r, (reaches, chest)) in runs.iter().enumerate() {
+        let settings = IkSettings::default();
+        let dt = settings.dt;
+        let q0 = nominal(&model);
+        let mut ik = IkSolver::new(&model, settings, &q0).expect("IK builds");
+        let mut wbc =
+            WholeBodyController::new(&model, WbcSettings::default(), &q0).expect("WBC builds");
+        let mut ghost_q = q0.clone();
+        let mut solver = ActiveSetQp::default();
+        let mut reference = clarabel();
+        let mut offset = DVector::zeros(model.nv());
+        let mut measured_q = q0.clone();
+        for tick in 0..400 {
+            let targets = targets_at(reaches, *chest, (tick + 1) as f64 * dt);
+            let output = ik.solve_tick(&model, &ghost_q, &targets).clone();
+            ghost_q.copy_from(&output.q);
+            for (i, o) in offset.iter_mut().enumerate() {
+                *o = match i {
+                    0..3 => noise.uniform(-0.005, 0.005),
+                    3..6 => noise.uniform(-0.01, 0.01),
+                    _ => noise.uniform(-0.02, 0.02),
+                };
+            }
+            integrate(&model, &output.q, &offset, 1.0, &mut measured_q);
+            for (j, joint) in model.joints().iter().enumerate() {
+                measured_q[7 + j] = measured_q[7 + j].clamp(joint.lower_limit, joint.upper_limit);
+            }
+            let measured_v = output.v.map(|x| x + noise.uniform(-0.1, 0.1));
+            let references = WbcReferences {
+                ghost_q: &output.q,
+                ghost_v: &output.v,
+                targets: &targets,
+            };
+            wbc.compute_torques(&measured_q, &measured_v, &references);
+            let problem = wbc.problem();
+            let ours = solve_with(&mut solver, problem);
+            let theirs = solve_with(&mut reference, problem);
+            let at = format!("run {r}, tick {tick}");
+            assert_eq!(ours.status, QpStatus::Solved, "{at}");
+            assert!(
+                theirs.status.has_solution(),
+                "{at}: Clarabel {:?}",
+                theirs.status
+            );
+            // The active-set point is exact (feasible and KKT to 1e-8); Clarabel stops at a
+            // 1e-8 relative gap, so ours is never worse and within 1e-6 of its objective.
+            let (f, f_ref) = (objective(problem, &ours.x), objective(problem, &theirs.x));
+            assert!(
+                f <= f_ref + 1e-9 * (1.0 + f.abs()),
+                "{at}: {f} vs Clarabel {f_ref}"
+            );
+            assert!(
+                (f - f_ref).abs() <= 1e-6 * (1.0 + f.abs()),
+                "{at}: {f} vs {f_ref}"
+            );
+            assert!(max_violation(problem, &ours.x) <= 1e-8, "{at}");
+            assert!(kkt_residual(problem, &solver, &ours.x) <= 1e-8, "{at}");
+            // The motion agrees closely. The split of the contact force over the pyramid edges
+            // does not: with ρ weighted 1e-5, moving 1 N between edges changes the objective by
+            // ~1e-5, inside Clarabel's stopping gap, so ρ gets a 1 N bound (of ~250 N per foot).
+            let nv = model.nv();
+            let n_rho = ours.x.len() - nv;
+            let dqdd = (ours.x.rows(0, nv) - theirs.x.rows(0, nv)).amax();
+            let drho = (ours.x.rows(nv, n_rho) - theirs.x.rows(nv, n_rho)).amax();
+            assert!(dqdd < 1e-3, "{at}: q̈ differs by {dqdd} rad/s²");
+            assert!(drho < 1.0, "{at}: ρ differs by {drho} N");
+            worst = (worst.0.max(dqdd), worst.1.max(drho));
+            compared += 1;
+            for c in solver.active_set().0 {
+                match c {
+                    Constraint::Row { .. } => rows_active += 1,
+                    Constraint::Bound { .. } => bounds_active += 1,
+                    Constraint::Equality(_) => {}
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{compared} WBC problems agree (q̈ within {:.1e} rad/s², ρ within {:.2} N); active over all ticks: {rows_active} torque rows, {bounds_active} bounds",
+        worst.0, worst.1
+    );
+    // Unloaded sole corners put ρ on its lower bound, and the perturbed states drive a few
+    // torque rows onto their limits: both kinds of inequality were exercised.
+    assert!(bounds_active > 0 && rows_active > 0);
 }
