@@ -16,8 +16,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use teleassist::control::ik::RIGHT_PALM;
 use teleassist::control::{
-    ClarabelQp, FrameTarget, IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpSolution,
-    QpSolver, WbcReferences, WbcSettings, WholeBodyController,
+    ActiveSetQp, ActiveSetSettings, ClarabelQp, FrameTarget, IkSettings, IkSolver, IkTargets,
+    MinimumJerkPose, QpSolution, QpSolver, WbcReferences, WbcSettings, WholeBodyController,
 };
 use teleassist::robot::{Data, Model, frames_forward_kinematics};
 use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
@@ -94,6 +94,44 @@ fn bench_wbc(c: &mut Criterion) {
             let mut solution = QpSolution::new(problem.n());
             group.bench_function("clarabel_solve_full_qp", |b| {
                 b.iter(|| black_box(solver.solve(black_box(&problem), &mut solution)))
+            });
+        }
+    }
+    // The same ticks with the warm-started active-set solver (`control::active_set`), checked
+    // against Clarabel on every WBC problem of tests/control_active_set.rs.
+    for (name, lazy) in [
+        ("tick_active_set", true),
+        ("tick_full_qp_active_set", false),
+    ] {
+        let settings = WbcSettings {
+            lazy_constraints: lazy,
+            ..WbcSettings::default()
+        };
+        let mut wbc =
+            WholeBodyController::with_solver(&model, settings, ActiveSetQp::default(), &q0)
+                .expect("WBC builds");
+        let references = WbcReferences {
+            ghost_q: &q,
+            ghost_v: &v,
+            targets: &targets,
+        };
+        assert!(
+            wbc.compute_torques(&q, &v, &references)
+                .status
+                .has_solution()
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(wbc.compute_torques(black_box(&q), &v, &references).status))
+        });
+        if !lazy {
+            let problem = wbc.problem().clone();
+            let mut cold = ActiveSetQp::new(ActiveSetSettings {
+                warm_start: false,
+                ..ActiveSetSettings::default()
+            });
+            let mut solution = QpSolution::new(problem.n());
+            group.bench_function("active_set_cold_solve_full_qp", |b| {
+                b.iter(|| black_box(cold.solve(black_box(&problem), &mut solution)))
             });
         }
     }

@@ -77,7 +77,7 @@
 //! Schur complement of the m active rows (m·n_f² + m³/3) and one O(n·n_in) scan of the other
 //! rows. Otherwise: the Cholesky of P (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set
 //! change and O(n·n_in) per iteration to find the most violated row. Measured figures:
-//! results/bench-ik.md. Workspace is sized on the first solve of a (n, n_eq, n_in) and reused:
+//! results/bench.md (IK tick). Workspace is sized on the first solve of a (n, n_eq, n_in) and reused:
 //! no allocation per solve after that (a size change reallocates and forgets the warm start).
 
 use nalgebra::DVector;
