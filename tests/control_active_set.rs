@@ -5,8 +5,6 @@
 //! it, and no allocation per solve. A counting global allocator is installed for the last
 //! check; it only counts.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -18,35 +16,13 @@ use teleassist::control::{
 };
 use teleassist::pose::geodesic_angle;
 use teleassist::robot::{Data, Model, frames_forward_kinematics};
+#[path = "support/box_qp.rs"]
+mod box_qp;
+use box_qp::box_qp_by_enumeration;
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations_during(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(Cell::get);
-    f();
-    ALLOCATIONS.with(Cell::get) - before
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_during;
 
 fn solve_with(solver: &mut impl QpSolver, problem: &QpProblem) -> QpSolution {
     let mut solution = QpSolution::new(problem.n());
@@ -328,48 +304,6 @@ fn iteration_limit_is_reported() {
         solve_with(&mut solver, &problem).status,
         QpStatus::MaxIterations
     );
-}
-
-/// The optimum of a strictly convex box QP by enumerating all 3ⁿ faces (each coordinate
-/// free, at lower or at upper): the best in-box face minimizer. The same reference as in
-/// tests/control_qp.rs, where it checks Clarabel.
-fn box_qp_by_enumeration(problem: &QpProblem) -> DVector<f64> {
-    let n = problem.n();
-    let mut best: Option<(f64, DVector<f64>)> = None;
-    for code in 0..3usize.pow(n as u32) {
-        let mut x = DVector::zeros(n);
-        let mut free = Vec::new();
-        let mut c = code;
-        for i in 0..n {
-            match c % 3 {
-                0 => free.push(i),
-                1 => x[i] = problem.x_lower[i],
-                _ => x[i] = problem.x_upper[i],
-            }
-            c /= 3;
-        }
-        if !free.is_empty() {
-            let p_ff = problem.p.select_rows(&free).select_columns(&free);
-            let rhs = -(problem.p.select_rows(&free) * &x + problem.q.select_rows(&free));
-            let Some(x_free) = p_ff.cholesky().map(|c| c.solve(&rhs)) else {
-                continue;
-            };
-            for (k, &i) in free.iter().enumerate() {
-                x[i] = x_free[k];
-            }
-        }
-        let inside = (0..n)
-            .all(|i| x[i] >= problem.x_lower[i] - 1e-12 && x[i] <= problem.x_upper[i] + 1e-12);
-        if !inside {
-            continue;
-        }
-        let f = 0.5 * x.dot(&(&problem.p * &x)) + problem.q.dot(&x);
-        if best.as_ref().is_none_or(|(best_f, _)| f < *best_f) {
-            best = Some((f, x));
-        }
-    }
-    best.expect("the enumeration always has a feasible member")
-        .1
 }
 
 /// A small deterministic generator (SplitMix64) for the random problems: proptest draws the

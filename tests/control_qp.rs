@@ -2,6 +2,9 @@
 
 use nalgebra::{DMatrix, DVector};
 use teleassist::control::{ClarabelQp, QpProblem, QpSolution, QpSolver, QpStatus};
+#[path = "support/box_qp.rs"]
+mod box_qp;
+use box_qp::box_qp_by_enumeration;
 
 fn solve(problem: &QpProblem) -> QpSolution {
     let mut solver = ClarabelQp::default();
@@ -126,47 +129,6 @@ fn solver_is_reusable_after_an_infeasible_problem() {
     problem.b_eq[1] = 1.0;
     assert_eq!(solver.solve(&problem, &mut solution), QpStatus::Solved);
     assert!(close(&solution.x, &[0.5, 0.5], 1e-7), "{}", solution.x);
-}
-
-/// The optimum of a strictly convex box QP: it is the minimizer of the face it lies on, so the
-/// best in-box face minimizer over all 3ⁿ faces (each coordinate free, at lower or at upper).
-fn box_qp_by_enumeration(problem: &QpProblem) -> DVector<f64> {
-    let n = problem.n();
-    let mut best: Option<(f64, DVector<f64>)> = None;
-    for code in 0..3usize.pow(n as u32) {
-        let mut x = DVector::zeros(n);
-        let mut free = Vec::new();
-        let mut c = code;
-        for i in 0..n {
-            match c % 3 {
-                0 => free.push(i),
-                1 => x[i] = problem.x_lower[i],
-                _ => x[i] = problem.x_upper[i],
-            }
-            c /= 3;
-        }
-        if !free.is_empty() {
-            let p_ff = problem.p.select_rows(&free).select_columns(&free);
-            let rhs = -(problem.p.select_rows(&free) * &x + problem.q.select_rows(&free));
-            let Some(x_free) = p_ff.cholesky().map(|c| c.solve(&rhs)) else {
-                continue;
-            };
-            for (k, &i) in free.iter().enumerate() {
-                x[i] = x_free[k];
-            }
-        }
-        let inside = (0..n)
-            .all(|i| x[i] >= problem.x_lower[i] - 1e-12 && x[i] <= problem.x_upper[i] + 1e-12);
-        if !inside {
-            continue;
-        }
-        let objective = 0.5 * x.dot(&(&problem.p * &x)) + problem.q.dot(&x);
-        if best.as_ref().is_none_or(|(f, _)| objective < *f) {
-            best = Some((objective, x));
-        }
-    }
-    best.expect("the all-free-or-clamped enumeration always has a feasible member")
-        .1
 }
 
 mod properties {

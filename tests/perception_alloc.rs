@@ -3,9 +3,7 @@
 //!
 //! One test in this binary, so that the counting allocator sees only this thread's work.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -17,22 +15,9 @@ use teleassist::perception::{
 use teleassist::pose::Pose;
 use teleassist::scenario::{WorldObject, load_scenario, pose_of};
 
-struct CountingAllocator;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_so_far;
 
 #[test]
 fn camera_ticks_allocate_nothing() {
@@ -51,7 +36,7 @@ fn camera_ticks_allocate_nothing() {
     let mut checksum = 0.0;
     let mut visible = 0;
     let mut occluded = 0;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations_so_far();
     for tick in 0..20_000_u64 {
         let t = tick as f64 * 1e-3;
         // The robot 1–1.6 m from the door, head swaying, an arm sweeping through the view.
@@ -79,7 +64,7 @@ fn camera_ticks_allocate_nothing() {
             checksum += e.t_world_object.translation.x;
         }
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocations = allocations_so_far() - before;
     assert!(checksum.is_finite());
     // The sweep must exercise both outcomes, or this test proves little.
     // (458 visible, 119 occluded by the arm, 48 out of view when written.)

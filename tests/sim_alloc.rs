@@ -4,29 +4,14 @@
 //!
 //! One test in this binary, so that the counting allocator sees only this thread's work.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use teleassist::robot::Model;
 use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant, Side};
 
-struct CountingAllocator;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_so_far;
 
 #[test]
 fn hold_controller_and_plant_read_outs_allocate_nothing() {
@@ -46,7 +31,7 @@ fn hold_controller_and_plant_read_outs_allocate_nothing() {
         plant.set_joint_torques(tau).expect("finite torques");
         plant.step();
     }
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations_so_far();
     let mut checksum = 0.0;
     for _ in 0..10 {
         let tau = controller.torques(&model, plant.configuration(), plant.velocity());
@@ -55,16 +40,16 @@ fn hold_controller_and_plant_read_outs_allocate_nothing() {
         checksum += plant.body_pose(5).translation.vector.z;
         checksum += plant.foot_contact(Side::Left).normal_force;
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocations = allocations_so_far() - before;
     assert!(checksum.is_finite());
-    let before_steps = ALLOCATIONS.load(Ordering::Relaxed);
+    let before_steps = allocations_so_far();
     for _ in 0..10 {
         plant.step();
     }
     // Reported, not asserted: these are rapier's internal allocations.
     eprintln!(
         "rapier step: {} allocations per step",
-        (ALLOCATIONS.load(Ordering::Relaxed) - before_steps) / 10
+        (allocations_so_far() - before_steps) / 10
     );
     assert_eq!(
         allocations, 0,

@@ -9,9 +9,6 @@
 #[path = "sim_door_support/mod.rs"]
 mod support;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use teleassist::robot::Force;
 use teleassist::scenario::WorldObject;
 use teleassist::sim::{
@@ -19,33 +16,16 @@ use teleassist::sim::{
     WorldObjectId,
 };
 
-struct CountingAllocator;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations() -> usize {
-    ALLOCATIONS.load(Ordering::Relaxed)
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_so_far;
 
 fn step_allocations(plant: &mut RapierPlant) -> usize {
-    let before = allocations();
+    let before = allocations_so_far();
     for _ in 0..10 {
         plant.step();
     }
-    (allocations() - before) / 10
+    (allocations_so_far() - before) / 10
 }
 
 #[test]
@@ -75,7 +55,7 @@ fn world_object_read_outs_allocate_nothing() {
     }
     let mut boxes: Vec<WorldBox> = Vec::with_capacity(16);
     plant.world_boxes_into(&mut boxes);
-    let before = allocations();
+    let before = allocations_so_far();
     let mut checksum = 0.0;
     for _ in 0..10 {
         let s = plant.door_state(door).expect("a door");
@@ -98,13 +78,13 @@ fn world_object_read_outs_allocate_nothing() {
             .last_grasp_attempt(Side::Right)
             .map_or(0.0, |a| a.tick as f64);
     }
-    let read_outs = allocations() - before;
+    let read_outs = allocations_so_far() - before;
     assert!(checksum.is_finite());
     // A miss (the hand is far from the lever) records its attempt without allocating.
-    let before = allocations();
+    let before = allocations_so_far();
     plant.set_gripper(Side::Right, GripperCommand::Closed);
     plant.set_gripper(Side::Right, GripperCommand::Open);
-    let missed_close = allocations() - before;
+    let missed_close = allocations_so_far() - before;
     eprintln!(
         "rapier step: {} allocations bare, {} with a door and a punch target",
         step_allocations(&mut bare),

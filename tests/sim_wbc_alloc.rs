@@ -5,9 +5,6 @@
 //!
 //! One test in this binary, so that the counting allocator sees only this thread's work.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use nalgebra::DVector;
 use teleassist::control::{
     ClarabelQp, IkTargets, QpProblem, QpSolution, QpSolver, QpStatus, WbcCommand, WbcReferences,
@@ -16,22 +13,9 @@ use teleassist::control::{
 use teleassist::robot::Model;
 use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
 
-struct CountingAllocator;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_so_far;
 
 /// Solves with Clarabel while `recording`, then replays the last solution (or a failure).
 struct ReplaySolver {
@@ -87,7 +71,7 @@ fn wbc_tick_allocates_nothing() {
     assert!(recorded.status.has_solution());
     wbc.solver_mut().recorded = Some(recorded);
     let mut checksum = 0.0;
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = allocations_so_far();
     for _ in 0..5 {
         let out = wbc.compute_torques(&q, &v, &references);
         checksum += out.tau[0];
@@ -97,7 +81,7 @@ fn wbc_tick_allocates_nothing() {
         let out = wbc.compute_torques(&q, &v, &references);
         checksum += out.tau[0];
     }
-    let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    let allocations = allocations_so_far() - before;
     assert!(checksum.is_finite());
     assert_eq!(wbc.output().command, WbcCommand::JointHold);
     assert_eq!(allocations, 0, "the WBC tick allocated {allocations} times");
