@@ -12,7 +12,8 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, criterion_group, criterion_main};
 use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use teleassist::control::ik::RIGHT_PALM;
 use teleassist::control::{
@@ -60,81 +61,79 @@ fn mid_reach_state(model: &Model) -> (DVector<f64>, DVector<f64>, IkTargets) {
     (q, v, targets)
 }
 
-fn bench_wbc(c: &mut Criterion) {
-    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia.urdf loads");
-    let (q, v, targets) = mid_reach_state(&model);
-    let q0 = nominal_configuration(&model);
-    let mut group = c.benchmark_group("wbc");
-    group
-        .sample_size(30)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(4));
+/// The tick with lazy rows (`{prefix}tick`) and with the full QP every tick
+/// (`{prefix}tick_full_qp`) for the WBC on a solver from `solver`, and `standalone` alone on the full QP.
+#[allow(clippy::too_many_arguments)]
+fn bench_ticks<S: QpSolver>(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    model: &Model,
+    state: &(DVector<f64>, DVector<f64>, IkTargets),
+    solver: impl Fn() -> S,
+    suffix: &str,
+    standalone_name: &str,
+    mut standalone: impl QpSolver,
+) {
+    let (q, v, targets) = state;
+    let q0 = nominal_configuration(model);
     for (name, lazy) in [("tick", true), ("tick_full_qp", false)] {
         let settings = WbcSettings {
             lazy_constraints: lazy,
             ..WbcSettings::default()
         };
-        let mut wbc = WholeBodyController::new(&model, settings, &q0).expect("WBC builds");
-        let references = WbcReferences {
-            ghost_q: &q,
-            ghost_v: &v,
-            targets: &targets,
-        };
-        assert!(
-            wbc.compute_torques(&q, &v, &references)
-                .status
-                .has_solution()
-        );
-        group.bench_function(name, |b| {
-            b.iter(|| black_box(wbc.compute_torques(black_box(&q), &v, &references).status))
-        });
-        if !lazy {
-            let problem = wbc.problem().clone();
-            let mut solver = ClarabelQp::default();
-            let mut solution = QpSolution::new(problem.n());
-            group.bench_function("clarabel_solve_full_qp", |b| {
-                b.iter(|| black_box(solver.solve(black_box(&problem), &mut solution)))
-            });
-        }
-    }
-    // The same ticks with the warm-started active-set solver (`control::active_set`), checked
-    // against Clarabel on every WBC problem of tests/control_active_set.rs.
-    for (name, lazy) in [
-        ("tick_active_set", true),
-        ("tick_full_qp_active_set", false),
-    ] {
-        let settings = WbcSettings {
-            lazy_constraints: lazy,
-            ..WbcSettings::default()
-        };
         let mut wbc =
-            WholeBodyController::with_solver(&model, settings, ActiveSetQp::default(), &q0)
-                .expect("WBC builds");
+            WholeBodyController::with_solver(model, settings, solver(), &q0).expect("WBC builds");
         let references = WbcReferences {
-            ghost_q: &q,
-            ghost_v: &v,
-            targets: &targets,
+            ghost_q: q,
+            ghost_v: v,
+            targets,
         };
-        assert!(
-            wbc.compute_torques(&q, &v, &references)
-                .status
-                .has_solution()
-        );
-        group.bench_function(name, |b| {
-            b.iter(|| black_box(wbc.compute_torques(black_box(&q), &v, &references).status))
+        assert!(wbc.compute_torques(q, v, &references).status.has_solution());
+        group.bench_function(format!("{name}{suffix}"), |b| {
+            b.iter(|| black_box(wbc.compute_torques(black_box(q), v, &references).status))
         });
         if !lazy {
             let problem = wbc.problem().clone();
-            let mut cold = ActiveSetQp::new(ActiveSetSettings {
-                warm_start: false,
-                ..ActiveSetSettings::default()
-            });
             let mut solution = QpSolution::new(problem.n());
-            group.bench_function("active_set_cold_solve_full_qp", |b| {
-                b.iter(|| black_box(cold.solve(black_box(&problem), &mut solution)))
+            group.bench_function(standalone_name, |b| {
+                b.iter(|| black_box(standalone.solve(black_box(&problem), &mut solution)))
             });
         }
     }
+}
+
+fn bench_wbc(c: &mut Criterion) {
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia.urdf loads");
+    let state = mid_reach_state(&model);
+    let mut group = c.benchmark_group("wbc");
+    group
+        .sample_size(30)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    bench_ticks(
+        &mut group,
+        &model,
+        &state,
+        ClarabelQp::default,
+        "",
+        "clarabel_solve_full_qp",
+        ClarabelQp::default(),
+    );
+    // The same ticks with the warm-started active-set solver (`control::active_set`), checked
+    // against Clarabel on every WBC problem of tests/control_active_set.rs; the standalone
+    // solve is a cold one.
+    let cold = ActiveSetQp::new(ActiveSetSettings {
+        warm_start: false,
+        ..ActiveSetSettings::default()
+    });
+    bench_ticks(
+        &mut group,
+        &model,
+        &state,
+        ActiveSetQp::default,
+        "_active_set",
+        "active_set_cold_solve_full_qp",
+        cold,
+    );
     group.finish();
 }
 
