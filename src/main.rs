@@ -31,7 +31,9 @@ use teleassist::promp::{
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
 use teleassist::study::scripted::nadia_urdf_path;
-use teleassist::study::{Script, TrialError, TrialOptions, run_script};
+use teleassist::study::{
+    DoorRunError, DoorRunOptions, Script, TrialError, TrialOptions, run_door_opening, run_script,
+};
 
 #[derive(Parser)]
 #[command(
@@ -145,14 +147,22 @@ enum Command {
         scenarios: Vec<PathBuf>,
     },
     /// Run a scripted trial of the control chain (IK → whole-body QP → rapier plant) on nadia
-    /// and print its tracking and balance figures.
+    /// and print its tracking and balance figures: `--script NAME`, or a door opening along
+    /// the affordance template placed with the ground-truth door, `--scenario FILE --start
+    /// NAME`.
     Trial {
         /// stand, reach, reach-both, push or punch.
-        #[arg(long)]
-        script: Script,
-        /// Simulated seconds (default: the script's own).
+        #[arg(long, required_unless_present = "scenario", conflicts_with = "scenario")]
+        script: Option<Script>,
+        /// Simulated seconds (default: the script's own; for a door run, its 30 s limit).
         #[arg(long, allow_hyphen_values = true)]
         duration: Option<f64>,
+        /// Scenario file whose first door to open.
+        #[arg(long, requires = "start")]
+        scenario: Option<PathBuf>,
+        /// Start pose of the scenario to open the door from (e.g. left, centre, right).
+        #[arg(long, requires = "scenario")]
+        start: Option<String>,
     },
 }
 
@@ -168,6 +178,8 @@ enum CliError {
     },
     #[error(transparent)]
     Trial(#[from] TrialError),
+    #[error(transparent)]
+    DoorRun(#[from] DoorRunError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -238,7 +250,20 @@ fn main() -> ExitCode {
         Command::PrompRealData { data, out } => promp_real_data(&data, &out),
         Command::PrompDemo { seed, out } => promp_demo(seed, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
-        Command::Trial { script, duration } => trial(script, duration),
+        Command::Trial {
+            script,
+            duration,
+            scenario,
+            start,
+        } => match (script, scenario, start) {
+            (Some(script), _, _) => trial(script, duration),
+            (None, Some(scenario), Some(start)) => door_trial(&scenario, &start, duration),
+            _ => Err(argument_error(
+                "--script",
+                "",
+                "give --script NAME or --scenario FILE --start NAME",
+            )),
+        },
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -255,6 +280,16 @@ fn trial(script: Script, duration: Option<f64>) -> Result<(), CliError> {
         ..TrialOptions::default()
     };
     let figures = run_script(script, &nadia_urdf_path(), &options)?;
+    print!("{}", figures.render());
+    Ok(())
+}
+
+fn door_trial(scenario: &Path, start: &str, duration: Option<f64>) -> Result<(), CliError> {
+    let mut options = DoorRunOptions::default();
+    if let Some(limit) = duration {
+        options.time_limit_s = limit;
+    }
+    let figures = run_door_opening(scenario, start, &options)?;
     print!("{}", figures.render());
     Ok(())
 }

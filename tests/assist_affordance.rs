@@ -78,8 +78,11 @@ fn grasp_waypoints_follow_the_hinge_and_the_lever() {
         world[i].pose
     };
     let (grasp, turn, opened) = (find("grasp"), find("turn"), find("push"));
-    // At rest the grasp waypoint is the door's grasp frame.
-    let expected = t_world_door * door.handle_in_leaf * door.grasp_in_handle;
+    // At rest the grasp waypoint is the door's grasp frame (turned about the lever by the
+    // file's grip orientation; its offset has no translation).
+    let offset = push.waypoints.iter().find(|w| w.name == "grasp").unwrap().offset;
+    assert_eq!(offset.translation.vector, Vector3::zeros());
+    let expected = t_world_door * door.handle_in_leaf * door.grasp_in_handle * offset;
     assert!((grasp.translation.vector - expected.translation.vector).norm() < 1e-12);
     assert!(geodesic_angle(&grasp.rotation, &expected.rotation) < 1e-12);
     // The turn is a rotation about the lever's spindle by 90 % of its range.

@@ -1,6 +1,10 @@
 //! Studies and developer runs over the whole stack (DESIGN §8). [`scripted`]: the scripted
 //! stand, reach, push and punch runs of the control chain on the rapier plant (issue 4).
+//! [`door_opening`]: the same chain opening a scenario's door along its affordance template
+//! placed with the ground-truth door (issue 5).
 
+pub mod door_opening;
 pub mod scripted;
 
+pub use door_opening::{DoorRunError, DoorRunFigures, DoorRunOptions, run_door_opening};
 pub use scripted::{Script, TrialError, TrialFigures, TrialOptions, run_script};

@@ -20,7 +20,8 @@ use crate::control::{
 };
 use crate::pose::geodesic_angle;
 use crate::robot::{
-    Data, Force, Model, UrdfError, center_of_mass, frames_forward_kinematics, integrate,
+    Data, Force, FrameIndex, Model, UrdfError, center_of_mass, frames_forward_kinematics,
+    integrate,
 };
 use crate::sim::{Plant, PlantError, RapierConfig, RapierPlant};
 
@@ -433,119 +434,113 @@ fn polygon_margin(polygon: &[Vector2<f64>], p: &Vector2<f64>) -> f64 {
     margin
 }
 
-/// Runs `script` on nadia from the URDF at `urdf_path` (see the module documentation).
-pub fn run_script(
-    script: Script,
-    urdf_path: &Path,
-    options: &TrialOptions,
-) -> Result<TrialFigures, TrialError> {
-    let duration = options.duration.unwrap_or(script.default_duration());
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(TrialError::Duration(duration));
+/// The chain of a run: the IK streaming the ghost robot, the WBC tracking it on the plant
+/// (module documentation). Shared by the scripted runs and the door opening
+/// ([`crate::study::door_opening`]).
+pub(crate) struct ControlChain {
+    ik: IkSolver,
+    wbc: WholeBodyController,
+    ik_every: u64,
+    wbc_every: u64,
+    /// Ghost: the IK's last start configuration and velocity, and the interpolated reference.
+    ghost_from: DVector<f64>,
+    ghost_v: DVector<f64>,
+    ghost_q: DVector<f64>,
+    ghost_time: f64,
+    targets: IkTargets,
+    /// The IK's support polygon (empty before its first tick).
+    pub(crate) polygon: Vec<Vector2<f64>>,
+}
+
+impl ControlChain {
+    pub(crate) fn new(
+        model: &Model,
+        ik: IkSettings,
+        wbc: WbcSettings,
+        q0: &DVector<f64>,
+        plant_dt: f64,
+    ) -> Result<ControlChain, TrialError> {
+        let ik_every = ((ik.dt / plant_dt).round() as u64).max(1);
+        let wbc_every = ((wbc.dt / plant_dt).round() as u64).max(1);
+        Ok(ControlChain {
+            ik: IkSolver::new(model, ik, q0)?,
+            wbc: WholeBodyController::new(model, wbc, q0)?,
+            ik_every,
+            wbc_every,
+            ghost_from: q0.clone(),
+            ghost_v: DVector::zeros(model.nv()),
+            ghost_q: q0.clone(),
+            ghost_time: 0.0,
+            targets: IkTargets::default(),
+            polygon: Vec::new(),
+        })
     }
-    let text = std::fs::read_to_string(urdf_path).map_err(|source| TrialError::Read {
-        path: urdf_path.to_path_buf(),
-        source,
-    })?;
-    let model = Model::from_urdf_str(&text)?;
-    let q0 = nominal_configuration(&model);
-    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0)?;
-    let mut ik = IkSolver::new(&model, options.ik.clone(), &q0)?;
-    let mut wbc = WholeBodyController::new(&model, options.wbc.clone(), &q0)?;
-    let find = |name: &'static str| {
-        model
-            .frame_index(name)
-            .ok_or(TrialError::MissingFrame(name))
-    };
-    let palms = [find(LEFT_PALM)?, find(RIGHT_PALM)?];
-    let chest = find(CHEST)?;
-    let mut corners = [0; 8];
-    for (slot, name) in corners.iter_mut().zip(SOLE_CORNERS) {
-        *slot = find(name)?;
+
+    /// Whether plant tick `tick` starts an IK tick (when [`ControlChain::control`] asks for
+    /// new targets).
+    pub(crate) fn is_ik_tick(&self, tick: u64) -> bool {
+        tick % self.ik_every == 0
     }
 
-    let pose = |plant: &RapierPlant, frame| plant.frame_pose(frame);
-    let plan = Plan::new(
-        script,
-        pose(&plant, palms[0]),
-        pose(&plant, palms[1]),
-        pose(&plant, chest).rotation,
-    );
-    let (tracked_palms, tracked_chest) = plan.tracked();
-    let corner_start: Vec<Vector3<f64>> = corners
-        .iter()
-        .map(|&c| pose(&plant, c).translation.vector)
-        .collect();
-    let mut data = Data::new(&model);
-    center_of_mass(&model, &mut data, &q0);
-    let com_start = data.com;
-    let pelvis_start = q0[2];
-
-    let plant_dt = plant.dt();
-    let ik_every = ((options.ik.dt / plant_dt).round() as u64).max(1);
-    let wbc_every = ((options.wbc.dt / plant_dt).round() as u64).max(1);
-    let steps = (duration / plant_dt).round() as u64;
-    let right_palm_body = model.frames()[palms[1]].body;
-
-    let mut figures = TrialFigures {
-        script: Some(script),
-        simulated_seconds: steps as f64 * plant_dt,
-        min_com_margin: f64::INFINITY,
-        ..TrialFigures::default()
-    };
-    // Ghost: the IK's last start configuration and velocity, and the interpolated reference.
-    let mut ghost_from = q0.clone();
-    let mut ghost_v = DVector::zeros(model.nv());
-    let mut ghost_q = q0.clone();
-    let mut ghost_time = 0.0;
-    let mut setpoint = Setpoint::default();
-    let mut polygon = Vec::new();
-    if options.record_wbc_tick_times {
-        figures
-            .wbc_tick_seconds
-            .reserve(steps.div_ceil(wbc_every) as usize);
+    /// WBC ticks in `steps` plant ticks.
+    pub(crate) fn wbc_ticks_in(&self, steps: u64) -> u64 {
+        steps.div_ceil(self.wbc_every)
     }
-    let (mut position_sq, mut orientation_sq, mut samples) = (0.0, 0.0, 0u64);
-    let (mut position_max, mut orientation_max) = (0.0_f64, 0.0_f64);
 
-    let start = Instant::now();
-    for tick in 0..steps {
-        let t = tick as f64 * plant_dt;
-        if tick % ik_every == 0 {
-            setpoint = plan.setpoint(t);
-            ghost_from.copy_from(&ghost_q);
-            let output = ik.solve_tick(&model, &ghost_from, &setpoint.targets);
+    /// The ghost robot's configuration (the WBC's posture reference).
+    pub(crate) fn ghost_configuration(&self) -> &DVector<f64> {
+        &self.ghost_q
+    }
+
+    /// The chain's work before plant tick `tick` at time `t`: on IK ticks a new IK solve for
+    /// `targets`, on WBC ticks new torques on the plant (with `known_wrench` fed forward).
+    /// Counts into `figures`; records the tick's wall time when `record_tick_times`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn control(
+        &mut self,
+        model: &Model,
+        plant: &mut RapierPlant,
+        tick: u64,
+        t: f64,
+        targets: &IkTargets,
+        known_wrench: Option<(FrameIndex, Force)>,
+        figures: &mut TrialFigures,
+        record_tick_times: bool,
+    ) -> Result<(), TrialError> {
+        if tick % self.ik_every == 0 {
+            self.targets = *targets;
+            self.ghost_from.copy_from(&self.ghost_q);
+            let output = self.ik.solve_tick(model, &self.ghost_from, &self.targets);
             if output.is_hold() {
                 figures.ik_failures += 1;
             }
-            ghost_v.copy_from(&output.v);
-            ghost_time = t;
-            if polygon.is_empty() {
-                polygon.extend_from_slice(ik.support_polygon());
+            self.ghost_v.copy_from(&output.v);
+            self.ghost_time = t;
+            if self.polygon.is_empty() {
+                self.polygon.extend_from_slice(self.ik.support_polygon());
             }
         }
-        if tick % wbc_every == 0 {
-            integrate(&model, &ghost_from, &ghost_v, t - ghost_time, &mut ghost_q);
-            match setpoint.push.filter(|_| options.push_known) {
-                Some(force) => wbc.set_known_external_wrench(Some((
-                    palms[1],
-                    Force {
-                        linear: force,
-                        angular: Vector3::zeros(),
-                    },
-                ))),
-                None => wbc.set_known_external_wrench(None),
-            }
+        if tick % self.wbc_every == 0 {
+            integrate(
+                model,
+                &self.ghost_from,
+                &self.ghost_v,
+                t - self.ghost_time,
+                &mut self.ghost_q,
+            );
+            self.wbc.set_known_external_wrench(known_wrench);
             let references = WbcReferences {
-                ghost_q: &ghost_q,
-                ghost_v: &ghost_v,
-                targets: &setpoint.targets,
+                ghost_q: &self.ghost_q,
+                ghost_v: &self.ghost_v,
+                targets: &self.targets,
             };
             let tick_start = Instant::now();
-            let output = wbc.compute_torques(plant.configuration(), plant.velocity(), &references);
+            let output =
+                self.wbc
+                    .compute_torques(plant.configuration(), plant.velocity(), &references);
             let tick_seconds = tick_start.elapsed().as_secs_f64();
             figures.wbc_wall_seconds += tick_seconds;
-            if options.record_wbc_tick_times {
+            if record_tick_times {
                 figures.wbc_tick_seconds.push(tick_seconds);
             }
             figures.wbc_ticks += 1;
@@ -559,6 +554,186 @@ pub fn run_script(
             figures.max_effort_ratio = figures.max_effort_ratio.max(output.effort_ratio);
             plant.set_joint_torques(&output.tau)?;
         }
+        Ok(())
+    }
+
+    /// The WBC's failed solves so far.
+    pub(crate) fn wbc_failures(&self) -> u64 {
+        self.wbc.failures()
+    }
+}
+
+/// The balance and joint-limit figures of [`TrialFigures`], measured on the plant after each
+/// step against the start state.
+pub(crate) struct BalanceMonitor {
+    data: Data,
+    corners: [FrameIndex; 8],
+    corner_start: [Vector3<f64>; 8],
+    com_start: Vector3<f64>,
+    pelvis_start: f64,
+}
+
+impl BalanceMonitor {
+    /// Starts measuring from the plant's current state.
+    pub(crate) fn new(model: &Model, plant: &RapierPlant) -> Result<BalanceMonitor, TrialError> {
+        let mut corners = [0; 8];
+        for (slot, name) in corners.iter_mut().zip(SOLE_CORNERS) {
+            *slot = model
+                .frame_index(name)
+                .ok_or(TrialError::MissingFrame(name))?;
+        }
+        let corner_start = corners.map(|c| plant.frame_pose(c).translation.vector);
+        let mut data = Data::new(model);
+        let q = plant.configuration();
+        center_of_mass(model, &mut data, q);
+        Ok(BalanceMonitor {
+            com_start: data.com,
+            pelvis_start: q[2],
+            data,
+            corners,
+            corner_start,
+        })
+    }
+
+    /// Folds the plant's state after a step into `figures` (`polygon`: the support polygon,
+    /// empty if not known yet).
+    pub(crate) fn record(
+        &mut self,
+        model: &Model,
+        plant: &RapierPlant,
+        polygon: &[Vector2<f64>],
+        figures: &mut TrialFigures,
+    ) {
+        let q = plant.configuration();
+        let v = plant.velocity();
+        center_of_mass(model, &mut self.data, q);
+        let com = self.data.com;
+        figures.com_drift = figures.com_drift.max(
+            Vector2::new(com.x - self.com_start.x, com.y - self.com_start.y).norm(),
+        );
+        if !polygon.is_empty() {
+            figures.min_com_margin = figures
+                .min_com_margin
+                .min(polygon_margin(polygon, &Vector2::new(com.x, com.y)));
+        }
+        let height_change = q[2] - self.pelvis_start;
+        figures.pelvis_height_change = figures.pelvis_height_change.max(height_change.abs());
+        figures.fell |= height_change < -FALL_DROP;
+        for (&c, start) in self.corners.iter().zip(&self.corner_start) {
+            let p = plant.frame_pose(c).translation.vector;
+            figures.foot_slip = figures
+                .foot_slip
+                .max(Vector2::new(p.x - start.x, p.y - start.y).norm());
+            figures.foot_lift = figures.foot_lift.max(p.z - start.z);
+        }
+        for (j, joint) in model.joints().iter().enumerate() {
+            let position = q[7 + j];
+            let violation = (position - joint.upper_limit).max(joint.lower_limit - position);
+            figures.max_position_limit_violation =
+                figures.max_position_limit_violation.max(violation);
+            figures.max_velocity_ratio = figures
+                .max_velocity_ratio
+                .max(v[6 + j].abs() / joint.velocity_limit);
+        }
+    }
+}
+
+/// Reads and parses the URDF at `urdf_path`, returning the model and its text (the plant
+/// builds its bodies from the text).
+pub(crate) fn load_model(urdf_path: &Path) -> Result<(Model, String), TrialError> {
+    let text = std::fs::read_to_string(urdf_path).map_err(|source| TrialError::Read {
+        path: urdf_path.to_path_buf(),
+        source,
+    })?;
+    let model = Model::from_urdf_str(&text)?;
+    Ok((model, text))
+}
+
+/// Runs `script` on nadia from the URDF at `urdf_path` (see the module documentation).
+pub fn run_script(
+    script: Script,
+    urdf_path: &Path,
+    options: &TrialOptions,
+) -> Result<TrialFigures, TrialError> {
+    let duration = options.duration.unwrap_or(script.default_duration());
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(TrialError::Duration(duration));
+    }
+    let (model, text) = load_model(urdf_path)?;
+    let q0 = nominal_configuration(&model);
+    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0)?;
+    let plant_dt = plant.dt();
+    let mut chain = ControlChain::new(
+        &model,
+        options.ik.clone(),
+        options.wbc.clone(),
+        &q0,
+        plant_dt,
+    )?;
+    let find = |name: &'static str| {
+        model
+            .frame_index(name)
+            .ok_or(TrialError::MissingFrame(name))
+    };
+    let palms = [find(LEFT_PALM)?, find(RIGHT_PALM)?];
+    let chest = find(CHEST)?;
+    let mut balance = BalanceMonitor::new(&model, &plant)?;
+
+    let pose = |plant: &RapierPlant, frame| plant.frame_pose(frame);
+    let plan = Plan::new(
+        script,
+        pose(&plant, palms[0]),
+        pose(&plant, palms[1]),
+        pose(&plant, chest).rotation,
+    );
+    let (tracked_palms, tracked_chest) = plan.tracked();
+
+    let steps = (duration / plant_dt).round() as u64;
+    let right_palm_body = model.frames()[palms[1]].body;
+
+    let mut figures = TrialFigures {
+        script: Some(script),
+        simulated_seconds: steps as f64 * plant_dt,
+        min_com_margin: f64::INFINITY,
+        ..TrialFigures::default()
+    };
+    let mut setpoint = Setpoint::default();
+    if options.record_wbc_tick_times {
+        figures
+            .wbc_tick_seconds
+            .reserve(chain.wbc_ticks_in(steps) as usize);
+    }
+    let (mut position_sq, mut orientation_sq, mut samples) = (0.0, 0.0, 0u64);
+    let (mut position_max, mut orientation_max) = (0.0_f64, 0.0_f64);
+
+    let start = Instant::now();
+    for tick in 0..steps {
+        let t = tick as f64 * plant_dt;
+        if chain.is_ik_tick(tick) {
+            setpoint = plan.setpoint(t);
+        }
+        let known_wrench = setpoint
+            .push
+            .filter(|_| options.push_known)
+            .map(|force| {
+                (
+                    palms[1],
+                    Force {
+                        linear: force,
+                        angular: Vector3::zeros(),
+                    },
+                )
+            });
+        chain.control(
+            &model,
+            &mut plant,
+            tick,
+            t,
+            &setpoint.targets,
+            known_wrench,
+            &mut figures,
+            options.record_wbc_tick_times,
+        )?;
         match setpoint.push {
             Some(force) => {
                 // Force at the palm: moment about the palm body's origin.
@@ -579,37 +754,7 @@ pub fn run_script(
 
         // Figures on the measured state after the step.
         let t = (tick + 1) as f64 * plant_dt;
-        let q = plant.configuration();
-        let v = plant.velocity();
-        center_of_mass(&model, &mut data, q);
-        let com = data.com;
-        figures.com_drift = figures
-            .com_drift
-            .max(Vector2::new(com.x - com_start.x, com.y - com_start.y).norm());
-        if !polygon.is_empty() {
-            figures.min_com_margin = figures
-                .min_com_margin
-                .min(polygon_margin(&polygon, &Vector2::new(com.x, com.y)));
-        }
-        let height_change = q[2] - pelvis_start;
-        figures.pelvis_height_change = figures.pelvis_height_change.max(height_change.abs());
-        figures.fell |= height_change < -FALL_DROP;
-        for (&c, start) in corners.iter().zip(&corner_start) {
-            let p = pose(&plant, c).translation.vector;
-            figures.foot_slip = figures
-                .foot_slip
-                .max(Vector2::new(p.x - start.x, p.y - start.y).norm());
-            figures.foot_lift = figures.foot_lift.max(p.z - start.z);
-        }
-        for (j, joint) in model.joints().iter().enumerate() {
-            let position = q[7 + j];
-            let violation = (position - joint.upper_limit).max(joint.lower_limit - position);
-            figures.max_position_limit_violation =
-                figures.max_position_limit_violation.max(violation);
-            figures.max_velocity_ratio = figures
-                .max_velocity_ratio
-                .max(v[6 + j].abs() / joint.velocity_limit);
-        }
+        balance.record(&model, &plant, &chain.polygon, &mut figures);
         if t >= SETTLED_FROM - 1e-9 {
             for side in 0..2 {
                 if !tracked_palms[side] {
@@ -629,7 +774,7 @@ pub fn run_script(
     }
     figures.wall_seconds = start.elapsed().as_secs_f64();
     figures.real_time_factor = figures.simulated_seconds / figures.wall_seconds.max(1e-9);
-    figures.wbc_failures = wbc.failures();
+    figures.wbc_failures = chain.wbc_failures();
     if samples > 0 {
         let n = samples as f64;
         figures.palm_position_error_max = Some(position_max);
@@ -640,7 +785,8 @@ pub fn run_script(
     if tracked_chest {
         let chest_now = pose(&plant, chest).rotation;
         figures.chest_orientation_error_end = Some(geodesic_angle(&chest_now, &plan.chest));
-        frames_forward_kinematics(&model, &mut data, &ghost_q);
+        let mut data = Data::new(&model);
+        frames_forward_kinematics(&model, &mut data, chain.ghost_configuration());
         let ghost_chest = data.o_m_f[chest].to_isometry().rotation;
         figures.ghost_chest_orientation_error_end = Some(geodesic_angle(&ghost_chest, &plan.chest));
     }
