@@ -152,7 +152,11 @@ enum Command {
     /// NAME`.
     Trial {
         /// stand, reach, reach-both, push or punch.
-        #[arg(long, required_unless_present = "scenario", conflicts_with = "scenario")]
+        #[arg(
+            long,
+            required_unless_present = "scenario",
+            conflicts_with = "scenario"
+        )]
         script: Option<Script>,
         /// Simulated seconds (default: the script's own; for a door run, its 30 s limit).
         #[arg(long, allow_hyphen_values = true)]

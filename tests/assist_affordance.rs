@@ -80,7 +80,12 @@ fn grasp_waypoints_follow_the_hinge_and_the_lever() {
     let (grasp, turn, opened) = (find("grasp"), find("turn"), find("push"));
     // At rest the grasp waypoint is the door's grasp frame (turned about the lever by the
     // file's grip orientation; its offset has no translation).
-    let offset = push.waypoints.iter().find(|w| w.name == "grasp").unwrap().offset;
+    let offset = push
+        .waypoints
+        .iter()
+        .find(|w| w.name == "grasp")
+        .unwrap()
+        .offset;
     assert_eq!(offset.translation.vector, Vector3::zeros());
     let expected = t_world_door * door.handle_in_leaf * door.grasp_in_handle * offset;
     assert!((grasp.translation.vector - expected.translation.vector).norm() < 1e-12);
@@ -248,8 +253,8 @@ fn bad_template_files_get_specific_errors() {
         (
             "not a unit quaternion",
             broken(
-                "orientation_xyzw = [0.0, 0.0, 0.0, 1.0]",
-                "orientation_xyzw = [0.0, 0.0, 0.5, 1.0]",
+                "orientation_xyzw = [-0.7071068, 0.0, 0.0, 0.7071068]",
+                "orientation_xyzw = [-0.7071068, 0.0, 0.5, 0.7071068]",
             ),
             "waypoints[0].orientation_xyzw",
             "a unit quaternion",

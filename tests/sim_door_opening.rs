@@ -69,7 +69,10 @@ fn assert_opened(f: &DoorRunFigures, what: &str) {
         "{what}: joint velocity at {} of its limit",
         t.max_velocity_ratio
     );
-    assert_eq!(t.wbc_joint_hold_ticks, 0, "{what}: the WBC fell back to the hold");
+    assert_eq!(
+        t.wbc_joint_hold_ticks, 0,
+        "{what}: the WBC fell back to the hold"
+    );
 }
 
 #[test]
@@ -125,7 +128,8 @@ fn the_hand_on_the_handle_side_is_chosen_from_geometry() {
         position_m: [x, y],
         approach_yaw_rad: yaw,
     };
-    let handle = Isometry3::from_parts(Translation3::new(2.0, 0.3, 1.0), UnitQuaternion::identity());
+    let handle =
+        Isometry3::from_parts(Translation3::new(2.0, 0.3, 1.0), UnitQuaternion::identity());
     assert_eq!(hand_for_handle(&at(1.6, 0.0, 0.0), &handle), Side::Left);
     assert_eq!(hand_for_handle(&at(1.6, 0.6, 0.0), &handle), Side::Right);
     // Facing back (yaw π) swaps the sides.

@@ -166,7 +166,10 @@ impl DoorRunFigures {
             "max leaf / lever angle      {:.3} rad / {:.3} rad\n",
             self.max_opening_rad, self.max_handle_angle_rad
         );
-        s += &format!("unlatched                   {}\n", time(self.unlatched_at_s));
+        s += &format!(
+            "unlatched                   {}\n",
+            time(self.unlatched_at_s)
+        );
         s += &format!("grasp                       {grasp}\n");
         s += &format!(
             "palm error to reference     max {:.3} mm, {:.3} rad (grasped: {:.3} mm)\n",
@@ -199,7 +202,11 @@ pub fn door_kinematics(door: &Door, geometry: &DoorGeometry) -> DoorKinematics {
 pub fn hand_for_handle(start: &StartPose, grasp_world: &Pose) -> Side {
     let offset = grasp_world.translation.vector
         - Vector3::new(start.position_m[0], start.position_m[1], 0.0);
-    let heading_left = Vector3::new(-start.approach_yaw_rad.sin(), start.approach_yaw_rad.cos(), 0.0);
+    let heading_left = Vector3::new(
+        -start.approach_yaw_rad.sin(),
+        start.approach_yaw_rad.cos(),
+        0.0,
+    );
     if offset.dot(&heading_left) >= 0.0 {
         Side::Left
     } else {
@@ -371,11 +378,13 @@ pub fn run_door_opening(
 
     let (model, text) = load_model(&urdf_path(&scenario, scenario_path))?;
     let q0 = standing_configuration(&model, start);
-    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0).map_err(TrialError::from)?;
+    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0)
+        .map_err(TrialError::from)?;
     let ids = plant
         .add_scenario_objects(&scenario.objects)
         .map_err(TrialError::from)?;
-    let (door, door_id) = first_door(&scenario, &ids).ok_or(DoorRunError::NoDoor { path: path() })?;
+    let (door, door_id) =
+        first_door(&scenario, &ids).ok_or(DoorRunError::NoDoor { path: path() })?;
     let geometry = plant
         .door_geometry(door_id)
         .ok_or(DoorRunError::NoDoor { path: path() })?
@@ -483,17 +492,6 @@ pub fn run_door_opening(
         if plant.held_door(hand).is_some() {
             figures.palm_position_error_max_grasped =
                 figures.palm_position_error_max_grasped.max(position_error);
-        }
-        if std::env::var_os("DOOR_TRACE").is_some() && ticks_run % 250 == 0 {
-            let q = plant.configuration();
-            eprintln!(
-                "t {t:.2} palm {:?} ref {:?} err {position_error:.3} pelvis {:?} com_drift {:.3} ghost {:?}",
-                palm_now.translation.vector.as_slice(),
-                reference.translation.vector.as_slice(),
-                &q.as_slice()[..3],
-                figures.trial.com_drift,
-                &chain.ghost_configuration().as_slice()[..3]
-            );
         }
         if let Some(state) = plant.door_state(door_id) {
             figures.max_opening_rad = figures.max_opening_rad.max(state.opening_angle_rad);

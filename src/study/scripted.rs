@@ -20,8 +20,7 @@ use crate::control::{
 };
 use crate::pose::geodesic_angle;
 use crate::robot::{
-    Data, Force, FrameIndex, Model, UrdfError, center_of_mass, frames_forward_kinematics,
-    integrate,
+    Data, Force, FrameIndex, Model, UrdfError, center_of_mass, frames_forward_kinematics, integrate,
 };
 use crate::sim::{Plant, PlantError, RapierConfig, RapierPlant};
 
@@ -608,9 +607,9 @@ impl BalanceMonitor {
         let v = plant.velocity();
         center_of_mass(model, &mut self.data, q);
         let com = self.data.com;
-        figures.com_drift = figures.com_drift.max(
-            Vector2::new(com.x - self.com_start.x, com.y - self.com_start.y).norm(),
-        );
+        figures.com_drift = figures
+            .com_drift
+            .max(Vector2::new(com.x - self.com_start.x, com.y - self.com_start.y).norm());
         if !polygon.is_empty() {
             figures.min_com_margin = figures
                 .min_com_margin
@@ -712,18 +711,15 @@ pub fn run_script(
         if chain.is_ik_tick(tick) {
             setpoint = plan.setpoint(t);
         }
-        let known_wrench = setpoint
-            .push
-            .filter(|_| options.push_known)
-            .map(|force| {
-                (
-                    palms[1],
-                    Force {
-                        linear: force,
-                        angular: Vector3::zeros(),
-                    },
-                )
-            });
+        let known_wrench = setpoint.push.filter(|_| options.push_known).map(|force| {
+            (
+                palms[1],
+                Force {
+                    linear: force,
+                    angular: Vector3::zeros(),
+                },
+            )
+        });
         chain.control(
             &model,
             &mut plant,
