@@ -478,7 +478,7 @@ impl ControlChain {
     /// Whether plant tick `tick` starts an IK tick (when [`ControlChain::control`] asks for
     /// new targets).
     pub(crate) fn is_ik_tick(&self, tick: u64) -> bool {
-        tick % self.ik_every == 0
+        tick.is_multiple_of(self.ik_every)
     }
 
     /// WBC ticks in `steps` plant ticks.
@@ -506,7 +506,7 @@ impl ControlChain {
         figures: &mut TrialFigures,
         record_tick_times: bool,
     ) -> Result<(), TrialError> {
-        if tick % self.ik_every == 0 {
+        if tick.is_multiple_of(self.ik_every) {
             self.targets = *targets;
             self.ghost_from.copy_from(&self.ghost_q);
             let output = self.ik.solve_tick(model, &self.ghost_from, &self.targets);
@@ -519,7 +519,7 @@ impl ControlChain {
                 self.polygon.extend_from_slice(self.ik.support_polygon());
             }
         }
-        if tick % self.wbc_every == 0 {
+        if tick.is_multiple_of(self.wbc_every) {
             integrate(
                 model,
                 &self.ghost_from,
