@@ -145,7 +145,7 @@ fn missing_field_is_named() {
 #[test]
 fn start_pose_inside_the_door_is_refused() {
     let p = problems_of(&replaced(
-        "position_m = [0.9, 0.0]",
+        "position_m = [1.70, 0.10]",
         "position_m = [2.0, 0.0]",
     ));
     assert_eq!(p.len(), 1);

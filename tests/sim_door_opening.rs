@@ -44,7 +44,7 @@ fn assert_opened(f: &DoorRunFigures, what: &str) {
     });
     assert!(opened <= DOOR_TIME_LIMIT_S, "{what}: opened at {opened} s");
     assert!(
-        grasp.tick as f64 * 1e-3 < unlatched && unlatched < opened,
+        f.grasp_closed_at_s.is_some_and(|t| t < unlatched) && unlatched < opened,
         "{what}: grasp, unlatch and opening out of order"
     );
     let t = &f.trial;

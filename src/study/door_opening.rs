@@ -113,8 +113,9 @@ pub struct DoorRunFigures {
     pub max_handle_angle_rad: f64,
     /// When the latch released.
     pub unlatched_at_s: Option<f64>,
-    /// The close of the gripper on the lever (`None`: it never closed).
+    /// The close of the gripper on the lever (`None`: it never closed), and when.
     pub grasp: Option<GraspAttempt>,
+    pub grasp_closed_at_s: Option<f64>,
     /// Largest distance and angle of the palm from its reference, over the whole run.
     pub palm_position_error_max: f64,
     pub palm_orientation_error_max: f64,
@@ -137,8 +138,8 @@ impl DoorRunFigures {
             None => "gripper never closed".to_string(),
             Some(a) => match a.outcome {
                 crate::sim::GraspOutcome::Attached { offset, .. } => format!(
-                    "attached at {:.3} s ({:.1} mm, {:.3} rad off the grip line)",
-                    a.tick as f64 * 1e-3,
+                    "attached at {} ({:.1} mm, {:.3} rad off the grip line)",
+                    time(self.grasp_closed_at_s),
                     offset.distance_m * 1e3,
                     offset.angle_rad
                 ),
@@ -428,6 +429,7 @@ pub fn run_door_opening(
         max_handle_angle_rad: 0.0,
         unlatched_at_s: None,
         grasp: None,
+        grasp_closed_at_s: None,
         palm_position_error_max: 0.0,
         palm_orientation_error_max: 0.0,
         palm_position_error_max_grasped: 0.0,
@@ -474,6 +476,7 @@ pub fn run_door_opening(
                 Some(GripperAction::Close) => {
                     plant.set_gripper(hand, GripperCommand::Closed);
                     figures.grasp = plant.last_grasp_attempt(hand);
+                    figures.grasp_closed_at_s = Some(t);
                 }
                 Some(GripperAction::Open) => plant.set_gripper(hand, GripperCommand::Open),
                 None => {}
