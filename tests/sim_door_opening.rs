@@ -138,3 +138,20 @@ fn the_hand_on_the_handle_side_is_chosen_from_geometry() {
         Side::Right
     );
 }
+
+#[test]
+fn an_unknown_start_pose_is_an_error_naming_the_file_and_the_choices() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/door-feasibility.toml");
+    let message = match run_door_opening(&path, "porch", &DoorRunOptions::default()) {
+        Ok(_) => panic!("ran from an unknown start pose"),
+        Err(e) => e.to_string(),
+    };
+    assert!(message.contains("door-feasibility.toml"), "{message}");
+    assert!(message.contains("`porch`"), "{message}");
+    assert!(message.contains("left, centre, right"), "{message}");
+    let options = DoorRunOptions {
+        time_limit_s: -1.0,
+        ..DoorRunOptions::default()
+    };
+    assert!(run_door_opening(&path, "centre", &options).is_err());
+}
