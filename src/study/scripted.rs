@@ -15,8 +15,8 @@ use nalgebra::{DVector, Isometry3, Translation3, UnitQuaternion, Vector2, Vector
 
 use crate::control::ik::{CHEST, LEFT_PALM, RIGHT_PALM, SOLE_CORNERS};
 use crate::control::{
-    FrameTarget, IkError, IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpStatus, WbcCommand,
-    WbcError, WbcReferences, WbcSettings, WholeBodyController,
+    ActiveSetQp, FrameTarget, IkError, IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpStatus,
+    WbcCommand, WbcError, WbcReferences, WbcSettings, WholeBodyController,
 };
 use crate::pose::geodesic_angle;
 use crate::robot::{
@@ -274,7 +274,7 @@ impl TrialFigures {
             self.ik_failures
         );
         s += &format!(
-            "full-QP solves              {} of {} WBC ticks (≤ {} IPM iterations a tick, {} almost solved)\n",
+            "full-QP solves              {} of {} WBC ticks (≤ {} solver iterations a tick, {} almost solved)\n",
             self.wbc_full_qp_solves,
             self.wbc_ticks,
             self.wbc_max_iterations,
@@ -436,9 +436,13 @@ fn polygon_margin(polygon: &[Vector2<f64>], p: &Vector2<f64>) -> f64 {
 /// The chain of a run: the IK streaming the ghost robot, the WBC tracking it on the plant
 /// (module documentation). Shared by the scripted runs and the door opening
 /// ([`crate::study::door_opening`]).
+///
+/// Both QPs use the warm-started active-set solver ([`ActiveSetQp`]): 9–15× faster than Clarabel
+/// on these problems and allocation-free, and checked against Clarabel on every IK and WBC
+/// problem of `tests/control_active_set.rs`.
 pub(crate) struct ControlChain {
-    ik: IkSolver,
-    wbc: WholeBodyController,
+    ik: IkSolver<ActiveSetQp>,
+    wbc: WholeBodyController<ActiveSetQp>,
     ik_every: u64,
     wbc_every: u64,
     /// Ghost: the IK's last start configuration and velocity, and the interpolated reference.
@@ -462,8 +466,8 @@ impl ControlChain {
         let ik_every = ((ik.dt / plant_dt).round() as u64).max(1);
         let wbc_every = ((wbc.dt / plant_dt).round() as u64).max(1);
         Ok(ControlChain {
-            ik: IkSolver::new(model, ik, q0)?,
-            wbc: WholeBodyController::new(model, wbc, q0)?,
+            ik: IkSolver::with_solver(model, ik, ActiveSetQp::default(), q0)?,
+            wbc: WholeBodyController::with_solver(model, wbc, ActiveSetQp::default(), q0)?,
             ik_every,
             wbc_every,
             ghost_from: q0.clone(),
