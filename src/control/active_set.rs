@@ -80,8 +80,6 @@
 //! results/bench.md (IK tick). Workspace is sized on the first solve of a (n, n_eq, n_in) and reused:
 //! no allocation per solve after that (a size change reallocates and forgets the warm start).
 
-use nalgebra::DVector;
-
 use crate::control::qp::{QpProblem, QpSolution, QpSolver, QpStatus};
 
 /// Settings of [`ActiveSetQp`]; the defaults and their reasons are in the module docs.
@@ -987,12 +985,7 @@ impl ActiveSetQp {
 impl QpSolver for ActiveSetQp {
     fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
         let n = problem.n();
-        if solution.x.len() != n {
-            solution.x = DVector::zeros(n);
-        }
-        solution.x.fill(0.0);
-        solution.objective = f64::NAN;
-        solution.iterations = 0;
+        solution.clear_for(n);
         if !problem.is_well_formed() || !self.settings.regularization.is_finite() {
             solution.status = QpStatus::InvalidProblem;
             return solution.status;

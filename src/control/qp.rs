@@ -163,6 +163,17 @@ impl QpSolution {
             iterations: 0,
         }
     }
+
+    /// Clears the solution for a solve of `n` variables (resized only if `n` changed), so that
+    /// a failed solve never leaves an earlier answer behind.
+    pub(crate) fn clear_for(&mut self, n: usize) {
+        if self.x.len() != n {
+            self.x = DVector::zeros(n);
+        }
+        self.x.fill(0.0);
+        self.objective = f64::NAN;
+        self.iterations = 0;
+    }
 }
 
 /// A QP solver: solves [`QpProblem`]s into a caller-owned [`QpSolution`], reusing its own
@@ -366,12 +377,7 @@ impl ClarabelQp {
 impl QpSolver for ClarabelQp {
     fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
         let n = problem.n();
-        if solution.x.len() != n {
-            solution.x = DVector::zeros(n);
-        }
-        solution.x.fill(0.0);
-        solution.objective = f64::NAN;
-        solution.iterations = 0;
+        solution.clear_for(n);
         if !problem.is_well_formed() {
             solution.status = QpStatus::InvalidProblem;
             return solution.status;
