@@ -30,6 +30,10 @@ use teleassist::promp::{
     Basis, BasisPreset, DataError, Decision, LearnOptions, MotionStartDetector, ObservedPrefix,
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
+use teleassist::study::assisted_door::{
+    AssistedDoorSetup, AssistedRunError, AssistedRunOptions, render_sweep, sweep,
+};
+use teleassist::study::door_tasks::DoorTask;
 use teleassist::study::scripted::nadia_urdf_path;
 use teleassist::study::{
     DoorRunError, DoorRunOptions, Script, TrialError, TrialOptions, run_door_opening, run_script,
@@ -141,6 +145,19 @@ enum Command {
         #[arg(long, default_value = "results/promp-demo.md")]
         out: PathBuf,
     },
+    /// Seeded end-to-end assisted door openings from every start pose of a scenario (issue 6):
+    /// success rate, times and recognition in context, as a Markdown report.
+    AssistSweep {
+        scenario: PathBuf,
+        /// Seeds 1..=N per start pose.
+        #[arg(long, default_value_t = 100)]
+        runs: u64,
+        /// Worker threads (default: all cores); the report is the same for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long, default_value = "results/assisted-door.md")]
+        out: PathBuf,
+    },
     /// Validate scenario files; reports every problem of each and fails if any file has one.
     Validate {
         #[arg(required = true)]
@@ -167,7 +184,32 @@ enum Command {
         /// Start pose of the scenario to open the door from (e.g. left, centre, right).
         #[arg(long, requires = "scenario")]
         start: Option<String>,
+        /// Open the door through the assistance (recognition, preview, joystick, template),
+        /// driven by a scripted operator, with the scenario's perception noise.
+        #[arg(long, requires = "scenario")]
+        assisted: bool,
+        /// The scripted operator's intended task: open-lever or push-leaf.
+        #[arg(long, requires = "assisted", default_value = "open-lever")]
+        task: TaskArg,
+        /// Seed of the perception noise and the operator's draws.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum TaskArg {
+    OpenLever,
+    PushLeaf,
+}
+
+impl From<TaskArg> for DoorTask {
+    fn from(t: TaskArg) -> DoorTask {
+        match t {
+            TaskArg::OpenLever => DoorTask::OpenLever,
+            TaskArg::PushLeaf => DoorTask::PushLeaf,
+        }
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -184,6 +226,8 @@ enum CliError {
     Trial(#[from] TrialError),
     #[error(transparent)]
     DoorRun(#[from] DoorRunError),
+    #[error(transparent)]
+    Assisted(#[from] AssistedRunError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -253,14 +297,26 @@ fn main() -> ExitCode {
         ),
         Command::PrompRealData { data, out } => promp_real_data(&data, &out),
         Command::PrompDemo { seed, out } => promp_demo(seed, &out),
+        Command::AssistSweep {
+            scenario,
+            runs,
+            threads,
+            out,
+        } => assist_sweep(&scenario, runs, threads, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
         Command::Trial {
             script,
             duration,
             scenario,
             start,
+            assisted,
+            task,
+            seed,
         } => match (script, scenario, start) {
             (Some(script), _, _) => trial(script, duration),
+            (None, Some(scenario), Some(start)) if assisted => {
+                assisted_trial(&scenario, &start, task.into(), seed, duration)
+            }
             (None, Some(scenario), Some(start)) => door_trial(&scenario, &start, duration),
             _ => Err(argument_error(
                 "--script",
@@ -295,6 +351,60 @@ fn door_trial(scenario: &Path, start: &str, duration: Option<f64>) -> Result<(),
     }
     let figures = run_door_opening(scenario, start, &options)?;
     print!("{}", figures.render());
+    Ok(())
+}
+
+fn assisted_trial(
+    scenario: &Path,
+    start: &str,
+    task: DoorTask,
+    seed: u64,
+    duration: Option<f64>,
+) -> Result<(), CliError> {
+    let mut options = AssistedRunOptions::default();
+    if let Some(limit) = duration {
+        options.time_limit_s = limit;
+    }
+    let setup = AssistedDoorSetup::new(scenario, options)?;
+    let figures = setup.run(start, task, seed)?;
+    print!("{}", figures.render());
+    Ok(())
+}
+
+fn assist_sweep(
+    scenario: &Path,
+    runs: u64,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<(), CliError> {
+    if runs == 0 {
+        return Err(argument_error("--runs", runs, "expected at least 1 run"));
+    }
+    if threads == Some(0) {
+        return Err(argument_error("--threads", 0, "expected at least 1 thread"));
+    }
+    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let starts = setup.scenario().robot.start_poses.len() as u64;
+    let progress = indicatif::ProgressBar::new(2 * runs * starts);
+    progress.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} (ETA {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| argument_error("--threads", threads.unwrap_or(0), e))?;
+    let rows = pool.install(|| sweep(&setup, runs, &progress))?;
+    progress.finish_and_clear();
+    let report = render_sweep(&scenario.display().to_string(), &rows);
+    teleassist::promp::io::write_atomically(out, report.as_bytes()).map_err(|source| {
+        CliError::Argument {
+            option: "--out".into(),
+            value: out.display().to_string(),
+            reason: source.to_string(),
+        }
+    })?;
+    print!("{report}");
     Ok(())
 }
 

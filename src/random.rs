@@ -15,3 +15,16 @@ pub fn standard_normal(rng: &mut impl Rng) -> f64 {
 pub fn uniform(rng: &mut impl Rng, lo: f64, hi: f64) -> f64 {
     lo + (hi - lo) * rng.random::<f64>()
 }
+
+/// A seed for one independent stream, derived from a base seed and labels (a trial key:
+/// start pose, repetition, purpose) by SplitMix64 mixing (DESIGN §4): distinct keys give
+/// unrelated streams, the same key the same stream on every machine.
+pub fn derive_seed(base: u64, labels: &[u64]) -> u64 {
+    let mix = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    labels.iter().fold(mix(base), |acc, &l| mix(acc ^ mix(l)))
+}

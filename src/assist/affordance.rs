@@ -321,6 +321,38 @@ pub struct WorldWaypoint {
     pub gripper: Option<GripperAction>,
 }
 
+/// The waypoints for a hand whose fingers point along `fingers_in_palm`, gripping the lever
+/// with the fingers hanging down rather than up.
+///
+/// A closed hand grips a bar in any roll about it (the grasp frame's X;
+/// the plant's `DoorGeometry`), and the templates' grip orientation is fixed in the grasp
+/// frame, whose X points from the spindle toward the hinge: mirrored between left- and
+/// right-hinged doors, so one roll suits the left hand on one and the right hand on the
+/// other upside down. When the fingers of the grasp waypoint (the first one that closes the
+/// gripper, else the first) would point up, every waypoint is rolled by π about its own X:
+/// the same bar, the same lever turn, the fingers down.
+pub fn fingers_down_grip(
+    waypoints: &[WorldWaypoint],
+    fingers_in_palm: &Vector3<f64>,
+) -> Vec<WorldWaypoint> {
+    let grasp = waypoints
+        .iter()
+        .find(|w| w.gripper == Some(GripperAction::Close))
+        .or(waypoints.first());
+    let fingers_up = grasp.is_some_and(|w| (w.pose.rotation * fingers_in_palm).z > 0.0);
+    let roll = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    waypoints
+        .iter()
+        .map(|w| {
+            let mut w = *w;
+            if fingers_up {
+                w.pose.rotation *= roll;
+            }
+            w
+        })
+        .collect()
+}
+
 /// Why a template does not fit a door.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BindError {

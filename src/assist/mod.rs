@@ -1,15 +1,21 @@
 //! The assistance stack (paper §II-F, §III; DESIGN §5.3–5.5): affordance templates, the
 //! ProMP-to-template blending, the interface's state machine and the prediction (recognition
-//! and conditioning in the object frame); the autonomy loop that drives the machine follows.
+//! and conditioning in the object frame), and the autonomy loop that drives them.
 
 pub mod affordance;
+pub mod autonomy;
 pub mod blend;
 pub mod interface;
 pub mod predict;
 
 pub use affordance::{
     AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, Waypoint,
-    WaypointFrame, WorldWaypoint, load_template, load_templates_in, parse_template,
+    WaypointFrame, WorldWaypoint, fingers_down_grip, load_template, load_templates_in,
+    parse_template,
+};
+pub use autonomy::{
+    Autonomy, AutonomyCommand, AutonomyError, AutonomySettings, CommandSource, LinkedTask,
+    LogEntry, OperatorInput, Preview, Recognized, RobotView,
 };
 pub use blend::{
     BlendError, BlendProfile, Normalization, PaperCondition, Sigmoid, blend_pose, find_b,

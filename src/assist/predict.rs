@@ -149,7 +149,7 @@ pub fn predict(
 }
 
 /// Poses as `T × 7` rows `[x, y, z, qx, qy, qz, qw]` (the pose layout).
-fn pose_rows(poses: impl Iterator<Item = Pose>) -> DMatrix<f64> {
+pub fn pose_rows(poses: impl Iterator<Item = Pose>) -> DMatrix<f64> {
     let rows: Vec<[f64; 7]> = poses
         .map(|p| {
             let t = p.translation.vector;

@@ -19,7 +19,7 @@ use super::scripted::{
 };
 use crate::assist::{
     AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, WorldWaypoint,
-    load_templates_in,
+    fingers_down_grip, load_templates_in,
 };
 use crate::control::ik::{LEFT_PALM, RIGHT_PALM};
 use crate::control::{FrameTarget, IkSettings, IkTargets, MinimumJerkPose, WbcSettings};
@@ -215,38 +215,6 @@ pub fn hand_for_handle(start: &StartPose, grasp_world: &Pose) -> Side {
     }
 }
 
-/// The waypoints for a hand whose fingers point along `fingers_in_palm`, gripping the lever
-/// with the fingers hanging down rather than up.
-///
-/// A closed hand grips a bar in any roll about it (the grasp frame's X;
-/// [`crate::sim::DoorGeometry`]), and the templates' grip orientation is fixed in the grasp
-/// frame, whose X points from the spindle toward the hinge: mirrored between left- and
-/// right-hinged doors, so one roll suits the left hand on one and the right hand on the
-/// other upside down. When the fingers of the grasp waypoint (the first one that closes the
-/// gripper, else the first) would point up, every waypoint is rolled by π about its own X:
-/// the same bar, the same lever turn, the fingers down.
-pub fn fingers_down_grip(
-    waypoints: &[WorldWaypoint],
-    fingers_in_palm: &Vector3<f64>,
-) -> Vec<WorldWaypoint> {
-    let grasp = waypoints
-        .iter()
-        .find(|w| w.gripper == Some(GripperAction::Close))
-        .or(waypoints.first());
-    let fingers_up = grasp.is_some_and(|w| (w.pose.rotation * fingers_in_palm).z > 0.0);
-    let roll = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
-    waypoints
-        .iter()
-        .map(|w| {
-            let mut w = *w;
-            if fingers_up {
-                w.pose.rotation *= roll;
-            }
-            w
-        })
-        .collect()
-}
-
 /// The direction the fingers of a hand point in its palm frame: from the wrist (the origin of
 /// the hand's body) through the palm frame, which sits between it and the finger tips.
 pub fn fingers_in_palm(model: &Model, palm: FrameIndex) -> Vector3<f64> {
@@ -335,7 +303,10 @@ fn first_door(scenario: &Scenario, ids: &[WorldObjectId]) -> Option<(Door, DoorI
         })
 }
 
-fn template_for(dir: &Path, opening: Opening) -> Result<AffordanceTemplate, DoorRunError> {
+pub(crate) fn template_for(
+    dir: &Path,
+    opening: Opening,
+) -> Result<AffordanceTemplate, DoorRunError> {
     load_templates_in(dir)?
         .into_iter()
         .find(|t| t.opening == opening)

@@ -1,9 +1,14 @@
 //! Studies and developer runs over the whole stack (DESIGN §8). [`scripted`]: the scripted
 //! stand, reach, push and punch runs of the control chain on the rapier plant (issue 4).
 //! [`door_opening`]: the same chain opening a scenario's door along its affordance template
-//! placed with the ground-truth door (issue 5).
+//! placed with the ground-truth door (issue 5). [`door_tasks`]: the door's task library learned
+//! from a scripted demonstrator's reaches; [`assisted_door`]: the same door opened through the
+//! assistance (perception, recognition, preview, joystick, template) by a scripted operator,
+//! and the seeded sweep behind `teleassist assist-sweep` (issue 6).
 
+pub mod assisted_door;
 pub mod door_opening;
+pub mod door_tasks;
 pub mod scripted;
 
 pub use door_opening::{DoorRunError, DoorRunFigures, DoorRunOptions, run_door_opening};

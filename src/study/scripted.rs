@@ -453,6 +453,57 @@ pub(crate) struct ControlChain {
     targets: IkTargets,
     /// The IK's support polygon (empty before its first tick).
     pub(crate) polygon: Vec<Vector2<f64>>,
+    /// When set, the WBC's palm tasks track the ghost's palms (FK of the ghost configuration)
+    /// instead of the IK's targets, so that they never pull ahead of the posture backbone.
+    pub(crate) palms_from_ghost: Option<GhostPalms>,
+}
+
+/// Scratch for [`ControlChain::palms_from_ghost`].
+pub(crate) struct GhostPalms {
+    data: Data,
+    frames: [FrameIndex; 2],
+    targets: IkTargets,
+}
+
+impl GhostPalms {
+    pub(crate) fn new(model: &Model) -> Result<GhostPalms, TrialError> {
+        let frame = |name: &'static str| {
+            model
+                .frame_index(name)
+                .ok_or(TrialError::MissingFrame(name))
+        };
+        Ok(GhostPalms {
+            data: Data::new(model),
+            frames: [
+                frame(crate::control::ik::LEFT_PALM)?,
+                frame(crate::control::ik::RIGHT_PALM)?,
+            ],
+            targets: IkTargets::default(),
+        })
+    }
+
+    /// `targets` with each palm's pose replaced by the ghost's.
+    fn retarget(
+        &mut self,
+        model: &Model,
+        ghost_q: &DVector<f64>,
+        targets: &IkTargets,
+    ) -> &IkTargets {
+        self.targets = *targets;
+        crate::robot::forward_kinematics(model, &mut self.data, ghost_q);
+        for (slot, frame) in [&mut self.targets.left_palm, &mut self.targets.right_palm]
+            .into_iter()
+            .zip(self.frames)
+        {
+            if let Some(target) = slot.as_mut() {
+                let pose = crate::robot::update_frame_placement(model, &mut self.data, frame)
+                    .to_isometry();
+                target.position = Some(pose.translation.vector);
+                target.orientation = Some(pose.rotation);
+            }
+        }
+        &self.targets
+    }
 }
 
 impl ControlChain {
@@ -476,7 +527,16 @@ impl ControlChain {
             ghost_time: 0.0,
             targets: IkTargets::default(),
             polygon: Vec::new(),
+            palms_from_ghost: None,
         })
+    }
+
+    /// Makes the joints of `q` the IK's privileged posture (default: all zero), e.g. to keep a
+    /// head turned toward the work.
+    pub(crate) fn set_privileged_posture(&mut self, q: &DVector<f64>) -> Result<(), TrialError> {
+        let joints: Vec<f64> = q.iter().skip(7).copied().collect();
+        self.ik.set_privileged_posture(&joints)?;
+        Ok(())
     }
 
     /// Whether plant tick `tick` starts an IK tick (when [`ControlChain::control`] asks for
@@ -532,10 +592,14 @@ impl ControlChain {
                 &mut self.ghost_q,
             );
             self.wbc.set_known_external_wrench(known_wrench);
+            let targets = match self.palms_from_ghost.as_mut() {
+                Some(ghost) => ghost.retarget(model, &self.ghost_q, &self.targets),
+                None => &self.targets,
+            };
             let references = WbcReferences {
                 ghost_q: &self.ghost_q,
                 ghost_v: &self.ghost_v,
-                targets: &self.targets,
+                targets,
             };
             let tick_start = Instant::now();
             let output =

@@ -1,0 +1,300 @@
+//! The autonomy loop (DESIGN §5.5): the interface driven by operator inputs and the robot's own
+//! knowledge, kinematically (no plant) and end to end on the plant.
+
+use std::path::PathBuf;
+
+use nalgebra::{DVector, Vector3};
+use teleassist::assist::{
+    AssistState, Autonomy, AutonomySettings, CommandSource, OperatorInput, RobotView,
+    is_allowed_transition, load_templates_in,
+};
+use teleassist::pose::Pose;
+use teleassist::robot::{Data, Model, forward_kinematics, update_frame_placement};
+use teleassist::scenario::{WorldObject, load_scenario};
+use teleassist::sim::{DoorConfig, DoorGeometry, Side};
+use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
+use teleassist::study::door_opening::{affordance_dir, door_kinematics, fingers_in_palm};
+use teleassist::study::door_tasks::{
+    DemonstrationSpec, DoorTask, HumanReach, door_gaze_point, door_task_goal, learn_door_tasks,
+    palm_frame, standing_and_looking,
+};
+
+fn feasibility() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/door-feasibility.toml")
+}
+
+/// Everything the kinematic tests need: the robot at the centre start, the autonomy for the
+/// feasibility door, the true door pose and the palm's rest pose.
+struct Bench {
+    model: Model,
+    autonomy: Autonomy,
+    q0: DVector<f64>,
+    t_world_door: Pose,
+    rest: Pose,
+    lever_goal: Pose,
+}
+
+fn bench() -> Bench {
+    let path = feasibility();
+    let scenario = load_scenario(&path).expect("feasibility scenario");
+    let door = scenario
+        .objects
+        .iter()
+        .find_map(|o| match o {
+            WorldObject::Door(d) => Some(d.clone()),
+            _ => None,
+        })
+        .expect("a door");
+    let urdf = std::fs::read_to_string(teleassist::study::scripted::nadia_urdf_path()).unwrap();
+    let model = Model::from_urdf_str(&urdf).unwrap();
+    let geometry = DoorGeometry::new(&door, &DoorConfig::default()).unwrap();
+    let kinematics = door_kinematics(&door, &geometry);
+    let template = load_templates_in(&affordance_dir())
+        .unwrap()
+        .into_iter()
+        .find(|t| t.opening == door.opening)
+        .unwrap();
+    let starts = &scenario.robot.start_poses;
+    let library = learn_door_tasks(
+        &model,
+        &kinematics,
+        &geometry.door_pose,
+        &geometry.marker_in_leaf,
+        &template,
+        starts,
+        Side::Left,
+        &DemonstrationSpec::default(),
+    )
+    .unwrap();
+    let palm = palm_frame(&model, Side::Left).unwrap();
+    let fingers = fingers_in_palm(&model, palm);
+    let gaze = door_gaze_point(&geometry.door_pose, &kinematics, &geometry.marker_in_leaf);
+    let centre = starts.iter().find(|s| s.name == "centre").unwrap();
+    let q0 = standing_and_looking(&model, centre, &gaze).unwrap();
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &q0);
+    let rest = update_frame_placement(&model, &mut data, palm).to_isometry();
+    let lever_goal = geometry.door_pose
+        * door_task_goal(DoorTask::OpenLever, &kinematics, &template, &fingers).unwrap();
+    let autonomy = Autonomy::new(
+        &model,
+        library.tasks,
+        kinematics,
+        Side::Left,
+        palm,
+        fingers,
+        AutonomySettings::default(),
+        &q0,
+    )
+    .unwrap();
+    Bench {
+        model,
+        autonomy,
+        q0,
+        t_world_door: geometry.door_pose,
+        rest,
+        lever_goal,
+    }
+}
+
+/// Drives the autonomy through motion start and prediction with a straight reach to the
+/// lever and the true door pose; returns the tick reached.
+fn reach_until_preview(bench: &mut Bench) -> u64 {
+    let reach = HumanReach {
+        start: bench.rest,
+        goal: bench.lever_goal,
+        duration: 2.0,
+        bulge: Vector3::zeros(),
+    };
+    let dt = AutonomySettings::default().control_dt;
+    let object = bench.t_world_door;
+    let palm = bench.rest;
+    let mut tick = 0;
+    let mut input = OperatorInput::hand_only(bench.rest);
+    input.assist_pressed = true;
+    for _ in 0..2 {
+        bench.autonomy.step(
+            tick,
+            &input,
+            &RobotView {
+                object: Some(&object),
+                palm: &palm,
+                ghost_q: &bench.q0,
+            },
+        );
+        tick += 1;
+    }
+    assert_eq!(bench.autonomy.state(), AssistState::Armed);
+    let mut t = 0.0;
+    while bench.autonomy.state() != AssistState::Previewing {
+        assert!(t < 3.0, "no prediction after {t} s");
+        let input = OperatorInput::hand_only(reach.pose(t));
+        bench.autonomy.step(
+            tick,
+            &input,
+            &RobotView {
+                object: Some(&object),
+                palm: &palm,
+                ghost_q: &bench.q0,
+            },
+        );
+        tick += 1;
+        t += dt;
+    }
+    tick
+}
+
+fn step(
+    bench: &mut Bench,
+    tick: u64,
+    input: &OperatorInput,
+) -> teleassist::assist::AutonomyCommand {
+    let object = bench.t_world_door;
+    let palm = bench.rest;
+    bench.autonomy.step(
+        tick,
+        input,
+        &RobotView {
+            object: Some(&object),
+            palm: &palm,
+            ghost_q: &bench.q0,
+        },
+    )
+}
+
+#[test]
+fn a_lever_reach_is_recognized_previewed_and_played_by_the_joystick() {
+    let mut bench = bench();
+    let mut tick = reach_until_preview(&mut bench);
+    let recognized = bench.autonomy.recognized().expect("recognized").clone();
+    assert_eq!(recognized.task, DoorTask::OpenLever.index());
+    let preview = bench.autonomy.preview().expect("preview");
+    assert_eq!(
+        preview.joint_trajectory.len(),
+        bench.autonomy.reference().len()
+    );
+    assert_eq!(preview.palm_spline.len(), bench.autonomy.reference().len());
+    // The reference ends in the template: its last ProMP sample is the template's first
+    // waypoint, the lever pre-grasp.
+    let length = *bench.autonomy.interface().reference().unwrap();
+    let handover = bench.autonomy.reference()[length.promp_samples - 1];
+    assert!(
+        (handover.translation.vector - bench.lever_goal.translation.vector).norm() < 0.02,
+        "ProMP end {:?} vs pre-grasp {:?}",
+        handover.translation.vector,
+        bench.lever_goal.translation.vector
+    );
+    // Previewing holds the robot still whatever the hand does.
+    let at_goal = OperatorInput::hand_only(bench.lever_goal);
+    let hold = step(&mut bench, tick, &at_goal);
+    assert_eq!(hold.source, CommandSource::Hold);
+    tick += 1;
+    let mut accept = OperatorInput::hand_only(bench.lever_goal);
+    accept.accept = true;
+    step(&mut bench, tick, &accept);
+    tick += 1;
+    assert_eq!(bench.autonomy.state(), AssistState::Executing);
+
+    // Half tilt for a while, then zero tilt: the reference stands still.
+    let mut progress = bench.autonomy.progress();
+    let mut tilted = OperatorInput::hand_only(bench.rest);
+    tilted.tilt = 0.5;
+    for _ in 0..100 {
+        step(&mut bench, tick, &tilted);
+        tick += 1;
+        assert!(bench.autonomy.progress() >= progress);
+        progress = bench.autonomy.progress();
+    }
+    assert!(progress > 0.0);
+    let still = OperatorInput::hand_only(bench.rest);
+    let first = step(&mut bench, tick, &still);
+    for _ in 0..50 {
+        tick += 1;
+        let again = step(&mut bench, tick, &still);
+        assert_eq!(again.palm.position, first.palm.position);
+        assert_eq!(again.palm.linear_velocity, Vector3::zeros());
+    }
+    assert_eq!(bench.autonomy.progress(), progress);
+
+    // Full tilt to the end: the template's gripper commands fire in order, progress reaches 1.
+    let mut full = OperatorInput::hand_only(bench.rest);
+    full.tilt = 1.0;
+    let mut grippers = Vec::new();
+    while bench.autonomy.state() != AssistState::Done {
+        let command = step(&mut bench, tick, &full);
+        grippers.extend(command.gripper);
+        tick += 1;
+        assert!(tick < 100_000);
+    }
+    use teleassist::assist::GripperAction::{Close, Open};
+    assert_eq!(grippers, vec![Open, Close, Open]);
+    assert_eq!(bench.autonomy.progress(), 1.0);
+    let states: Vec<AssistState> = bench.autonomy.events().iter().map(|e| e.to).collect();
+    assert_eq!(
+        states,
+        vec![
+            AssistState::Available,
+            AssistState::Armed,
+            AssistState::Generating,
+            AssistState::Previewing,
+            AssistState::Executing,
+            AssistState::Affordance,
+            AssistState::Done
+        ]
+    );
+    for e in bench.autonomy.events() {
+        assert!(is_allowed_transition(e.from, e.to));
+    }
+}
+
+#[test]
+fn exit_returns_to_direct_control_and_reject_waits_for_a_new_motion() {
+    let mut bench = bench();
+    let mut tick = reach_until_preview(&mut bench);
+    let mut reject = OperatorInput::hand_only(bench.lever_goal);
+    reject.reject = true;
+    step(&mut bench, tick, &reject);
+    tick += 1;
+    assert_eq!(bench.autonomy.state(), AssistState::Generating);
+    assert!(bench.autonomy.observed().is_empty());
+    // The hand resting where it was does not start a new collection.
+    for _ in 0..50 {
+        let at_goal = OperatorInput::hand_only(bench.lever_goal);
+        step(&mut bench, tick, &at_goal);
+        tick += 1;
+    }
+    assert!(bench.autonomy.observed().is_empty());
+    let mut exit = OperatorInput::hand_only(bench.rest);
+    exit.exit = true;
+    let command = step(&mut bench, tick, &exit);
+    assert_eq!(bench.autonomy.state(), AssistState::Available);
+    assert_eq!(command.source, CommandSource::Operator);
+    assert_eq!(
+        command.palm.position,
+        Some(bench.rest.translation.vector),
+        "direct control follows the hand"
+    );
+    assert!(
+        bench
+            .autonomy
+            .events()
+            .iter()
+            .any(|e| e.to == AssistState::Disengaged)
+    );
+    let _ = &bench.model;
+}
+
+/// End to end on the plant: perception, the scripted operator, the autonomy, the control chain.
+#[test]
+fn the_assisted_robot_opens_the_feasibility_door_from_the_right() {
+    let setup = AssistedDoorSetup::new(&feasibility(), AssistedRunOptions::default()).unwrap();
+    let figures = setup.run("right", DoorTask::OpenLever, 1).unwrap();
+    println!("{}", figures.render());
+    assert!(figures.opened(), "not opened:\n{}", figures.render());
+    assert_eq!(figures.recognized, Some(DoorTask::OpenLever));
+    assert!(!figures.trial.fell);
+    assert!(figures.object_position_error_m.unwrap() < 0.05);
+    for e in &figures.events {
+        assert!(is_allowed_transition(e.from, e.to));
+    }
+}
