@@ -32,6 +32,7 @@ struct Bench {
     t_world_door: Pose,
     rest: Pose,
     lever_goal: Pose,
+    leaf_goal: Pose,
 }
 
 fn bench() -> Bench {
@@ -76,6 +77,8 @@ fn bench() -> Bench {
     let rest = update_frame_placement(&model, &mut data, palm).to_isometry();
     let lever_goal = geometry.door_pose
         * door_task_goal(DoorTask::OpenLever, &kinematics, &template, &fingers).unwrap();
+    let leaf_goal = geometry.door_pose
+        * door_task_goal(DoorTask::PushLeaf, &kinematics, &template, &fingers).unwrap();
     let autonomy = Autonomy::new(
         &model,
         library.tasks,
@@ -94,15 +97,21 @@ fn bench() -> Bench {
         t_world_door: geometry.door_pose,
         rest,
         lever_goal,
+        leaf_goal,
     }
 }
 
 /// Drives the autonomy through motion start and prediction with a straight reach to the
 /// lever and the true door pose; returns the tick reached.
 fn reach_until_preview(bench: &mut Bench) -> u64 {
+    let goal = bench.lever_goal;
+    reach_for_until_preview(bench, goal)
+}
+
+fn reach_for_until_preview(bench: &mut Bench, goal: Pose) -> u64 {
     let reach = HumanReach {
         start: bench.rest,
-        goal: bench.lever_goal,
+        goal,
         duration: 2.0,
         bulge: Vector3::zeros(),
     };
@@ -245,6 +254,19 @@ fn a_lever_reach_is_recognized_previewed_and_played_by_the_joystick() {
     for e in bench.autonomy.events() {
         assert!(is_allowed_transition(e.from, e.to));
     }
+}
+
+#[test]
+fn a_reach_for_the_leaf_is_recognized_as_push_leaf_and_ends_without_a_template() {
+    let mut bench = bench();
+    let goal = bench.leaf_goal;
+    reach_for_until_preview(&mut bench, goal);
+    let recognized = bench.autonomy.recognized().expect("recognized");
+    assert_eq!(recognized.task, DoorTask::PushLeaf.index());
+    let length = bench.autonomy.interface().reference().unwrap();
+    assert_eq!(length.template_samples, 0);
+    let end = bench.autonomy.reference().last().unwrap();
+    assert!((end.translation.vector - goal.translation.vector).norm() < 0.02);
 }
 
 #[test]

@@ -117,6 +117,9 @@ fn fitted_value(promp: &ProMP, weights: &DVector<f64>, z: f64) -> DVector<f64> {
     })
 }
 
+/// Offset between the candidate ProMPs of property (e).
+const SEPARATION: f64 = 10.0;
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -242,6 +245,12 @@ proptest! {
 
     /// (e) Recognition returns the generating ProMP for noise-free prefixes of well-separated
     /// ProMPs (the prefix is the first third of one of its demonstrations).
+    ///
+    /// The candidates are the same demonstrations shifted by `SEPARATION · k`, so they share
+    /// one covariance `S` and the likelihood prefers the wrong one only if `rᵀ S⁻¹ d < −½ dᵀ S⁻¹ d`
+    /// (`r` the prefix's residual, `d` the shift). At a shift of 2 (20 times the weight noise)
+    /// CI found such a case (9 demonstrations of uneven lengths, whose time warping gives `S` a
+    /// large variance along the shift); the bound scales with `|d|`, hence a shift of 10.
     #[test]
     fn e_recognition_returns_the_generating_promp(
         p in problem(),
@@ -251,10 +260,10 @@ proptest! {
     ) {
         let options = LearnOptions { basis: p.basis(), ..LearnOptions::default() };
         let models: Vec<ProMP> = (0..candidates)
-            .map(|k| ProMP::learn(&p.demonstrations_around(2.0 * k as f64), &options).unwrap().promp)
+            .map(|k| ProMP::learn(&p.demonstrations_around(SEPARATION * k as f64), &options).unwrap().promp)
             .collect();
         let k = generator.index(candidates);
-        let demos = p.demonstrations_around(2.0 * k as f64);
+        let demos = p.demonstrations_around(SEPARATION * k as f64);
         let demo = &demos[which.index(demos.len())];
         let observed = demo.nrows() / 3;
         let prefix = ObservedPrefix::uniform(demo.rows(0, observed).into_owned(), options.sample_period);

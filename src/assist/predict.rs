@@ -11,6 +11,7 @@
 use nalgebra::DMatrix;
 
 use crate::pose::{Pose, quaternion_to_xyzw};
+use crate::promp::ProMP;
 use crate::promp::condition::ViaPoint;
 use crate::promp::error::PrompError;
 use crate::promp::model::linspace_phases;
@@ -18,7 +19,9 @@ use crate::promp::phase::{
     ObservedPrefix, SpeedSearch, estimate_speed, phases_at_times, samples_at_speed,
 };
 use crate::promp::pose::{PoseProMP, ValueLayout};
-use crate::promp::recognize::{Decision, Recognition, RecognitionOptions, recognize_in_layout};
+use crate::promp::recognize::{
+    Decision, Recognition, RecognitionOptions, recognize_each_at_speeds,
+};
 
 /// One task the assistance can recognize: a hand-pose ProMP in the object frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,17 +107,32 @@ pub fn predict(
         .unwrap_or(0.0);
     let to_object = t_world_object.inverse();
     let values = pose_rows(observed.iter().map(|p| to_object * p));
-    let models: Vec<&PoseProMP> = tasks.iter().map(|t| &t.hand).collect();
-    let recognition = recognize_in_layout(&models, &values, sample_period, &options.recognition)?;
+    // Each task timed at the pace that explains the prefix best under it: recognition then
+    // compares tasks, not an operator's pace with the demonstrator's.
+    let mut prefixes = Vec::with_capacity(tasks.len());
+    let mut speeds = Vec::with_capacity(tasks.len());
+    for task in tasks {
+        let learned = task.hand.to_learned_rows(&values)?;
+        let prefix = ObservedPrefix::uniform(learned, sample_period);
+        speeds.push(estimate_speed(task.hand.promp(), &prefix, &options.speed_search)?.speed);
+        prefixes.push(prefix);
+    }
+    let timed: Vec<(&ProMP, &ObservedPrefix, f64)> = tasks
+        .iter()
+        .zip(&prefixes)
+        .zip(&speeds)
+        .map(|((t, p), &s)| (t.hand.promp(), p, s))
+        .collect();
+    let recognition = recognize_each_at_speeds(&timed, &options.recognition)?;
     let task_index = match recognition.decision {
         Decision::Task(k) => k,
         Decision::Ambiguous { .. } => return Ok(Prediction::Ambiguous { recognition }),
     };
     let task = &tasks[task_index];
     let model = &task.hand;
-    let learned = model.to_learned_rows(&values)?;
-    let prefix = ObservedPrefix::uniform(learned.clone(), model.promp().sample_period());
-    let speed = estimate_speed(model.promp(), &prefix, &options.speed_search)?.speed;
+    let prefix = &prefixes[task_index];
+    let learned = &prefix.values;
+    let speed = speeds[task_index];
     let duration = model.promp().mean_duration();
     let phases = phases_at_times(&prefix.times, duration, speed);
     let mut via: Vec<ViaPoint> = phases

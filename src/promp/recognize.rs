@@ -183,6 +183,20 @@ pub fn recognize_each(
     candidates: &[(&ProMP, &ObservedPrefix)],
     options: &RecognitionOptions,
 ) -> Result<Recognition, PrompError> {
+    let timed: Vec<(&ProMP, &ObservedPrefix, f64)> = candidates
+        .iter()
+        .map(|&(promp, prefix)| (promp, prefix, options.speed))
+        .collect();
+    recognize_each_at_speeds(&timed, options)
+}
+
+/// [`recognize_each`] with each candidate timed at its own speed factor (e.g. the pace that
+/// explains the prefix best under that candidate, [`crate::promp::phase::estimate_speed`]):
+/// the comparison is then between tasks, not between paces. `options.speed` is ignored.
+pub fn recognize_each_at_speeds(
+    candidates: &[(&ProMP, &ObservedPrefix, f64)],
+    options: &RecognitionOptions,
+) -> Result<Recognition, PrompError> {
     if candidates.is_empty() {
         return Err(PrompError::InvalidArgument {
             what: "candidates".into(),
@@ -196,15 +210,10 @@ pub fn recognize_each(
         });
     }
     let mut scores = Vec::with_capacity(candidates.len());
-    for (promp, prefix) in candidates {
+    for &(promp, prefix, speed) in candidates {
         scores.push(TaskScore {
-            distance: eq4_distance(promp, prefix, options.speed)?,
-            log_likelihood: log_likelihood(
-                promp,
-                prefix,
-                options.observation_variance,
-                options.speed,
-            )?,
+            distance: eq4_distance(promp, prefix, speed)?,
+            log_likelihood: log_likelihood(promp, prefix, options.observation_variance, speed)?,
             posterior: 0.0,
         });
     }

@@ -201,6 +201,8 @@ pub struct AssistedRunFigures {
     /// Its estimated pace and the observed samples it was predicted from.
     pub recognized_speed: Option<f64>,
     pub recognized_from_samples: Option<usize>,
+    /// Its log-likelihood lead over the runner-up.
+    pub recognized_gap: Option<f64>,
     /// Predictions that came out ambiguous before the decision.
     pub ambiguous_predictions: usize,
     /// Error of the object estimate the reference was placed with (ground truth vs estimate).
@@ -244,8 +246,10 @@ impl AssistedRunFigures {
             self.intended.name()
         );
         s += &format!(
-            "recognized                  {} ({} ambiguous before; from {} samples, pace {})\n",
+            "recognized                  {} (lead {}; {} ambiguous before; from {} samples, pace {})\n",
             self.recognized.map_or("nothing", |t| t.name()),
+            self.recognized_gap
+                .map_or("-".to_string(), |g| format!("{g:.1}")),
             self.ambiguous_predictions,
             self.recognized_from_samples
                 .map_or("-".to_string(), |n| n.to_string()),
@@ -503,6 +507,7 @@ impl AssistedDoorSetup {
             recognized: None,
             recognized_speed: None,
             recognized_from_samples: None,
+            recognized_gap: None,
             ambiguous_predictions: 0,
             object_position_error_m: None,
             object_orientation_error_rad: None,
@@ -625,6 +630,7 @@ impl AssistedDoorSetup {
                     figures.recognized = DoorTask::ALL.get(r.task).copied();
                     figures.recognized_speed = Some(r.speed);
                     figures.recognized_from_samples = Some(r.observed_samples);
+                    figures.recognized_gap = Some(r.log_likelihood_gap);
                     figures.object_position_error_m = Some(
                         (r.t_world_object.translation.vector - t_world_door.translation.vector)
                             .norm(),

@@ -5,7 +5,7 @@
 //! Two tasks are linked to a lever door, so that recognition has a choice to make:
 //! - **`open-lever`**: the palm to the affordance template's first waypoint (the pre-grasp
 //!   above the lever), after which the reference blends into the template (grasp, turn, push);
-//! - **`push-leaf`**: the palm to the leaf's face at chest height, inboard of the lever (as to
+//! - **`push-leaf`**: the palm to the leaf's face at hip height, inboard of the lever (as to
 //!   push an unlatched door open); no template.
 //!
 //! A demonstration: the robot stands at one of the scenario's start poses moved by up to
@@ -60,13 +60,15 @@ impl DoorTask {
     }
 }
 
-/// Where `push-leaf` ends, in the door frame: 2 cm farther from the leaf than the pre-grasp
-/// above the lever (whose palm frame is in the lever's plane, 6 cm off the face), 0.15 m from
-/// the leaf's centre line toward the lever and 1.20 m high. Our choice: reachable by the
-/// opening hand from every feasibility start pose, 0.2 m from the pre-grasp.
-const PUSH_LEAF_BEYOND_PRE_GRASP_M: f64 = 0.02;
-const PUSH_LEAF_TOWARD_LEVER_M: f64 = 0.15;
-const PUSH_LEAF_HEIGHT_M: f64 = 1.20;
+/// Where `push-leaf` ends, in the door frame: the hand as for the lever (fingers down) 2 cm
+/// farther from the leaf than the lever's grip (6 cm off the face), `PUSH_LEAF_TOWARD_LEVER_M`
+/// from the leaf's centre line toward the lever, at hip height: low on the leaf, as one pushes
+/// a swinging door with the hand down. Our choice: reachable by the opening hand from every
+/// feasibility start pose, and a reach whose direction differs from the lever's (forward and
+/// level rather than forward and up) from its start, so that its first third tells them apart.
+const PUSH_LEAF_BEYOND_LEVER_M: f64 = 0.02;
+const PUSH_LEAF_TOWARD_LEVER_M: f64 = 0.05;
+const PUSH_LEAF_HEIGHT_M: f64 = 0.85;
 
 /// How the demonstrator varies its demonstrations.
 #[derive(Debug, Clone, PartialEq)]
@@ -165,7 +167,7 @@ pub fn door_task_goal(
             let lever = door.grasp_in_object(0.0, 0.0).translation.vector;
             Isometry3::from_parts(
                 Translation3::new(
-                    pre_grasp.translation.x + PUSH_LEAF_BEYOND_PRE_GRASP_M,
+                    pre_grasp.translation.x + PUSH_LEAF_BEYOND_LEVER_M,
                     lever.y.signum() * PUSH_LEAF_TOWARD_LEVER_M,
                     PUSH_LEAF_HEIGHT_M,
                 ),
