@@ -3,6 +3,10 @@
 
 use std::path::PathBuf;
 
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations_during;
+
 use nalgebra::{DVector, Vector3};
 use teleassist::assist::{
     AssistState, Autonomy, AutonomySettings, CommandSource, OperatorInput, RobotView,
@@ -36,6 +40,10 @@ struct Bench {
 }
 
 fn bench() -> Bench {
+    bench_with("centre", AutonomySettings::default())
+}
+
+fn bench_with(start_name: &str, settings: AutonomySettings) -> Bench {
     let path = feasibility();
     let scenario = load_scenario(&path).expect("feasibility scenario");
     let door = scenario
@@ -70,7 +78,7 @@ fn bench() -> Bench {
     let palm = palm_frame(&model, Side::Left).unwrap();
     let fingers = fingers_in_palm(&model, palm);
     let gaze = door_gaze_point(&geometry.door_pose, &kinematics, &geometry.marker_in_leaf);
-    let centre = starts.iter().find(|s| s.name == "centre").unwrap();
+    let centre = starts.iter().find(|s| s.name == start_name).unwrap();
     let q0 = standing_and_looking(&model, centre, &gaze).unwrap();
     let mut data = Data::new(&model);
     forward_kinematics(&model, &mut data, &q0);
@@ -86,7 +94,7 @@ fn bench() -> Bench {
         Side::Left,
         palm,
         fingers,
-        AutonomySettings::default(),
+        settings,
         &q0,
     )
     .unwrap();
@@ -269,6 +277,98 @@ fn a_reach_for_the_leaf_is_recognized_as_push_leaf_and_ends_without_a_template()
     assert!((end.translation.vector - goal.translation.vector).norm() < 0.02);
 }
 
+/// While recognition cannot decide, each new sample is reported as ambiguous, the interface
+/// stays in `Generating` and keeps collecting, up to the collection limit, where it gives up
+/// (and the operator may exit). Ambiguity is forced here by a margin no likelihood gap can
+/// clear; the seeded sweep (`teleassist assist-sweep`) counts the runs whose real first
+/// prediction was ambiguous.
+#[test]
+fn an_ambiguous_start_is_reported_and_the_collection_goes_on() {
+    use teleassist::assist::LogEntry;
+    let mut settings = AutonomySettings::default();
+    settings.predict.recognition.ambiguity_margin = f64::MAX;
+    let mut bench = bench_with("centre", settings);
+    let reach = HumanReach {
+        start: bench.rest,
+        goal: bench.lever_goal,
+        duration: 2.0,
+        bulge: Vector3::zeros(),
+    };
+    let mut input = OperatorInput::hand_only(bench.rest);
+    input.assist_pressed = true;
+    let mut tick = 0;
+    step(&mut bench, tick, &input);
+    let dt = AutonomySettings::default().control_dt;
+    for k in 0..800 {
+        tick += 1;
+        step(
+            &mut bench,
+            tick,
+            &OperatorInput::hand_only(reach.pose(k as f64 * dt)),
+        );
+        assert!(matches!(
+            bench.autonomy.state(),
+            AssistState::Armed | AssistState::Generating
+        ));
+    }
+    assert_eq!(bench.autonomy.state(), AssistState::Generating);
+    let ambiguous: Vec<usize> = bench
+        .autonomy
+        .log()
+        .iter()
+        .filter_map(|e| match e {
+            LogEntry::Ambiguous {
+                observed_samples, ..
+            } => Some(*observed_samples),
+            _ => None,
+        })
+        .collect();
+    assert!(ambiguous.len() >= 5, "{ambiguous:?}");
+    assert!(
+        ambiguous.windows(2).all(|w| w[1] == w[0] + 1),
+        "{ambiguous:?}"
+    );
+    assert!(matches!(
+        bench.autonomy.log().last(),
+        Some(LogEntry::GaveUp { observed_samples, .. }) if observed_samples == ambiguous.last().unwrap()
+    ));
+    assert!(bench.autonomy.recognized().is_none());
+}
+
+/// Per-tick code allocates nothing: direct control, and joystick execution through the
+/// template with its gripper commands (the prediction itself allocates, once per motion).
+#[test]
+fn direct_control_and_execution_ticks_allocate_nothing() {
+    let mut bench = bench();
+    let still = OperatorInput::hand_only(bench.rest);
+    let mut tick = 0;
+    step(&mut bench, tick, &still);
+    let direct = allocations_during(|| {
+        for _ in 0..200 {
+            tick += 1;
+            step(&mut bench, tick, &still);
+        }
+    });
+    assert_eq!(
+        direct, 0,
+        "{direct} allocations in 200 direct-control ticks"
+    );
+    let mut bench = self::bench();
+    let mut tick = reach_until_preview(&mut bench);
+    let mut accept = OperatorInput::hand_only(bench.rest);
+    accept.accept = true;
+    step(&mut bench, tick, &accept);
+    let mut full = OperatorInput::hand_only(bench.rest);
+    full.tilt = 1.0;
+    let executing = allocations_during(|| {
+        while bench.autonomy.state() != AssistState::Done {
+            tick += 1;
+            step(&mut bench, tick, &full);
+        }
+    });
+    assert_eq!(executing, 0, "{executing} allocations while executing");
+}
+
 #[test]
 fn exit_returns_to_direct_control_and_reject_waits_for_a_new_motion() {
     let mut bench = bench();
@@ -306,17 +406,38 @@ fn exit_returns_to_direct_control_and_reject_waits_for_a_new_motion() {
     let _ = &bench.model;
 }
 
-/// End to end on the plant: perception, the scripted operator, the autonomy, the control chain.
+/// End to end on the plant: perception, the scripted operator, the autonomy, the control chain,
+/// from each start pose of the feasibility scenario (seed 1; the 100-seed statistics are
+/// `teleassist assist-sweep`'s, checked by .ci/run).
 #[test]
-fn the_assisted_robot_opens_the_feasibility_door_from_the_right() {
+fn the_assisted_robot_opens_the_feasibility_door_from_every_start() {
     let setup = AssistedDoorSetup::new(&feasibility(), AssistedRunOptions::default()).unwrap();
-    let figures = setup.run("right", DoorTask::OpenLever, 1).unwrap();
-    println!("{}", figures.render());
-    assert!(figures.opened(), "not opened:\n{}", figures.render());
-    assert_eq!(figures.recognized, Some(DoorTask::OpenLever));
-    assert!(!figures.trial.fell);
-    assert!(figures.object_position_error_m.unwrap() < 0.05);
-    for e in &figures.events {
-        assert!(is_allowed_transition(e.from, e.to));
+    for start in ["left", "centre", "right"] {
+        let figures = setup.run(start, DoorTask::OpenLever, 1).unwrap();
+        println!("{}", figures.render());
+        assert!(
+            figures.opened(),
+            "{start}: not opened:\n{}",
+            figures.render()
+        );
+        assert_eq!(figures.recognized, Some(DoorTask::OpenLever), "{start}");
+        assert!(!figures.trial.fell, "{start}");
+        assert!(figures.object_position_error_m.unwrap() < 0.05, "{start}");
+        let states: Vec<AssistState> = figures.events.iter().map(|e| e.to).collect();
+        assert_eq!(
+            &states[..6],
+            &[
+                AssistState::Available,
+                AssistState::Armed,
+                AssistState::Generating,
+                AssistState::Previewing,
+                AssistState::Executing,
+                AssistState::Affordance
+            ],
+            "{start}"
+        );
+        for e in &figures.events {
+            assert!(is_allowed_transition(e.from, e.to));
+        }
     }
 }

@@ -368,7 +368,7 @@ impl Autonomy {
             previous_hand: None,
             tracking_deviation_m: 0.0,
             max_tracking_deviation_m: 0.0,
-            log: Vec::new(),
+            log: Vec::with_capacity(64),
             templates: tasks.iter().map(|t| t.template.clone()).collect(),
             tasks: tasks.into_iter().map(|t| t.task).collect(),
             settings,

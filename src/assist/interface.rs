@@ -138,7 +138,8 @@ impl AssistanceInterface {
             object_seen: false,
             reference: None,
             played: 0.0,
-            events: Vec::new(),
+            // Room for a trial's worth of transitions, so that ticks do not allocate.
+            events: Vec::with_capacity(64),
         }
     }
 
