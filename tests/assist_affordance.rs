@@ -274,7 +274,7 @@ fn bad_template_files_get_specific_errors() {
                 "leaf_opening_rad = 0.5       # 29°",
                 "leaf_opening_rad = -0.5       # 29°",
             ),
-            "waypoints[4].leaf_opening_rad",
+            "waypoints[5].leaf_opening_rad",
             "not a non-negative",
         ),
     ];
