@@ -15,10 +15,13 @@
 //! - [`assist`] — the assistance stack: ProMP-to-template blending (paper §II-F).
 //! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
 //!   (DESIGN §6.2), the whole-body momentum QP.
+//! - [`operator`] — synthetic operators: population profiles, seeded draws, the motor model
+//!   (minimum-jerk reaches timed by Fitts' law, noise, tremor, 90 Hz tracking; DESIGN §7).
 //! - [`study`] — scripted developer runs of the control chain on the plant (issue 4).
 
 pub mod assist;
 pub mod control;
+pub mod operator;
 pub mod perception;
 pub mod pose;
 pub mod promp;

@@ -1,0 +1,597 @@
+//! Operator profiles (DESIGN §7): a TOML file describes a population of operators as one
+//! distribution per parameter; an operator is one seeded draw from it.
+//!
+//! # File format
+//!
+//! ```toml
+//! name = "expert"
+//! description = "trained teleoperators"
+//!
+//! [motor]
+//! fitts_intercept_s = { normal = { mean = 0.15, sd = 0.02 } }
+//! fitts_slope_s_per_bit = { uniform = { low = 0.10, high = 0.15 } }
+//! # ... every parameter of [motor], [tracking], [timing] and [awareness] below
+//! ```
+//!
+//! A distribution is exactly one of `{ fixed = x }`, `{ normal = { mean, sd } }`,
+//! `{ uniform = { low, high } }` (draws in `[low, high)`) or `{ lognormal = { median, sigma } }`
+//! (`sigma` the standard deviation of the logarithm).
+//!
+//! # Physical bounds
+//!
+//! Every parameter has a domain (a duration is positive, a standard deviation non-negative, a
+//! learning rate in (0, 1]). Validation requires each distribution to fit it: a fixed value or
+//! a uniform's interval inside it, a normal's `mean ± 3 sd` inside it, a lognormal only for
+//! quantities bounded below by zero and with `median·exp(3 sigma)` below any upper bound. A draw
+//! outside the domain (probability below 0.14 % per bound for a valid file) is redrawn, at most
+//! [`MAX_REDRAWS`] times; should every redraw fail (probability below 1e-180) the distribution's
+//! centre (mean or median, inside the domain by validation) is used. Nothing is clamped.
+
+use std::path::{Path, PathBuf};
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::random::{standard_normal, uniform};
+use crate::scenario::Problem;
+use crate::scenario::load::{Validator, toml_problem};
+
+/// Redraws of an out-of-domain normal or lognormal draw before falling back to its centre.
+pub const MAX_REDRAWS: usize = 64;
+
+/// The interval a parameter lives in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub low: f64,
+    pub high: f64,
+    /// `low` itself excluded.
+    pub low_open: bool,
+    /// `high` itself excluded.
+    pub high_open: bool,
+}
+
+impl Domain {
+    /// `[0, ∞)`: standard deviations, amplitudes.
+    pub const NON_NEGATIVE: Domain = Domain {
+        low: 0.0,
+        high: f64::INFINITY,
+        low_open: false,
+        high_open: true,
+    };
+    /// `(0, ∞)`: durations, frequencies, slopes.
+    pub const POSITIVE: Domain = Domain {
+        low: 0.0,
+        high: f64::INFINITY,
+        low_open: true,
+        high_open: true,
+    };
+    /// `(0, 1]`: learning rates.
+    pub const UNIT_FRACTION: Domain = Domain {
+        low: 0.0,
+        high: 1.0,
+        low_open: true,
+        high_open: false,
+    };
+    /// `[0, 1)`: coefficients of variation of a positive duration.
+    pub const SMALL_FRACTION: Domain = Domain {
+        low: 0.0,
+        high: 1.0,
+        low_open: false,
+        high_open: true,
+    };
+    /// `(0, 45)` Hz: below the Nyquist frequency of the 90 Hz tracker.
+    pub const BELOW_TRACKER_NYQUIST_HZ: Domain = Domain {
+        low: 0.0,
+        high: 45.0,
+        low_open: true,
+        high_open: true,
+    };
+
+    /// Whether `x` lies in the domain (never for a non-finite `x`).
+    pub fn contains(&self, x: f64) -> bool {
+        let above = if self.low_open {
+            x > self.low
+        } else {
+            x >= self.low
+        };
+        let below = if self.high_open {
+            x < self.high
+        } else {
+            x <= self.high
+        };
+        x.is_finite() && above && below
+    }
+
+    fn describe(&self) -> String {
+        let open = if self.low_open { '(' } else { '[' };
+        let close = if self.high_open { ')' } else { ']' };
+        let high = if self.high.is_infinite() {
+            "∞".to_string()
+        } else {
+            self.high.to_string()
+        };
+        format!("{open}{}, {high}{close}", self.low)
+    }
+}
+
+/// A validated population distribution of one parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Distribution {
+    Fixed(f64),
+    Normal {
+        mean: f64,
+        sd: f64,
+    },
+    /// Draws in `[low, high)`.
+    Uniform {
+        low: f64,
+        high: f64,
+    },
+    /// `exp(ln(median) + sigma·N(0, 1))`.
+    LogNormal {
+        median: f64,
+        sigma: f64,
+    },
+}
+
+impl Distribution {
+    /// One draw inside `domain` (module documentation: redraws, never clamps).
+    fn draw(&self, rng: &mut ChaCha8Rng, domain: Domain) -> f64 {
+        let (draw, centre): (&dyn Fn(&mut ChaCha8Rng) -> f64, f64) = match *self {
+            Distribution::Fixed(x) => return x,
+            // [low, high) lies inside the domain by validation.
+            Distribution::Uniform { low, high } => return uniform(rng, low, high),
+            Distribution::Normal { mean, sd } => (&move |r| mean + sd * standard_normal(r), mean),
+            Distribution::LogNormal { median, sigma } => (
+                &move |r| median * (sigma * standard_normal(r)).exp(),
+                median,
+            ),
+        };
+        (0..MAX_REDRAWS)
+            .map(|_| draw(rng))
+            .find(|x| domain.contains(*x))
+            .unwrap_or(centre)
+    }
+
+    /// The population standard deviation (the lognormal's from its moments).
+    pub fn sd(&self) -> f64 {
+        match *self {
+            Distribution::Fixed(_) => 0.0,
+            Distribution::Normal { sd, .. } => sd,
+            Distribution::Uniform { low, high } => (high - low) / 12f64.sqrt(),
+            Distribution::LogNormal { median, sigma } => {
+                let s2 = sigma * sigma;
+                median * ((s2.exp() - 1.0) * s2.exp()).sqrt()
+            }
+        }
+    }
+
+    /// The population mean.
+    pub fn mean(&self) -> f64 {
+        match *self {
+            Distribution::Fixed(x) => x,
+            Distribution::Normal { mean, .. } => mean,
+            Distribution::Uniform { low, high } => 0.5 * (low + high),
+            Distribution::LogNormal { median, sigma } => median * (0.5 * sigma * sigma).exp(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NormalFile {
+    mean: f64,
+    sd: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UniformFile {
+    low: f64,
+    high: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LogNormalFile {
+    median: f64,
+    sigma: f64,
+}
+
+/// A distribution as written: exactly one of the keys must be present (checked after parsing,
+/// so that the error names the parameter and its line).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DistributionFile {
+    fixed: Option<f64>,
+    normal: Option<NormalFile>,
+    uniform: Option<UniformFile>,
+    lognormal: Option<LogNormalFile>,
+}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// Checks one parameter's distribution against its domain; every problem carries `field` and
+/// the parameter's line.
+fn validate_distribution(
+    text: &str,
+    field: &str,
+    spanned: &Spanned<DistributionFile>,
+    domain: Domain,
+    problems: &mut Vec<Problem>,
+) -> Option<Distribution> {
+    let line = line_of(text, spanned.span().start);
+    let mut v = Validator::default();
+    let file = spanned.get_ref();
+    let inside = |x: f64| domain.contains(x);
+    let range = domain.describe();
+    let given = [
+        file.fixed.is_some(),
+        file.normal.is_some(),
+        file.uniform.is_some(),
+        file.lognormal.is_some(),
+    ]
+    .iter()
+    .filter(|&&g| g)
+    .count();
+    let distribution = if given != 1 {
+        v.fail(
+            field,
+            format!(
+                "exactly one of `fixed`, `normal`, `uniform`, `lognormal`; found {given} of them"
+            ),
+        );
+        None
+    } else if let Some(x) = file.fixed {
+        if !inside(x) {
+            v.fail(format!("{field}.fixed"), format!("{x} is outside {range}"));
+        }
+        Some(Distribution::Fixed(x))
+    } else if let Some(NormalFile { mean, sd }) = file.normal {
+        let mean_ok = inside(mean);
+        if !mean_ok {
+            v.fail(
+                format!("{field}.normal.mean"),
+                format!("{mean} is outside {range}"),
+            );
+        }
+        if !(sd.is_finite() && sd > 0.0) {
+            v.fail(
+                format!("{field}.normal.sd"),
+                format!("{sd} is not a positive finite number (use `fixed` for no spread)"),
+            );
+        } else if mean_ok && !(inside(mean - 3.0 * sd) && inside(mean + 3.0 * sd)) {
+            v.fail(
+                format!("{field}.normal.sd"),
+                format!(
+                    "mean ± 3 sd = [{}, {}] must lie inside {range} (use a lognormal or a \
+                     uniform for a quantity this spread near its bound)",
+                    mean - 3.0 * sd,
+                    mean + 3.0 * sd
+                ),
+            );
+        }
+        Some(Distribution::Normal { mean, sd })
+    } else if let Some(UniformFile { low, high }) = file.uniform {
+        if !inside(low) {
+            v.fail(
+                format!("{field}.uniform.low"),
+                format!("{low} is outside {range}"),
+            );
+        }
+        let high_ok = high.is_finite() && high > low && (inside(high) || high == domain.high);
+        if !high_ok {
+            v.fail(
+                format!("{field}.uniform.high"),
+                format!("{high} must be finite, above low = {low} and at most the end of {range}"),
+            );
+        }
+        Some(Distribution::Uniform { low, high })
+    } else if let Some(LogNormalFile { median, sigma }) = file.lognormal {
+        if domain.low > 0.0 {
+            v.fail(
+                format!("{field}.lognormal"),
+                format!("a distribution that fits {range}; a lognormal spans (0, ∞)"),
+            );
+        }
+        let median_ok = median.is_finite() && median > 0.0 && inside(median);
+        if !median_ok {
+            v.fail(
+                format!("{field}.lognormal.median"),
+                format!("{median} must be positive and inside {range}"),
+            );
+        }
+        if !(sigma.is_finite() && sigma > 0.0) {
+            v.fail(
+                format!("{field}.lognormal.sigma"),
+                format!("{sigma} is not a positive finite number (use `fixed` for no spread)"),
+            );
+        } else if median_ok && !inside(median * (3.0 * sigma).exp()) {
+            v.fail(
+                format!("{field}.lognormal.sigma"),
+                format!(
+                    "median·exp(3 sigma) = {} must lie inside {range}",
+                    median * (3.0 * sigma).exp()
+                ),
+            );
+        }
+        Some(Distribution::LogNormal { median, sigma })
+    } else {
+        None
+    };
+    let ok = v.problems.is_empty();
+    problems.extend(v.problems.into_iter().map(|p| Problem {
+        line: Some(line),
+        ..p
+    }));
+    distribution.filter(|_| ok)
+}
+
+/// Declares one `[section]` of a profile: its file struct, its validated distributions, its
+/// drawn values and the domain of each parameter, from one list.
+macro_rules! parameter_section {
+    (
+        $(#[$profile_doc:meta])* $Profile:ident,
+        $(#[$params_doc:meta])* $Params:ident,
+        $File:ident, $section:literal {
+            $( $(#[$doc:meta])* $field:ident: $domain:expr, )+
+        }
+    ) => {
+        #[derive(Debug, Clone, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct $File {
+            $( $field: Spanned<DistributionFile>, )+
+        }
+
+        $(#[$profile_doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $Profile {
+            $( $(#[$doc])* pub $field: Distribution, )+
+        }
+
+        $(#[$params_doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $Params {
+            $( $(#[$doc])* pub $field: f64, )+
+        }
+
+        impl $File {
+            fn validate(&self, text: &str, problems: &mut Vec<Problem>) -> Option<$Profile> {
+                $(
+                    let $field = validate_distribution(
+                        text,
+                        concat!($section, ".", stringify!($field)),
+                        &self.$field,
+                        $domain,
+                        problems,
+                    );
+                )+
+                Some($Profile { $( $field: $field?, )+ })
+            }
+        }
+
+        impl $Profile {
+            /// One draw of every parameter, in declaration order.
+            fn draw(&self, rng: &mut ChaCha8Rng) -> $Params {
+                $Params { $( $field: self.$field.draw(rng, $domain), )+ }
+            }
+        }
+
+        impl $Params {
+            /// Whether every value lies in its parameter's domain.
+            pub fn in_domain(&self) -> bool {
+                true $( && $domain.contains(self.$field) )+
+            }
+        }
+    };
+}
+
+parameter_section! {
+    /// Population distributions of the motor model's parameters.
+    MotorProfile,
+    /// One operator's motor parameters.
+    MotorParams,
+    MotorFile, "motor" {
+        /// Fitts' law intercept `a` of `MT = a + b log₂(D/W + 1)`, s.
+        fitts_intercept_s: Domain::NON_NEGATIVE,
+        /// Fitts' law slope `b`, s/bit.
+        fitts_slope_s_per_bit: Domain::POSITIVE,
+        /// Per-axis SD of the aimed endpoint's offset from the goal, m (speed-independent).
+        constant_noise_m: Domain::NON_NEGATIVE,
+        /// Per-axis SD of the aimed orientation's offset from the goal, rad.
+        constant_noise_rad: Domain::NON_NEGATIVE,
+        /// Signal-dependent noise: per-axis SD of the path deviation per unit of current
+        /// speed, m per m/s (and rad per rad/s for orientation), s.
+        signal_dependent_noise_s: Domain::NON_NEGATIVE,
+        /// Correlation time of the signal-dependent deviation (a unit-variance
+        /// Ornstein–Uhlenbeck process scaled by the speed), s.
+        noise_correlation_s: Domain::POSITIVE,
+        /// Physiological tremor frequency, Hz.
+        tremor_frequency_hz: Domain::BELOW_TRACKER_NYQUIST_HZ,
+        /// Physiological tremor amplitude per axis (peak of the sinusoid), m.
+        tremor_amplitude_m: Domain::NON_NEGATIVE,
+    }
+}
+
+parameter_section! {
+    /// Population distributions of the VR tracking noise.
+    TrackingProfile,
+    /// The tracking noise one operator's controller sees.
+    TrackingParams,
+    TrackingFile, "tracking" {
+        /// Per-axis SD of the white position jitter of each tracked sample, m.
+        jitter_m: Domain::NON_NEGATIVE,
+        /// Per-axis SD of the white orientation jitter of each tracked sample, rad.
+        jitter_rad: Domain::NON_NEGATIVE,
+    }
+}
+
+parameter_section! {
+    /// Population distributions of the operator's timing.
+    TimingProfile,
+    /// One operator's mean times and their trial-to-trial variability.
+    TimingParams,
+    TimingFile, "timing" {
+        /// Mean simple reaction time, s.
+        reaction_time_s: Domain::POSITIVE,
+        /// Mean time to read the assistance panel, s.
+        panel_reading_s: Domain::POSITIVE,
+        /// Mean time to judge a previewed motion, s.
+        preview_judging_s: Domain::POSITIVE,
+        /// Trial-to-trial coefficient of variation of each of these times.
+        trial_variability_cv: Domain::SMALL_FRACTION,
+    }
+}
+
+parameter_section! {
+    /// Population distributions of the operator's perception of the remote scene.
+    AwarenessProfile,
+    /// One operator's awareness parameters.
+    AwarenessParams,
+    AwarenessFile, "awareness" {
+        /// Perceived distance as a fraction of the true viewing distance.
+        depth_bias_fraction: Domain::POSITIVE,
+        /// SD of the believed position per metre of viewing distance.
+        noise_per_metre: Domain::NON_NEGATIVE,
+        /// Hand-to-object distance below which bias and noise shrink in proportion, m.
+        near_hand_shrink_distance_m: Domain::POSITIVE,
+        /// Fraction of an observed error corrected in the belief after a failed attempt.
+        learning_rate: Domain::UNIT_FRACTION,
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProfileFile {
+    name: String,
+    description: String,
+    motor: MotorFile,
+    tracking: TrackingFile,
+    timing: TimingFile,
+    awareness: AwarenessFile,
+}
+
+/// A validated operator population.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OperatorProfile {
+    pub name: String,
+    pub description: String,
+    pub motor: MotorProfile,
+    pub tracking: TrackingProfile,
+    pub timing: TimingProfile,
+    pub awareness: AwarenessProfile,
+}
+
+/// One operator: a draw of every parameter of a profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OperatorParams {
+    pub motor: MotorParams,
+    pub tracking: TrackingParams,
+    pub timing: TimingParams,
+    pub awareness: AwarenessParams,
+}
+
+impl OperatorParams {
+    /// Whether every parameter lies in its domain.
+    pub fn in_domain(&self) -> bool {
+        self.motor.in_domain()
+            && self.tracking.in_domain()
+            && self.timing.in_domain()
+            && self.awareness.in_domain()
+    }
+}
+
+impl OperatorProfile {
+    /// One operator of the population: a pure function of the profile and `seed` (one
+    /// `ChaCha8Rng` seeded from it, parameters drawn in file-schema order).
+    pub fn sample(&self, seed: u64) -> OperatorParams {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        OperatorParams {
+            motor: self.motor.draw(&mut rng),
+            tracking: self.tracking.draw(&mut rng),
+            timing: self.timing.draw(&mut rng),
+            awareness: self.awareness.draw(&mut rng),
+        }
+    }
+}
+
+/// A profile file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ProfileError {
+    #[error("{}: cannot read: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: {} problem(s):{}", path.display(), problems.len(), list(problems))]
+    Invalid {
+        path: PathBuf,
+        problems: Vec<Problem>,
+    },
+}
+
+fn list(problems: &[Problem]) -> String {
+    problems.iter().map(|p| format!("\n  {p}")).collect()
+}
+
+impl ProfileError {
+    /// The problems found (empty for a read error).
+    pub fn problems(&self) -> &[Problem] {
+        match self {
+            ProfileError::Read { .. } => &[],
+            ProfileError::Invalid { problems, .. } => problems,
+        }
+    }
+}
+
+/// Reads and validates a profile file.
+pub fn load_profile(path: &Path) -> Result<OperatorProfile, ProfileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_profile(&text, path)
+}
+
+/// Parses and validates profile text; `path` names the file in errors. Every semantic problem
+/// is reported, each with its field path and the line of its parameter.
+pub fn parse_profile(text: &str, path: &Path) -> Result<OperatorProfile, ProfileError> {
+    let invalid = |problems| ProfileError::Invalid {
+        path: path.to_path_buf(),
+        problems,
+    };
+    let file: ProfileFile =
+        toml::from_str(text).map_err(|e| invalid(vec![toml_problem(text, &e)]))?;
+    let mut v = Validator::default();
+    if file.name.trim().is_empty() {
+        v.fail("name", "a non-empty name");
+    }
+    let mut problems = v.problems;
+    let motor = file.motor.validate(text, &mut problems);
+    let tracking = file.tracking.validate(text, &mut problems);
+    let timing = file.timing.validate(text, &mut problems);
+    let awareness = file.awareness.validate(text, &mut problems);
+    match (motor, tracking, timing, awareness) {
+        (Some(motor), Some(tracking), Some(timing), Some(awareness)) if problems.is_empty() => {
+            Ok(OperatorProfile {
+                name: file.name,
+                description: file.description,
+                motor,
+                tracking,
+                timing,
+                awareness,
+            })
+        }
+        _ => Err(invalid(problems)),
+    }
+}
