@@ -176,7 +176,7 @@ impl MotorModel {
         }
         let distance = (goal.translation.vector - start.translation.vector).norm();
         let duration = self.fitts_duration_s(distance, target_width_m);
-        if !(duration <= MAX_REACH_DURATION_S) {
+        if !(duration.is_finite() && duration <= MAX_REACH_DURATION_S) {
             return Err(ReachError::TooLong(duration));
         }
 
