@@ -279,3 +279,31 @@ fn unreadable_file_is_a_read_error() {
     );
     assert!(error.problems().is_empty());
 }
+
+#[test]
+fn draws_beyond_a_physical_bound_are_redrawn_not_clamped() {
+    // mean − 3 sd = 1 ms > 0: valid, and about 0.1 % of raw normal draws fall below zero.
+    let path = root().join("operators/expert.toml");
+    let text = std::fs::read_to_string(&path)
+        .expect("shipped profile")
+        .replace(
+            "reaction_time_s = { normal = { mean = 0.25, sd = 0.03 } }",
+            "reaction_time_s = { normal = { mean = 0.031, sd = 0.01 } }",
+        );
+    let profile =
+        teleassist::operator::parse_profile(&text, &path).unwrap_or_else(|e| panic!("{e}"));
+    let draws: Vec<f64> = (0..20_000)
+        .map(|seed| profile.sample(seed).timing.reaction_time_s)
+        .collect();
+    assert!(
+        draws.iter().all(|&t| t > 0.0),
+        "a non-positive reaction time was drawn"
+    );
+    // No mass piled on the bound or the mean (what clamping or a fallback would leave).
+    assert!(draws.iter().all(|&t| t != 0.031));
+    // Below mean − 2 sd the truncated normal keeps Φ(−2) − Φ(−3.1) of the mass, over
+    // 1 − Φ(−3.1): 2.18 %.
+    let below = draws.iter().filter(|&&t| t < 0.011).count() as f64 / draws.len() as f64;
+    println!("fraction below mean − 2 sd: {below:.5} (truncated normal: 0.02180)");
+    assert!((below / 0.02180 - 1.0).abs() < 0.15, "{below}");
+}

@@ -2,8 +2,9 @@
 //! becomes the controller poses a VR tracker reports at [`TRACKER_RATE_HZ`].
 //!
 //! A reach is planned as a minimum-jerk move ([`MinimumJerkPose`], Flash & Hogan 1985) whose
-//! duration follows Fitts' law `MT = a + b log₂(D/W + 1)` (D the distance to the goal, W the
-//! target's width). Four independent noise sources are then layered on, each per axis:
+//! duration follows Fitts' law `MT = a + b log₂(D/W + 1)` (D the translational distance to the
+//! goal, W the target's width; a turn in place takes the intercept `a`, and the orientation
+//! follows the position's profile over the same time). Four independent noise sources are then layered on, each per axis:
 //!
 //! 1. **Constant noise** (aim): the move heads for the goal offset by `N(0, σ_c²)` in position
 //!    and `exp(N(0, σ_r²))` in orientation, drawn once per reach; the plan starts and ends at
