@@ -364,6 +364,7 @@ fn pose_at_holds_the_latest_tracker_sample() {
     assert_eq!(reach.pose_at(10.0 / 90.0), s[10].pose);
     assert_eq!(reach.pose_at(10.5 / 90.0), s[10].pose);
     assert_eq!(reach.pose_at(5.0), s[s.len() - 1].pose);
+    assert_eq!(TrackedReach::default().pose_at(0.5), Pose::identity());
 }
 
 #[test]

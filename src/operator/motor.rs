@@ -98,16 +98,18 @@ impl TrackedReach {
     }
 
     /// The latest tracked pose at time `t` s (zero-order hold, as a tracker delivers): the first
-    /// sample before the start, the last one after the end.
+    /// sample before the start, the last one after the end. A buffer never reached into holds
+    /// the identity.
     pub fn pose_at(&self, t: f64) -> Pose {
         let index = if t > 0.0 {
             // A tick's time is a multiple of the period up to rounding; 1e-9 keeps it on its own
             // sample.
-            ((t * TRACKER_RATE_HZ + 1e-9).floor() as usize).min(self.samples.len() - 1)
+            ((t * TRACKER_RATE_HZ + 1e-9).floor() as usize)
+                .min(self.samples.len().saturating_sub(1))
         } else {
             0
         };
-        self.samples[index].pose
+        self.samples.get(index).map_or(self.aimed.start, |s| s.pose)
     }
 }
 
