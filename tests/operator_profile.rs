@@ -238,6 +238,7 @@ fn each_bad_operator_file_gets_its_specific_problem() {
         let text = std::fs::read_to_string(&path).expect("committed file");
         let error = load_profile(&path).expect_err(case.file);
         let message = error.to_string();
+        println!("{message}");
         assert!(
             message.contains(case.file),
             "error does not name the file: {message}"
