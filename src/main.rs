@@ -12,6 +12,7 @@ use nalgebra::{DMatrix, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use teleassist::operator::{Method, ProfileError, load_profile};
 use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
 use teleassist::promp::evaluation::{
     LeaveOneOutOptions, added_variance_sweep, leave_one_out, mean_errors, render_markdown,
@@ -34,7 +35,11 @@ use teleassist::study::assisted_door::{
     AssistedDoorSetup, AssistedRunError, AssistedRunOptions, render_sweep, sweep,
 };
 use teleassist::study::door_tasks::DoorTask;
+use teleassist::study::operator_sweep::{
+    operator_sweep, operator_trial_spec, render_operator_sweep,
+};
 use teleassist::study::scripted::nadia_urdf_path;
+use teleassist::study::trial::TrialSpec;
 use teleassist::study::{
     DoorRunError, DoorRunOptions, Script, TrialError, TrialOptions, run_door_opening, run_script,
 };
@@ -158,6 +163,22 @@ enum Command {
         #[arg(long, default_value = "results/assisted-door.md")]
         out: PathBuf,
     },
+    /// Seeded synthetic operators of each profile open the scenario's door by DC and by DC-AA;
+    /// writes a report of completion, time on task and failed attempts by kind.
+    OperatorSweep {
+        scenario: PathBuf,
+        /// Operator profiles, one population each.
+        #[arg(long, num_args = 1.., default_values = ["operators/expert.toml", "operators/novice.toml"])]
+        profiles: Vec<PathBuf>,
+        /// Operators per population (1..=N; the first k are the same for any N ≥ k).
+        #[arg(long, default_value_t = 50)]
+        operators: u64,
+        /// Worker threads (default: all cores); the report is the same for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long, default_value = "results/operators.md")]
+        out: PathBuf,
+    },
     /// Validate scenario files; reports every problem of each and fails if any file has one.
     Validate {
         #[arg(required = true)]
@@ -194,7 +215,36 @@ enum Command {
         /// Seed of the perception noise and the operator's draws.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// A synthetic operator of this profile (operators/*.toml) does the trial, by
+        /// `--method`: completion, time on task and failed attempts by kind.
+        #[arg(long, requires = "scenario", conflicts_with = "assisted")]
+        operator: Option<PathBuf>,
+        /// Which operator of the profile's population, as numbered by `operator-sweep` (sets
+        /// its draw and the trial's seed; `--seed` is not used).
+        #[arg(long, requires = "operator", default_value_t = 1)]
+        operator_index: u64,
+        /// dc (direct control) or dc-aa (with the assistive autonomy).
+        #[arg(long, requires = "operator", default_value = "dc")]
+        method: MethodArg,
+        /// Write the operator trial's time history (50 Hz) to this CSV file.
+        #[arg(long, requires = "operator")]
+        history: Option<PathBuf>,
     },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Dc,
+    DcAa,
+}
+
+impl From<MethodArg> for Method {
+    fn from(m: MethodArg) -> Method {
+        match m {
+            MethodArg::Dc => Method::Direct,
+            MethodArg::DcAa => Method::Assisted,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -228,6 +278,8 @@ enum CliError {
     DoorRun(#[from] DoorRunError),
     #[error(transparent)]
     Assisted(#[from] AssistedRunError),
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -303,6 +355,13 @@ fn main() -> ExitCode {
             threads,
             out,
         } => assist_sweep(&scenario, runs, threads, &out),
+        Command::OperatorSweep {
+            scenario,
+            profiles,
+            operators,
+            threads,
+            out,
+        } => run_operator_sweep(&scenario, &profiles, operators, threads, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
         Command::Trial {
             script,
@@ -312,8 +371,21 @@ fn main() -> ExitCode {
             assisted,
             task,
             seed,
+            operator,
+            operator_index,
+            method,
+            history,
         } => match (script, scenario, start) {
             (Some(script), _, _) => trial(script, duration),
+            (None, Some(scenario), Some(start)) if operator.is_some() => operator_trial(
+                &scenario,
+                &start,
+                operator.as_deref().unwrap_or(Path::new("")),
+                operator_index,
+                method.into(),
+                duration,
+                history.as_deref(),
+            ),
             (None, Some(scenario), Some(start)) if assisted => {
                 assisted_trial(&scenario, &start, task.into(), seed, duration)
             }
@@ -371,6 +443,35 @@ fn assisted_trial(
     Ok(())
 }
 
+fn operator_trial(
+    scenario: &Path,
+    start: &str,
+    profile: &Path,
+    operator_index: u64,
+    method: Method,
+    duration: Option<f64>,
+    history: Option<&Path>,
+) -> Result<(), CliError> {
+    let profile = load_profile(profile)?;
+    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let spec = TrialSpec {
+        time_limit_s: duration,
+        record_history: history.is_some(),
+        ..operator_trial_spec(&profile, operator_index, start, method)
+    };
+    let outcome = setup.run_trial(&spec)?;
+    if let Some(path) = history {
+        write_atomically(path, outcome.history_csv().as_bytes())
+            .map_err(|e| argument_error("--history", path.display(), e))?;
+    }
+    println!(
+        "operator                    `{}` #{operator_index}",
+        profile.name
+    );
+    print!("{}", outcome.render());
+    Ok(())
+}
+
 fn assist_sweep(
     scenario: &Path,
     runs: u64,
@@ -404,6 +505,61 @@ fn assist_sweep(
             reason: source.to_string(),
         }
     })?;
+    print!("{report}");
+    Ok(())
+}
+
+fn run_operator_sweep(
+    scenario: &Path,
+    profile_paths: &[PathBuf],
+    operators: u64,
+    threads: Option<usize>,
+    out: &Path,
+) -> Result<(), CliError> {
+    if operators == 0 {
+        return Err(argument_error(
+            "--operators",
+            operators,
+            "expected at least 1 operator",
+        ));
+    }
+    if threads == Some(0) {
+        return Err(argument_error("--threads", 0, "expected at least 1 thread"));
+    }
+    let profiles = profile_paths
+        .iter()
+        .map(|p| load_profile(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let total = profiles.len() as u64 * operators * Method::ALL.len() as u64;
+    let progress = indicatif::ProgressBar::new(total);
+    progress.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} trials, {elapsed} (ETA {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| argument_error("--threads", threads.unwrap_or(0), e))?;
+    let trials =
+        pool.install(|| operator_sweep(&setup, &profiles, operators, &Method::ALL, &progress))?;
+    progress.finish_and_clear();
+    let names: Vec<String> = profile_paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    let populations: Vec<&str> = profiles.iter().map(|p| p.name.as_str()).collect();
+    let report = render_operator_sweep(
+        &scenario.display().to_string(),
+        &names,
+        &populations,
+        operators,
+        &trials,
+    );
+    teleassist::promp::io::write_atomically(out, report.as_bytes())
+        .map_err(|source| argument_error("--out", out.display(), source))?;
     print!("{report}");
     Ok(())
 }

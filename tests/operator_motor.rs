@@ -29,6 +29,8 @@ fn quiet() -> MotorModel {
             noise_correlation_s: 0.1,
             tremor_frequency_hz: 10.0,
             tremor_amplitude_m: 0.0,
+            // Far above any speed here: Fitts' law alone sets the durations.
+            peak_speed_m_per_s: 1e3,
         },
         TrackingParams {
             jitter_m: 0.0,
@@ -435,4 +437,35 @@ proptest! {
             prop_assert!((ratio - 1.0).abs() < 0.05, "ratio {}", ratio);
         }
     }
+}
+
+#[test]
+fn reaches_are_paced_by_the_operators_peak_speed_when_fitts_would_be_faster() {
+    let mut model = quiet();
+    model.motor.peak_speed_m_per_s = 0.3;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    // 0.3 m and 0.6 rad: paced 1.875·(0.3 + 0.1·0.6)/0.3 = 2.25 s, Fitts 0.7 s.
+    let reach = model.reach(&start(), &goal(), WIDTH, &mut rng).unwrap();
+    assert!(
+        (reach.duration_s() - 2.25).abs() < 1e-12,
+        "{}",
+        reach.duration_s()
+    );
+    let peak = sampled_speeds(&reach).into_iter().fold(0.0, f64::max);
+    assert!(peak <= 0.3 * 1.001, "peak speed {peak} m/s");
+    assert!(
+        peak >= 0.3 * 0.95 * DISTANCE / (DISTANCE + 0.06),
+        "peak speed {peak} m/s"
+    );
+    // A 2 cm nudge: Fitts' law (0.1 + 0.15·log₂2 = 0.25 s) is slower than the pace (0.125 s).
+    let near = pose_from_parts(
+        start().translation.vector + Vector3::new(0.02, 0.0, 0.0),
+        start().rotation,
+    );
+    let nudge = model.reach(&start(), &near, WIDTH, &mut rng).unwrap();
+    assert!(
+        (nudge.duration_s() - 0.25).abs() < 1e-12,
+        "{}",
+        nudge.duration_s()
+    );
 }

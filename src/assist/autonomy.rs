@@ -721,7 +721,7 @@ impl Autonomy {
                 let index = self.interface.reference_index().unwrap_or(0.0);
                 let target = self.sample_reference(index, input.tilt);
                 let gripper = self.due_gripper(tick, index);
-                let commanded = pose_of_target(&target);
+                let commanded = target.to_pose();
                 self.tracking_deviation_m =
                     (robot.palm.translation.vector - commanded.translation.vector).norm();
                 self.max_tracking_deviation_m =
@@ -734,7 +734,7 @@ impl Autonomy {
                 (target, gripper, source)
             }
         };
-        self.last_command = Some(pose_of_target(&palm));
+        self.last_command = Some(palm.to_pose());
         self.previous_hand = Some(input.hand);
         AutonomyCommand {
             palm,
@@ -790,13 +790,6 @@ impl Autonomy {
         }
         due
     }
-}
-
-fn pose_of_target(target: &FrameTarget) -> Pose {
-    crate::pose::pose_from_parts(
-        target.position.unwrap_or_else(Vector3::zeros),
-        target.orientation.unwrap_or_default(),
-    )
 }
 
 fn log_likelihood_gap(recognition: &crate::promp::Recognition) -> f64 {

@@ -169,6 +169,15 @@ impl FrameTarget {
             ..FrameTarget::default()
         }
     }
+
+    /// The target as a pose (an unset position is the origin, an unset orientation the
+    /// identity).
+    pub fn to_pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            self.position.unwrap_or_else(Vector3::zeros).into(),
+            self.orientation.unwrap_or_default(),
+        )
+    }
 }
 
 /// The targets of one tick. Palms take pose targets; forearms and chest take orientations

@@ -4,7 +4,9 @@
 //! A reach is planned as a minimum-jerk move ([`MinimumJerkPose`], Flash & Hogan 1985) whose
 //! duration follows Fitts' law `MT = a + b log₂(D/W + 1)` (D the translational distance to the
 //! goal, W the target's width; a turn in place takes the intercept `a`, and the orientation
-//! follows the position's profile over the same time). Four independent noise sources are then layered on, each per axis:
+//! follows the position's profile over the same time), unless that would be faster than the
+//! operator's teleoperation peak speed: an operator who watches a robot follow its hand moves
+//! no faster than the robot can (`MT ≥ 1.875·D/v_peak`). Four independent noise sources are then layered on, each per axis:
 //!
 //! 1. **Constant noise** (aim): the move heads for the goal offset by `N(0, σ_c²)` in position
 //!    and `exp(N(0, σ_r²))` in orientation, drawn once per reach; the plan starts and ends at
@@ -30,13 +32,17 @@ use rand::Rng;
 
 use super::profile::{MotorParams, OperatorParams, TrackingParams};
 use crate::control::MinimumJerkPose;
-use crate::pose::{Pose, pose_from_parts, so3_exp};
+use crate::pose::{Pose, interpolate_pose, pose_from_parts, so3_exp};
 use crate::random::{standard_normal, uniform};
 
 /// Rate of the tracked controller poses, Hz (HTC Vive and Meta Quest report controller poses
 /// at the display's 90 Hz).
 pub const TRACKER_RATE_HZ: f64 = 90.0;
 
+/// Peak over mean speed of a minimum-jerk move (`max ṡ = 15/8`).
+pub const PEAK_TO_MEAN_SPEED: f64 = 1.875;
+/// A turn of the hand counts as this much travel per radian for the peak-speed limit, m.
+pub const HAND_RADIUS_M: f64 = 0.1;
 /// Longest reach the model plans, s: a Fitts duration beyond it means a degenerate target
 /// width, not a movement.
 pub const MAX_REACH_DURATION_S: f64 = 600.0;
@@ -113,6 +119,30 @@ impl TrackedReach {
     }
 }
 
+impl TrackedReach {
+    /// The tracked pose at `t` s interpolated between the two samples around it, as a
+    /// teleoperation pipeline upsamples the 90 Hz tracker to its control rate (one tracker
+    /// period of latency: the sample after `t` must have arrived). Held at the ends.
+    pub fn interpolated_pose_at(&self, t: f64) -> Pose {
+        let (Some(first), Some(last)) = (self.samples.first(), self.samples.last()) else {
+            return self.aimed.start;
+        };
+        let x = t * TRACKER_RATE_HZ;
+        if x <= 0.0 {
+            return first.pose;
+        }
+        let k = x.floor() as usize;
+        if k + 1 >= self.samples.len() {
+            return last.pose;
+        }
+        interpolate_pose(
+            &self.samples[k].pose,
+            &self.samples[k + 1].pose,
+            x - k as f64,
+        )
+    }
+}
+
 /// Three independent standard normal draws, x then y then z.
 fn normal3(rng: &mut impl Rng) -> Vector3<f64> {
     Vector3::new(
@@ -142,6 +172,15 @@ impl MotorModel {
     pub fn fitts_duration_s(&self, distance_m: f64, target_width_m: f64) -> f64 {
         self.motor.fitts_intercept_s
             + self.motor.fitts_slope_s_per_bit * (distance_m / target_width_m + 1.0).log2()
+    }
+
+    /// Duration of a reach over `distance_m` turning by `turn_rad` onto a target
+    /// `target_width_m` wide: Fitts' law, but never faster than the operator's peak speed allows
+    /// (`1.875·(D + 0.1 m·θ)/v`, a point on the hand 0.1 m from the wrist).
+    pub fn reach_duration_s(&self, distance_m: f64, turn_rad: f64, target_width_m: f64) -> f64 {
+        let paced = PEAK_TO_MEAN_SPEED * (distance_m + HAND_RADIUS_M * turn_rad)
+            / self.motor.peak_speed_m_per_s;
+        self.fitts_duration_s(distance_m, target_width_m).max(paced)
     }
 
     /// A tracked reach from `start` to `goal` onto a target `target_width_m` wide.
@@ -178,7 +217,8 @@ impl MotorModel {
             return Err(ReachError::NonFinitePose);
         }
         let distance = (goal.translation.vector - start.translation.vector).norm();
-        let duration = self.fitts_duration_s(distance, target_width_m);
+        let turn = crate::pose::geodesic_angle(&start.rotation, &goal.rotation);
+        let duration = self.reach_duration_s(distance, turn, target_width_m);
         if !(duration.is_finite() && duration <= MAX_REACH_DURATION_S) {
             return Err(ReachError::TooLong(duration));
         }

@@ -419,6 +419,10 @@ parameter_section! {
         tremor_frequency_hz: Domain::BELOW_TRACKER_NYQUIST_HZ,
         /// Physiological tremor amplitude per axis (peak of the sinusoid), m.
         tremor_amplitude_m: Domain::NON_NEGATIVE,
+        /// Peak hand speed the operator allows itself when driving the robot, m/s: a reach
+        /// takes at least `1.875·D/v` (the minimum-jerk peak is 1.875 times the mean speed), so
+        /// that the robot can follow; `D` counts a turn at 0.1 m per radian.
+        peak_speed_m_per_s: Domain::POSITIVE,
     }
 }
 
@@ -449,6 +453,13 @@ parameter_section! {
         preview_judging_s: Domain::POSITIVE,
         /// Trial-to-trial coefficient of variation of each of these times.
         trial_variability_cv: Domain::SMALL_FRACTION,
+        /// Mean time to look at the remote scene and judge where the hand is after a move
+        /// (also the length of a pause in driving the joystick), s.
+        visual_check_s: Domain::POSITIVE,
+        /// Joystick tilt held while executing an accepted motion, of full tilt.
+        joystick_tilt: Domain::UNIT_FRACTION,
+        /// Rate of pauses while driving the joystick, per s (0: steady).
+        joystick_pause_rate_per_s: Domain::NON_NEGATIVE,
     }
 }
 
@@ -466,6 +477,14 @@ parameter_section! {
         near_hand_shrink_distance_m: Domain::POSITIVE,
         /// Fraction of an observed error corrected in the belief after a failed attempt.
         learning_rate: Domain::UNIT_FRACTION,
+        /// SD of the judged hand-to-object offset along the line of sight once the hand is at
+        /// the object, m (the residual that remains when the offset is seen directly).
+        contact_judgement_m: Domain::NON_NEGATIVE,
+        /// Believed hand-to-object offset below which the operator closes the gripper, m.
+        align_tolerance_m: Domain::POSITIVE,
+        /// Fraction of the lever's travel the operator first turns it by, believing that
+        /// unlatches the door (the latch itself is unseen).
+        unlatch_turn_fraction: Domain::UNIT_FRACTION,
     }
 }
 

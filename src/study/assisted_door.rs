@@ -32,15 +32,17 @@ use crate::assist::{
     GripperAction, LogEntry, OperatorInput, RobotView,
 };
 use crate::control::{IkSettings, IkTargets, WbcSettings};
-use crate::perception::{FiducialEstimator, Occluders, PerceptionError};
+use crate::perception::{FiducialEstimator, OccluderHandle, Occluders, PerceptionError};
 use crate::pose::{Pose, geodesic_angle};
 use crate::random::{derive_seed, uniform};
-use crate::robot::Model;
+use crate::robot::{FrameIndex, Model};
+use crate::scenario::StartPose;
 use crate::scenario::{Scenario, WorldObject, load_scenario, urdf_path};
 use crate::sim::{
-    DoorGeometry, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side, WorldBox,
-    WorldObjectId,
+    DoorGeometry, DoorId, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side,
+    WorldBox, WorldObjectId,
 };
+use nalgebra::Vector3;
 
 /// Simulated seconds an assisted run may take before it counts as failed (the acceptance of
 /// issue 6 asks only that the door opens; the study's limit is the scenario's).
@@ -299,16 +301,16 @@ impl AssistedRunFigures {
 /// What every run on one scenario shares: the scenario, the robot, the door's object model
 /// and the learned task library.
 pub struct AssistedDoorSetup {
-    scenario_path: PathBuf,
-    scenario: Scenario,
-    model: Model,
-    urdf_text: String,
-    door_index: usize,
-    geometry: DoorGeometry,
-    kinematics: DoorKinematics,
-    template: AffordanceTemplate,
-    library: DoorTaskLibrary,
-    options: AssistedRunOptions,
+    pub(super) scenario_path: PathBuf,
+    pub(super) scenario: Scenario,
+    pub(super) model: Model,
+    pub(super) urdf_text: String,
+    pub(super) door_index: usize,
+    pub(super) geometry: DoorGeometry,
+    pub(super) kinematics: DoorKinematics,
+    pub(super) template: AffordanceTemplate,
+    pub(super) library: DoorTaskLibrary,
+    pub(super) options: AssistedRunOptions,
 }
 
 impl AssistedDoorSetup {
@@ -403,59 +405,26 @@ impl AssistedDoorSetup {
         seed: u64,
         recognition_only: bool,
     ) -> Result<AssistedRunFigures, AssistedRunError> {
-        let starts = &self.scenario.robot.start_poses;
-        let (start_index, start) = starts
-            .iter()
-            .enumerate()
-            .find(|(_, s)| s.name == start_name)
-            .ok_or_else(|| DoorRunError::UnknownStart {
-                path: self.scenario_path.clone(),
-                name: start_name.to_string(),
-                available: starts.iter().map(|s| s.name.clone()).collect(),
-            })?;
+        let RunBench {
+            start_index,
+            start,
+            palm,
+            fingers,
+            mut plant,
+            door_id,
+            mut camera,
+            mut chain,
+            mut balance,
+            mut autonomy,
+        } = self.bench(start_name)?;
         let options = &self.options;
         let model = &self.model;
         let hand = self.library.hand;
-        let palm = palm_frame(model, hand)?;
-        let camera_frame = model
-            .frame_index("HEAD_CAMERA")
-            .ok_or(TrialError::MissingFrame("HEAD_CAMERA"))?;
         let t_world_door = self.geometry.door_pose;
-        let gaze = door_gaze_point(
-            &t_world_door,
-            &self.kinematics,
-            &self.geometry.marker_in_leaf,
-        );
-        let q0 = standing_and_looking(model, start, &gaze)?;
-
-        let mut plant =
-            RapierPlant::new(model.clone(), &self.urdf_text, options.plant.clone(), &q0)
-                .map_err(TrialError::from)?;
-        let ids = plant
-            .add_scenario_objects(&self.scenario.objects)
-            .map_err(TrialError::from)?;
-        let door_id = match ids.get(self.door_index) {
-            Some(WorldObjectId::Door(id)) => *id,
-            _ => {
-                return Err(DoorRunError::NoDoor {
-                    path: self.scenario_path.clone(),
-                }
-                .into());
-            }
-        };
-        let mut estimator = FiducialEstimator::for_door(&self.scenario, self.door_index)?;
-        let mut boxes: Vec<WorldBox> = Vec::new();
-        plant.world_boxes_into(&mut boxes);
-        let mut occluders = Occluders::new();
-        let handles: Vec<_> = boxes
-            .iter()
-            .map(|b| occluders.insert_box(&b.half_extents, &b.pose))
-            .collect();
-
+        let plant_dt = plant.dt();
         let key = start_index as u64;
         let mut perception_rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, &[key, 0]));
         let mut operator_rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, &[key, 1]));
-        let fingers = fingers_in_palm(model, palm);
         let goal =
             t_world_door * door_task_goal(intended, &self.kinematics, &self.template, &fingers)?;
         let mut operator = ScriptedOperator::draw(
@@ -464,37 +433,6 @@ impl AssistedDoorSetup {
             &options.operator,
             &mut operator_rng,
         );
-        let autonomy_settings = AutonomySettings {
-            control_dt: options.ik.dt,
-            ik: options.ik.clone(),
-            ..options.autonomy.clone()
-        };
-        let mut autonomy = Autonomy::new(
-            model,
-            self.library.tasks.clone(),
-            self.kinematics.clone(),
-            hand,
-            palm,
-            fingers,
-            autonomy_settings,
-            &q0,
-        )?;
-
-        let plant_dt = plant.dt();
-        let mut chain = ControlChain::new(
-            model,
-            options.ik.clone(),
-            options.wbc.clone(),
-            &q0,
-            plant_dt,
-        )?;
-        // The operator keeps looking at the door: the gaze is the posture the IK returns to.
-        chain.set_privileged_posture(&q0)?;
-        // The whole-body controller's palm task tracks the ghost's palm, not the operator's
-        // hand: when the IK lags a fast, rotating reach (up to 0.15 m here), a palm task pulling
-        // ahead of the posture backbone tipped the robot backward from the centre pose.
-        chain.palms_from_ghost = Some(super::scripted::GhostPalms::new(model)?);
-        let mut balance = BalanceMonitor::new(model, &plant)?;
         let success_angle = self
             .scenario
             .success
@@ -538,17 +476,10 @@ impl AssistedDoorSetup {
         let mut ticks_run = 0;
         for tick in 0..steps {
             let t = tick as f64 * plant_dt;
-            if estimator.camera().is_frame_tick(tick) {
-                plant.world_boxes_into(&mut boxes);
-                for (h, b) in handles.iter().zip(&boxes) {
-                    occluders.set_pose(*h, &b.pose);
-                }
-                let camera = plant.frame_pose(camera_frame);
-                estimator.observe(tick, &camera, &leaf_pose, &occluders, &mut perception_rng);
-            }
+            camera.observe(tick, &plant, &leaf_pose, &mut perception_rng);
             if chain.is_ik_tick(tick) {
                 let input = operator.input(t, autonomy.state());
-                let object = estimator.estimate().map(|e| e.t_world_object);
+                let object = camera.estimate();
                 let palm_now = plant.frame_pose(palm);
                 let command = autonomy.step(
                     tick,
@@ -655,6 +586,163 @@ impl AssistedDoorSetup {
     }
 }
 
+/// What one run on the plant needs, built the same way for every run of a setup: the robot
+/// standing at a start pose and looking at the door, the door, the head camera, the control
+/// chain (its palm tasks tracking the ghost's palms) and the autonomy.
+pub(super) struct RunBench<'a> {
+    pub start_index: usize,
+    pub start: &'a StartPose,
+    pub palm: FrameIndex,
+    pub fingers: Vector3<f64>,
+    pub plant: RapierPlant,
+    pub door_id: DoorId,
+    pub camera: DoorCamera,
+    pub chain: ControlChain,
+    pub balance: BalanceMonitor,
+    pub autonomy: Autonomy,
+}
+
+/// The head camera watching the door's marker, with the door's boxes as occluders.
+pub(super) struct DoorCamera {
+    frame: FrameIndex,
+    estimator: FiducialEstimator,
+    boxes: Vec<WorldBox>,
+    occluders: Occluders,
+    handles: Vec<OccluderHandle>,
+}
+
+impl DoorCamera {
+    /// On a camera frame tick: moves the occluders with the plant's boxes and observes the
+    /// marker on the leaf at `leaf_pose` (ground truth, from the runner).
+    pub fn observe(
+        &mut self,
+        tick: u64,
+        plant: &RapierPlant,
+        leaf_pose: &Pose,
+        rng: &mut ChaCha8Rng,
+    ) {
+        if !self.estimator.camera().is_frame_tick(tick) {
+            return;
+        }
+        plant.world_boxes_into(&mut self.boxes);
+        for (h, b) in self.handles.iter().zip(&self.boxes) {
+            self.occluders.set_pose(*h, &b.pose);
+        }
+        let camera = plant.frame_pose(self.frame);
+        self.estimator
+            .observe(tick, &camera, leaf_pose, &self.occluders, rng);
+    }
+
+    /// Perception's current estimate of the door's pose (`None`: not seen).
+    pub fn estimate(&self) -> Option<Pose> {
+        self.estimator.estimate().map(|e| e.t_world_object)
+    }
+
+    /// The camera's frame (the operator's viewpoint).
+    pub fn frame(&self) -> FrameIndex {
+        self.frame
+    }
+}
+
+impl AssistedDoorSetup {
+    /// The [`RunBench`] for start pose `start_name`.
+    pub(super) fn bench(&self, start_name: &str) -> Result<RunBench<'_>, AssistedRunError> {
+        let starts = &self.scenario.robot.start_poses;
+        let (start_index, start) = starts
+            .iter()
+            .enumerate()
+            .find(|(_, s)| s.name == start_name)
+            .ok_or_else(|| DoorRunError::UnknownStart {
+                path: self.scenario_path.clone(),
+                name: start_name.to_string(),
+                available: starts.iter().map(|s| s.name.clone()).collect(),
+            })?;
+        let options = &self.options;
+        let model = &self.model;
+        let hand = self.library.hand;
+        let palm = palm_frame(model, hand)?;
+        let frame = model
+            .frame_index("HEAD_CAMERA")
+            .ok_or(TrialError::MissingFrame("HEAD_CAMERA"))?;
+        let gaze = door_gaze_point(
+            &self.geometry.door_pose,
+            &self.kinematics,
+            &self.geometry.marker_in_leaf,
+        );
+        let q0 = standing_and_looking(model, start, &gaze)?;
+        let mut plant =
+            RapierPlant::new(model.clone(), &self.urdf_text, options.plant.clone(), &q0)
+                .map_err(TrialError::from)?;
+        let ids = plant
+            .add_scenario_objects(&self.scenario.objects)
+            .map_err(TrialError::from)?;
+        let door_id = match ids.get(self.door_index) {
+            Some(WorldObjectId::Door(id)) => *id,
+            _ => {
+                return Err(DoorRunError::NoDoor {
+                    path: self.scenario_path.clone(),
+                }
+                .into());
+            }
+        };
+        let estimator = FiducialEstimator::for_door(&self.scenario, self.door_index)?;
+        let mut boxes: Vec<WorldBox> = Vec::new();
+        plant.world_boxes_into(&mut boxes);
+        let mut occluders = Occluders::new();
+        let handles = boxes
+            .iter()
+            .map(|b| occluders.insert_box(&b.half_extents, &b.pose))
+            .collect();
+        let fingers = fingers_in_palm(model, palm);
+        let autonomy = Autonomy::new(
+            model,
+            self.library.tasks.clone(),
+            self.kinematics.clone(),
+            hand,
+            palm,
+            fingers,
+            AutonomySettings {
+                control_dt: options.ik.dt,
+                ik: options.ik.clone(),
+                ..options.autonomy.clone()
+            },
+            &q0,
+        )?;
+        let mut chain = ControlChain::new(
+            model,
+            options.ik.clone(),
+            options.wbc.clone(),
+            &q0,
+            plant.dt(),
+        )?;
+        // The operator keeps looking at the door: the gaze is the posture the IK returns to.
+        chain.set_privileged_posture(&q0)?;
+        // The whole-body controller's palm task tracks the ghost's palm, not the operator's
+        // hand: when the IK lags a fast, rotating reach (up to 0.15 m here), a palm task pulling
+        // ahead of the posture backbone tipped the robot backward from the centre pose.
+        chain.palms_from_ghost = Some(super::scripted::GhostPalms::new(model)?);
+        let balance = BalanceMonitor::new(model, &plant)?;
+        Ok(RunBench {
+            start_index,
+            start,
+            palm,
+            fingers,
+            plant,
+            door_id,
+            camera: DoorCamera {
+                frame,
+                estimator,
+                boxes,
+                occluders,
+                handles,
+            },
+            chain,
+            balance,
+            autonomy,
+        })
+    }
+}
+
 /// One sweep row: a start pose's runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {
@@ -716,7 +804,8 @@ pub fn sweep(
     Ok(rows)
 }
 
-fn mean_sd(values: &[f64]) -> (f64, f64) {
+/// Mean and sample SD (NaN for none).
+pub(super) fn mean_sd(values: &[f64]) -> (f64, f64) {
     if values.is_empty() {
         return (f64::NAN, f64::NAN);
     }

@@ -283,11 +283,7 @@ impl HumanReach {
 
     /// The hand's pose at `t`.
     pub fn pose(&self, t: f64) -> Pose {
-        let target = self.target(t);
-        crate::pose::pose_from_parts(
-            target.position.unwrap_or_default(),
-            target.orientation.unwrap_or_default(),
-        )
+        self.target(t).to_pose()
     }
 }
 

@@ -4,12 +4,17 @@
 //! placed with the ground-truth door (issue 5). [`door_tasks`]: the door's task library learned
 //! from a scripted demonstrator's reaches; [`assisted_door`]: the same door opened through the
 //! assistance (perception, recognition, preview, joystick, template) by a scripted operator,
-//! and the seeded sweep behind `teleassist assist-sweep` (issue 6).
+//! and the seeded sweep behind `teleassist assist-sweep` (issue 6). [`trial`]: one measured trial
+//! of a synthetic operator by DC or DC-AA, with [`truth`] sealing ground truth from the operator
+//! and the assistance (issue 7).
 
 pub mod assisted_door;
 pub mod door_opening;
 pub mod door_tasks;
+pub mod operator_sweep;
 pub mod scripted;
+pub mod trial;
+pub mod truth;
 
 pub use door_opening::{DoorRunError, DoorRunFigures, DoorRunOptions, run_door_opening};
 pub use scripted::{Script, TrialError, TrialFigures, TrialOptions, run_script};

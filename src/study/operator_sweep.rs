@@ -1,0 +1,206 @@
+//! Many synthetic operators of each population, each doing the door by DC and by DC-AA once
+//! (`teleassist operator-sweep`): the failure modes of direct control and what the assistance
+//! changes, measured over seeded populations (issue 7).
+//!
+//! Operator `i` (1-based) of a population is the profile's draw with seed
+//! `derive_seed(i, [h])`, `h` a hash of the population's name (so populations draw independently
+//! and the list's order does not matter); it starts from the scenario's start pose
+//! `(i − 1) mod n`; both methods run with trial seed `derive_seed(i, [h, 1])`
+//! ([`operator_trial_spec`], which `teleassist trial --operator` uses too). So the first `k`
+//! operators of a sweep of `N ≥ k` are the operators of a sweep of `k`, trial for trial.
+
+use super::assisted_door::{AssistedDoorSetup, AssistedRunError};
+use super::trial::{FailureKind, TrialOutcome, TrialSpec};
+use crate::operator::{Method, OperatorProfile};
+use crate::random::derive_seed;
+
+/// A stable 64-bit hash of a population's name (FNV-1a).
+fn population_key(name: &str) -> u64 {
+    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The trial of operator `operator` (1-based) of `profile`'s population by `method` from
+/// `start_pose` (module documentation).
+pub fn operator_trial_spec(
+    profile: &OperatorProfile,
+    operator: u64,
+    start_pose: &str,
+    method: Method,
+) -> TrialSpec {
+    let key = population_key(&profile.name);
+    TrialSpec {
+        start_pose: start_pose.to_string(),
+        method,
+        operator: profile.sample(derive_seed(operator, &[key])),
+        seed: derive_seed(operator, &[key, 1]),
+        time_limit_s: None,
+        record_history: false,
+    }
+}
+
+/// One trial of the sweep with its key.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepTrial {
+    pub population: String,
+    /// 1-based index within the population.
+    pub operator: u64,
+    pub outcome: TrialOutcome,
+}
+
+/// Runs `operators` operators of each profile by each method in `methods`, in parallel on the
+/// current rayon pool; results in (population, operator, method) order whatever the thread
+/// count.
+pub fn operator_sweep(
+    setup: &AssistedDoorSetup,
+    profiles: &[OperatorProfile],
+    operators: u64,
+    methods: &[Method],
+    progress: &indicatif::ProgressBar,
+) -> Result<Vec<SweepTrial>, AssistedRunError> {
+    use rayon::prelude::*;
+    let starts: Vec<String> = setup
+        .scenario()
+        .robot
+        .start_poses
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    if starts.is_empty() {
+        return Ok(Vec::new());
+    }
+    let jobs: Vec<(usize, u64, Method)> = (0..profiles.len())
+        .flat_map(|p| (1..=operators).flat_map(move |i| methods.iter().map(move |&m| (p, i, m))))
+        .collect();
+    jobs.par_iter()
+        .map(|&(p, i, method)| {
+            let start = &starts[((i - 1) % starts.len() as u64) as usize];
+            let spec = operator_trial_spec(&profiles[p], i, start, method);
+            let outcome = setup.run_trial(&spec);
+            progress.inc(1);
+            outcome.map(|outcome| SweepTrial {
+                population: profiles[p].name.clone(),
+                operator: i,
+                outcome,
+            })
+        })
+        .collect()
+}
+
+fn mean_sd(values: &[f64]) -> (f64, f64) {
+    if values.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = if values.len() > 1 {
+        values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}
+
+/// One table row of a trial (also what `.ci/run` compares line by line).
+pub fn trial_row(trial: &SweepTrial) -> String {
+    let o = &trial.outcome;
+    let kinds: Vec<String> = FailureKind::ALL
+        .iter()
+        .map(|&k| o.failures_of(k).to_string())
+        .collect();
+    format!(
+        "| {} | {} | {} | {} | {} | {:.3} | {} | {} | {} | {} | {} |",
+        trial.population,
+        trial.operator,
+        o.start_pose,
+        o.method.name(),
+        if o.completed { "yes" } else { "no" },
+        o.time_on_task_s,
+        o.attempts.len(),
+        o.failed_attempts(),
+        kinds.join(" / "),
+        if o.fell_back_to_dc { "yes" } else { "no" },
+        if o.fell { "yes" } else { "no" },
+    )
+}
+
+/// The sweep as a Markdown report (simulated quantities only: byte-identical across machines
+/// and thread counts).
+/// `profile_files` as given on the command line, `populations` their names.
+pub fn render_operator_sweep(
+    scenario: &str,
+    profile_files: &[String],
+    populations: &[&str],
+    operators: u64,
+    trials: &[SweepTrial],
+) -> String {
+    let mut s = String::new();
+    s += "# Synthetic operators on the feasibility door: DC and DC-AA\n\n";
+    s += &format!(
+        "Generated by `teleassist operator-sweep {scenario} --profiles {} --operators {operators}`. \
+         Each operator is one seeded draw of its population's profile (operators/*.toml) and does \
+         the door once by direct control (DC) and once with the assistive autonomy (DC-AA), from \
+         the scenario's start poses in turn, with the scenario's time limit; the operator sees \
+         the scene only through its awareness model (src/operator/awareness.rs) and acts by the \
+         policy of src/operator/policy.rs; the trial runner (src/study/trial.rs) measures \
+         completion, time on task and failed attempts by kind from the plant's ground truth. \
+         Nothing here is fitted to the paper.\n\n",
+        profile_files.join(" ")
+    );
+    s += "## Summary\n\n";
+    s += "Time on task over completed trials; failed attempts over all trials. Kinds: missed grasp / turned but latched / both / not pushed open.\n\n";
+    s += "| population | method | completed | time on task, mean (SD) s | failed attempts, mean (SD) | failures by kind | trials with a missed grasp | with a turned-but-latched push | retried (≥ 2 attempts) | fell back to DC | robot fell |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for &population in populations {
+        for method in Method::ALL {
+            let rows: Vec<&TrialOutcome> = trials
+                .iter()
+                .filter(|t| t.population == population && t.outcome.method == method)
+                .map(|t| &t.outcome)
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let n = rows.len();
+            let completed: Vec<f64> = rows
+                .iter()
+                .filter(|o| o.completed)
+                .map(|o| o.time_on_task_s)
+                .collect();
+            let (time_mean, time_sd) = mean_sd(&completed);
+            let failed: Vec<f64> = rows.iter().map(|o| o.failed_attempts() as f64).collect();
+            let (failed_mean, failed_sd) = mean_sd(&failed);
+            let kinds: Vec<String> = FailureKind::ALL
+                .iter()
+                .map(|&k| {
+                    rows.iter()
+                        .map(|o| o.failures_of(k))
+                        .sum::<usize>()
+                        .to_string()
+                })
+                .collect();
+            let with = |k: FailureKind| rows.iter().filter(|o| o.failures_of(k) > 0).count();
+            let retried = rows.iter().filter(|o| o.attempts.len() >= 2).count();
+            let fell_back = rows.iter().filter(|o| o.fell_back_to_dc).count();
+            let fell = rows.iter().filter(|o| o.fell).count();
+            s += &format!(
+                "| {population} | {} | {}/{n} ({:.0} %) | {time_mean:.1} ({time_sd:.1}) | {failed_mean:.2} ({failed_sd:.2}) | {} | {}/{n} | {}/{n} | {retried}/{n} | {fell_back}/{n} | {fell}/{n} |\n",
+                method.name(),
+                completed.len(),
+                100.0 * completed.len() as f64 / n as f64,
+                kinds.join(" / "),
+                with(FailureKind::MissedGrasp),
+                with(FailureKind::TurnedButLatched),
+            );
+        }
+    }
+    s += "\n## Trials\n\n";
+    s += "| population | operator | start | method | completed | time on task s | attempts | failed | by kind | fell back to DC | robot fell |\n";
+    s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for trial in trials {
+        s += &trial_row(trial);
+        s += "\n";
+    }
+    s
+}
