@@ -36,7 +36,7 @@ use crate::perception::{FiducialEstimator, Occluders, PerceptionError};
 use crate::pose::{Pose, geodesic_angle};
 use crate::random::{derive_seed, uniform};
 use crate::robot::Model;
-use crate::scenario::{Scenario, WorldObject, load_scenario, urdf_path};
+use crate::scenario::{Door, Scenario, StartPose, WorldObject, load_scenario, urdf_path};
 use crate::sim::{
     DoorGeometry, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side, WorldBox,
     WorldObjectId,
@@ -296,6 +296,49 @@ impl AssistedRunFigures {
     }
 }
 
+/// A door's object model and the task library learned for it.
+pub struct DoorLibrary {
+    pub geometry: DoorGeometry,
+    pub kinematics: DoorKinematics,
+    pub template: AffordanceTemplate,
+    pub library: DoorTaskLibrary,
+}
+
+/// The door's object model and its task library, learned from the demonstrator's recordings
+/// around `starts` (the opening hand: the one on the lever's side of the first start pose).
+/// Shared by [`AssistedDoorSetup::new`] and the training phase ([`super::training`]); uses
+/// `options`' door plant settings, templates and demonstration spec.
+pub fn learn_door_library(
+    model: &Model,
+    door: &Door,
+    starts: &[StartPose],
+    options: &AssistedRunOptions,
+) -> Result<DoorLibrary, AssistedRunError> {
+    let geometry = DoorGeometry::new(door, &options.plant.door).map_err(TrialError::from)?;
+    let kinematics = door_kinematics(door, &geometry);
+    let template = template_for(&options.templates, door.opening)?;
+    let grasp_world = geometry.door_pose * geometry.grasp_in_door();
+    let hand = starts
+        .first()
+        .map_or(Side::Left, |s| hand_for_handle(s, &grasp_world));
+    let library = learn_door_tasks(
+        model,
+        &kinematics,
+        &geometry.door_pose,
+        &geometry.marker_in_leaf,
+        &template,
+        starts,
+        hand,
+        &options.demonstrations,
+    )?;
+    Ok(DoorLibrary {
+        geometry,
+        kinematics,
+        template,
+        library,
+    })
+}
+
 /// What every run on one scenario shares: the scenario, the robot, the door's object model
 /// and the learned task library.
 pub struct AssistedDoorSetup {
@@ -339,24 +382,12 @@ impl AssistedDoorSetup {
             .into());
         }
         let (model, urdf_text) = load_model(&urdf_path(&scenario, scenario_path))?;
-        let geometry = DoorGeometry::new(&door, &options.plant.door).map_err(TrialError::from)?;
-        let kinematics = door_kinematics(&door, &geometry);
-        let template = template_for(&options.templates, door.opening)?;
-        let starts = &scenario.robot.start_poses;
-        let grasp_world = geometry.door_pose * geometry.grasp_in_door();
-        let hand = starts
-            .first()
-            .map_or(Side::Left, |s| hand_for_handle(s, &grasp_world));
-        let library = learn_door_tasks(
-            &model,
-            &kinematics,
-            &geometry.door_pose,
-            &geometry.marker_in_leaf,
-            &template,
-            starts,
-            hand,
-            &options.demonstrations,
-        )?;
+        let DoorLibrary {
+            geometry,
+            kinematics,
+            template,
+            library,
+        } = learn_door_library(&model, &door, &scenario.robot.start_poses, &options)?;
         Ok(AssistedDoorSetup {
             scenario_path: scenario_path.to_path_buf(),
             scenario,
