@@ -4,12 +4,15 @@
 //! placed with the ground-truth door (issue 5). [`door_tasks`]: the door's task library learned
 //! from a scripted demonstrator's reaches; [`assisted_door`]: the same door opened through the
 //! assistance (perception, recognition, preview, joystick, template) by a scripted operator,
-//! and the seeded sweep behind `teleassist assist-sweep` (issue 6).
+//! and the seeded sweep behind `teleassist assist-sweep` (issue 6). [`training`]: the training
+//! phase, the door's and the punch's models recorded and cached by `teleassist train-tasks`
+//! (issue 7).
 
 pub mod assisted_door;
 pub mod door_opening;
 pub mod door_tasks;
 pub mod scripted;
+pub mod training;
 
 pub use door_opening::{DoorRunError, DoorRunFigures, DoorRunOptions, run_door_opening};
 pub use scripted::{Script, TrialError, TrialFigures, TrialOptions, run_script};

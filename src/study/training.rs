@@ -1,0 +1,899 @@
+//! The training phase (paper §IV-A; issue 7): the demonstrator records its demonstrations in
+//! simulation and the task models are learned from them, then cached as files
+//! (`teleassist train-tasks SCENARIO`).
+//!
+//! What a scenario trains depends on its objects: a door gets its task library
+//! ([`super::door_tasks`], 20 reaches per task, learned exactly as the assisted runs learn it);
+//! a punch target gets the punch models below; a scenario with both gets both.
+//!
+//! **Punches.** Paper §IV-A: one ProMP per body part covers every technique (left hand pose,
+//! left forearm orientation, chest orientation), learned from 27 demonstrations, 9 jabs,
+//! 9 hooks and 9 uppercuts, in the target frame; Table I tests it on 10 further punches. The
+//! demonstrator is one seeded draw of `operators/demonstrator.toml`; its hand moves by the
+//! motor model's Fitts-timed minimum-jerk reaches ([`MotorModel::reach`], with its aim,
+//! signal-dependent, tremor and tracker noise). A punch starts from the guard (the fist in
+//! front of the chin) and is one reach to the pad for a jab, or two for a hook (through a
+//! lateral via point: around the side) and an uppercut (through a low via point: from below).
+//! The second reach starts before the first ends and the two are summed, as overlapping
+//! submovements superpose (Flash & Henis 1991), so the fist does not stop at the via point.
+//! The chest turns into the punch by a minimum-jerk turn over the punch (its amplitude drawn
+//! per punch); the forearm follows whatever the IK gives the arm. The robot follows through
+//! the kinematic IK ghost at 200 Hz (as the door demonstrations do); the palm pose, forearm
+//! and chest orientations are recorded in the target frame, trimmed at motion start by the
+//! 4 cm rule ([`MotionStartDetector`]) and sampled every [`PUNCH_SAMPLE_PERIOD`].
+//!
+//! Files, under `OUT/<scenario file stem>/`: `open-lever.json`, `push-leaf.json` (one
+//! [`SavedModel`] per door task) and `door-demonstrations.csv`; `punch.json` (a body-part set
+//! with parts `left_hand`, `left_forearm`, `chest`) and `punch-demonstrations.csv` (training
+//! and test punches). Everything is computed before anything is written; each file is written
+//! atomically. Same scenario and options ⇒ byte-identical files.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use nalgebra::{DMatrix, DVector, Rotation3, Translation3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::assisted_door::{AssistedRunError, AssistedRunOptions, learn_door_library};
+use super::door_opening::standing_configuration;
+use super::door_tasks::{DOOR_SAMPLE_PERIOD, DoorTaskLibrary, gaze_at};
+use super::scripted::{TrialError, load_model};
+use crate::assist::predict::pose_rows;
+use crate::control::ik::{CHEST, LEFT_FOREARM, LEFT_PALM};
+use crate::control::{ActiveSetQp, FrameTarget, IkSettings, IkSolver, IkTargets, MinimumJerkPose};
+use crate::operator::{
+    MotorModel, ProfileError, ReachError, TRACKER_RATE_HZ, TrackedReach, load_profile,
+};
+use crate::pose::{Pose, pose_from_parts, quaternion_to_xyzw, so3_log};
+use crate::promp::io::{DemoLayout, SavedModel, save_body_part_set, save_model, write_atomically};
+use crate::promp::{
+    BodyPartSet, DataError, LearnOptions, MotionStartDetector, PrompError, ValueLayout,
+};
+use crate::random::{derive_seed, uniform};
+use crate::robot::{Data, FrameIndex, Model, forward_kinematics, update_frame_placement};
+use crate::scenario::{PunchTarget, ScenarioError, StartPose, WorldObject, load_scenario};
+use crate::scenario::{pose_of, urdf_path};
+
+/// Seconds between samples of the punch demonstrations and models (100 Hz: a punch lasts
+/// 0.3–0.7 s, so 30–70 samples for the 20 basis functions; the door's 20 Hz would leave 6).
+pub const PUNCH_SAMPLE_PERIOD: f64 = 0.01;
+
+/// Part names of the punch model set (paper Fig. 6: left hand, left forearm, chest).
+pub const LEFT_HAND_PART: &str = "left_hand";
+pub const LEFT_FOREARM_PART: &str = "left_forearm";
+pub const CHEST_PART: &str = "chest";
+
+/// The demonstrator's profile in this repository.
+pub fn demonstrator_profile_path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("operators/demonstrator.toml")
+}
+
+/// The punching techniques of paper §IV-A.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum PunchTechnique {
+    Jab,
+    Hook,
+    Uppercut,
+}
+
+impl PunchTechnique {
+    pub const ALL: [PunchTechnique; 3] = [
+        PunchTechnique::Jab,
+        PunchTechnique::Hook,
+        PunchTechnique::Uppercut,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            PunchTechnique::Jab => "jab",
+            PunchTechnique::Hook => "hook",
+            PunchTechnique::Uppercut => "uppercut",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Whether a punch is a training demonstration or a held-out test punch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum PunchSplit {
+    Training,
+    Test,
+}
+
+impl PunchSplit {
+    pub fn name(self) -> &'static str {
+        match self {
+            PunchSplit::Training => "training",
+            PunchSplit::Test => "test",
+        }
+    }
+}
+
+/// The hand's guard and via points and orientations, in the robot's frame at its start pose
+/// (origin on the floor below the pelvis, X forward, Z up). Our choices, for Nadia's arm
+/// (shoulder 1.39 m high and 0.22 m to the side, upper arm 0.32 m, elbow to palm 0.38 m):
+/// the guard in front of the chin; the hook's via point out to the left at shoulder height;
+/// the uppercut's at the belly. An orientation is given by the direction of the open hand's
+/// fingers (the fist's knuckles) and the palm's normal.
+const GUARD: [f64; 3] = [0.22, 0.20, 1.30];
+const GUARD_FINGERS: [f64; 3] = [0.4, 0.0, 1.0];
+const GUARD_PALM: [f64; 3] = [0.0, -1.0, 0.0];
+const HOOK_VIA: [f64; 3] = [0.30, 0.42, 1.30];
+const HOOK_VIA_FINGERS: [f64; 3] = [1.0, -0.5, 0.0];
+const UPPERCUT_VIA: [f64; 3] = [0.25, 0.18, 1.00];
+const UPPERCUT_VIA_FINGERS: [f64; 3] = [0.5, 0.0, 1.0];
+const UPPERCUT_VIA_PALM: [f64; 3] = [-1.0, 0.0, 0.5];
+/// At impact: the jab's fist straight ahead, palm down; the hook's forearm level and turned
+/// 45° inward (farther across the body the elbow cannot reach a pad 0.5 m ahead), palm down;
+/// the uppercut's forearm raised 30°, palm toward the boxer.
+const JAB_FINGERS: [f64; 3] = [1.0, 0.0, 0.0];
+const HOOK_FINGERS: [f64; 3] = [1.0, -1.0, 0.0];
+const UPPERCUT_FINGERS: [f64; 3] = [0.866, 0.0, 0.5];
+const UPPERCUT_PALM: [f64; 3] = [-0.5, 0.0, 0.866];
+const PALM_DOWN: [f64; 3] = [0.0, 0.0, -1.0];
+
+/// Fitts width of a via point, m: a loose point the hand passes near (precision not
+/// required, paper §III).
+const VIA_WIDTH_M: f64 = 0.1;
+
+/// How the demonstrator varies its punches.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunchSpec {
+    /// Training punches per technique. Default 9 (paper §IV-A: 27 = 9 jabs, 9 hooks, 9
+    /// uppercuts).
+    pub training_per_technique: usize,
+    /// Held-out test punches, techniques in turn (jab, hook, uppercut, jab …). Default 10
+    /// (paper Table I).
+    pub tests: usize,
+    /// Seed of the demonstrator's draw and of every punch's stream.
+    pub seed: u64,
+    /// Guard and via points within this of their nominal place (uniform cube), m. Default
+    /// 0.03.
+    pub point_jitter_m: f64,
+    /// Strike points uniform over this fraction of the pad face's half extents around its
+    /// centre. Default 0.4 (±5 cm across, ±7 cm up the scenario's 0.25 × 0.35 m face).
+    pub strike_spread: f64,
+    /// When the second submovement starts, as a fraction of the first's duration, uniform.
+    /// Default 0.5–0.7.
+    pub overlap: (f64, f64),
+    /// Chest turn toward the punching side (yaw to the right for a left punch), rad, uniform
+    /// per technique (jab, hook, uppercut). Default 0.10–0.20, 0.25–0.40 (the hook is thrown
+    /// with the trunk), 0.10–0.20.
+    pub chest_yaw_rad: [(f64, f64); 3],
+    /// Forward lean of the chest for the uppercut (its dip and rise), rad, uniform. Default
+    /// 0.05–0.15.
+    pub uppercut_lean_rad: (f64, f64),
+    /// From the hanging arm to the guard (not recorded), s. Default 1.2; then held 0.5 s.
+    pub to_guard_s: f64,
+    pub guard_hold_s: f64,
+    /// Recorded after the last reach ends, while the ghost catches up, s. Default 0.05 (2.5
+    /// time constants of the IK's task gain).
+    pub settle_s: f64,
+}
+
+impl Default for PunchSpec {
+    fn default() -> Self {
+        PunchSpec {
+            training_per_technique: 9,
+            tests: 10,
+            seed: 1,
+            point_jitter_m: 0.03,
+            strike_spread: 0.4,
+            overlap: (0.5, 0.7),
+            chest_yaw_rad: [(0.10, 0.20), (0.25, 0.40), (0.10, 0.20)],
+            uppercut_lean_rad: (0.05, 0.15),
+            to_guard_s: 1.2,
+            guard_hold_s: 0.5,
+            settle_s: 0.05,
+        }
+    }
+}
+
+/// One recorded punch, in the target frame, from motion start, one sample per
+/// [`PUNCH_SAMPLE_PERIOD`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunchDemonstration {
+    pub technique: PunchTechnique,
+    pub split: PunchSplit,
+    /// Index within its technique and split.
+    pub index: usize,
+    /// Where the strike was aimed (the pad face point), target frame.
+    pub strike_point: Vector3<f64>,
+    pub left_palm: Vec<Pose>,
+    pub left_forearm: Vec<UnitQuaternion<f64>>,
+    pub chest: Vec<UnitQuaternion<f64>>,
+}
+
+/// The punch models with their demonstrations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunchLibrary {
+    pub target_name: String,
+    /// Parts [`LEFT_HAND_PART`] (pose), [`LEFT_FOREARM_PART`], [`CHEST_PART`] (orientations).
+    pub models: BodyPartSet,
+    /// Training punches (technique by technique), then the test punches.
+    pub demonstrations: Vec<PunchDemonstration>,
+    /// The pad face the strikes land on: its outward normal and centre, target frame, and its
+    /// half extents along the two other axes (in axis order).
+    pub face_normal: Vector3<f64>,
+    pub face_centre: Vector3<f64>,
+}
+
+impl PunchLibrary {
+    pub fn training(&self) -> impl Iterator<Item = &PunchDemonstration> {
+        self.demonstrations
+            .iter()
+            .filter(|d| d.split == PunchSplit::Training)
+    }
+
+    pub fn tests(&self) -> impl Iterator<Item = &PunchDemonstration> {
+        self.demonstrations
+            .iter()
+            .filter(|d| d.split == PunchSplit::Test)
+    }
+}
+
+/// Why punches could not be recorded or learned.
+#[derive(Debug, thiserror::Error)]
+pub enum PunchError {
+    #[error("the scenario has no start pose to punch from")]
+    NoStartPoses,
+    #[error("punch target `{0}`: its pose is not a finite pose with a unit quaternion")]
+    TargetPose(String),
+    #[error(transparent)]
+    Profile(#[from] ProfileError),
+    #[error("a {technique} reach cannot be planned: {source}")]
+    Reach {
+        technique: &'static str,
+        #[source]
+        source: ReachError,
+    },
+    #[error("a {technique} never moved past the motion-start threshold")]
+    NoMotion { technique: &'static str },
+    #[error("learning the punch models: {0}")]
+    Learn(#[from] PrompError),
+    #[error(transparent)]
+    Trial(#[from] TrialError),
+}
+
+/// A rotation whose fingers axis (the palm frame's −Y) is `fingers` and whose Z is the palm
+/// normal `palm` (made orthogonal to the fingers), both in `frame`'s axes.
+fn hand_orientation(
+    frame: &UnitQuaternion<f64>,
+    fingers: [f64; 3],
+    palm: [f64; 3],
+) -> UnitQuaternion<f64> {
+    let f = Vector3::from(fingers).normalize();
+    let n = Vector3::from(palm);
+    let z = (n - f * f.dot(&n)).normalize();
+    let y = -f;
+    let x = y.cross(&z);
+    frame * UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]))
+}
+
+/// The face of `target`'s box that faces `from` (world): its outward normal and centre in the
+/// target frame, and the half extents of the face along the other two axes, in axis order.
+fn facing_side(target: &PunchTarget, t_world_target: &Pose, from: &Vector3<f64>) -> FaceOfBox {
+    let half = Vector3::from(target.size_m) * 0.5;
+    let d = t_world_target.inverse_transform_point(&nalgebra::Point3::from(*from));
+    let axis = (0..3)
+        .max_by(|&a, &b| (d[a].abs() / half[a]).total_cmp(&(d[b].abs() / half[b])))
+        .unwrap_or(0);
+    let mut normal = Vector3::zeros();
+    normal[axis] = d[axis].signum();
+    FaceOfBox {
+        normal,
+        centre: normal * half[axis],
+        across: [(axis + 1) % 3, (axis + 2) % 3].map(|a| (a, half[a])),
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct FaceOfBox {
+    normal: Vector3<f64>,
+    centre: Vector3<f64>,
+    across: [(usize, f64); 2],
+}
+
+/// The hand's superposed submovements (module documentation): each reach's displacement from
+/// its own start, added from its start time on.
+struct Submovements {
+    origin: Pose,
+    /// (start time, plan start, tracked reach).
+    reaches: Vec<(f64, Pose, TrackedReach)>,
+}
+
+impl Submovements {
+    fn end_s(&self) -> f64 {
+        self.reaches
+            .iter()
+            .map(|(t0, _, r)| t0 + r.duration_s())
+            .fold(0.0, f64::max)
+    }
+
+    fn pose(&self, t: f64) -> Pose {
+        let mut position = self.origin.translation.vector;
+        let mut rotation = self.origin.rotation;
+        for (t0, start, reach) in &self.reaches {
+            if t < *t0 {
+                continue;
+            }
+            let p = reach.pose_at(t - t0);
+            position += p.translation.vector - start.translation.vector;
+            rotation = p.rotation * start.rotation.inverse() * rotation;
+        }
+        pose_from_parts(position, rotation)
+    }
+
+    /// The streamed target at `t`, its velocity by a backward difference over one tracker
+    /// sample (the tracker gives poses only).
+    fn target(&self, t: f64) -> FrameTarget {
+        let dt = 1.0 / TRACKER_RATE_HZ;
+        let now = self.pose(t);
+        let before = self.pose(t - dt);
+        FrameTarget {
+            position: Some(now.translation.vector),
+            orientation: Some(now.rotation),
+            linear_velocity: (now.translation.vector - before.translation.vector) / dt,
+            angular_velocity: so3_log(&(now.rotation * before.rotation.inverse())) / dt,
+        }
+    }
+}
+
+/// The frames a punch records.
+struct PunchFrames {
+    palm: FrameIndex,
+    forearm: FrameIndex,
+    chest: FrameIndex,
+}
+
+impl PunchFrames {
+    fn new(model: &Model) -> Result<PunchFrames, TrialError> {
+        let frame = |name: &'static str| {
+            model
+                .frame_index(name)
+                .ok_or(TrialError::MissingFrame(name))
+        };
+        Ok(PunchFrames {
+            palm: frame(LEFT_PALM)?,
+            forearm: frame(LEFT_FOREARM)?,
+            chest: frame(CHEST)?,
+        })
+    }
+
+    /// Palm, forearm and chest in the world at `q`.
+    fn poses(&self, model: &Model, data: &mut Data, q: &DVector<f64>) -> [Pose; 3] {
+        forward_kinematics(model, data, q);
+        [self.palm, self.forearm, self.chest]
+            .map(|f| update_frame_placement(model, data, f).to_isometry())
+    }
+}
+
+/// What every punch of one scenario shares.
+struct PunchScene<'a> {
+    model: &'a Model,
+    frames: PunchFrames,
+    motor: MotorModel,
+    t_world_target: Pose,
+    face: FaceOfBox,
+    /// Fitts width of the strike: the face's smaller extent.
+    strike_width: f64,
+    starts: &'a [StartPose],
+    spec: &'a PunchSpec,
+}
+
+fn jittered(rng: &mut ChaCha8Rng, point: [f64; 3], jitter: f64) -> Vector3<f64> {
+    Vector3::from(point).map(|x| x + uniform(rng, -jitter, jitter))
+}
+
+impl PunchScene<'_> {
+    /// Records one punch (module documentation).
+    fn record(
+        &self,
+        technique: PunchTechnique,
+        split: PunchSplit,
+        index: usize,
+    ) -> Result<PunchDemonstration, PunchError> {
+        let spec = self.spec;
+        let split_label = match split {
+            PunchSplit::Training => 0,
+            PunchSplit::Test => 1,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(
+            spec.seed,
+            &[split_label, technique.index() as u64, index as u64],
+        ));
+        let model = self.model;
+        let start = &self.starts[index % self.starts.len()];
+        let mut q = standing_configuration(model, start);
+        gaze_at(model, &mut q, &self.t_world_target.translation.vector)?;
+        let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), start.approach_yaw_rad);
+        let t_world_robot = Pose::from_parts(
+            Translation3::new(start.position_m[0], start.position_m[1], 0.0),
+            heading,
+        );
+        let in_world =
+            |p: Vector3<f64>, r: UnitQuaternion<f64>| t_world_robot * pose_from_parts(p, r);
+        let identity = UnitQuaternion::identity();
+
+        // The punch's points, drawn in a fixed order.
+        let guard = in_world(
+            jittered(&mut rng, GUARD, spec.point_jitter_m),
+            hand_orientation(&identity, GUARD_FINGERS, GUARD_PALM),
+        );
+        let via = match technique {
+            PunchTechnique::Jab => None,
+            PunchTechnique::Hook => Some(in_world(
+                jittered(&mut rng, HOOK_VIA, spec.point_jitter_m),
+                hand_orientation(&identity, HOOK_VIA_FINGERS, PALM_DOWN),
+            )),
+            PunchTechnique::Uppercut => Some(in_world(
+                jittered(&mut rng, UPPERCUT_VIA, spec.point_jitter_m),
+                hand_orientation(&identity, UPPERCUT_VIA_FINGERS, UPPERCUT_VIA_PALM),
+            )),
+        };
+        let mut strike_point = self.face.centre;
+        for (axis, half) in self.face.across {
+            let spread = spec.strike_spread * half;
+            strike_point[axis] += uniform(&mut rng, -spread, spread);
+        }
+        let (fingers, palm) = match technique {
+            PunchTechnique::Jab => (JAB_FINGERS, PALM_DOWN),
+            PunchTechnique::Hook => (HOOK_FINGERS, PALM_DOWN),
+            PunchTechnique::Uppercut => (UPPERCUT_FINGERS, UPPERCUT_PALM),
+        };
+        let strike = pose_from_parts(
+            (self.t_world_target * nalgebra::Point3::from(strike_point)).coords,
+            hand_orientation(&heading, fingers, palm),
+        );
+        let overlap = uniform(&mut rng, spec.overlap.0, spec.overlap.1);
+        let (lo, hi) = spec.chest_yaw_rad[technique.index()];
+        let yaw = uniform(&mut rng, lo, hi);
+        let lean = match technique {
+            PunchTechnique::Uppercut => {
+                uniform(&mut rng, spec.uppercut_lean_rad.0, spec.uppercut_lean_rad.1)
+            }
+            _ => 0.0,
+        };
+
+        // To the guard and hold it (not recorded), the chest held where it stands.
+        let settings = IkSettings::default();
+        let dt = settings.dt;
+        let mut ik = IkSolver::with_solver(model, settings, ActiveSetQp::default(), &q)
+            .map_err(TrialError::from)?;
+        let mut data = Data::new(model);
+        let [palm0, _, chest0] = self.frames.poses(model, &mut data, &q);
+        let to_guard = MinimumJerkPose {
+            start: palm0,
+            end: guard,
+            duration: spec.to_guard_s,
+        };
+        let chest_hold = FrameTarget::orientation(chest0.rotation);
+        let guard_ticks = ((spec.to_guard_s + spec.guard_hold_s) / dt).round() as usize;
+        for tick in 1..=guard_ticks {
+            let s = to_guard.sample(tick as f64 * dt);
+            let targets = IkTargets {
+                left_palm: Some(FrameTarget {
+                    position: Some(s.pose.translation.vector),
+                    orientation: Some(s.pose.rotation),
+                    linear_velocity: s.linear_velocity,
+                    angular_velocity: s.angular_velocity,
+                }),
+                chest: Some(chest_hold),
+                ..IkTargets::default()
+            };
+            let output = ik.solve_tick(model, &q, &targets);
+            q.copy_from(&output.q);
+        }
+
+        // The punch: the demonstrator's reaches from where the ghost's palm holds the guard.
+        let [palm_at_guard, _, chest_at_guard] = self.frames.poses(model, &mut data, &q);
+        let reach_error = |source| PunchError::Reach {
+            technique: technique.name(),
+            source,
+        };
+        let mut hand = Submovements {
+            origin: palm_at_guard,
+            reaches: Vec::with_capacity(2),
+        };
+        let mut from = palm_at_guard;
+        let mut t0 = 0.0;
+        for (goal, width) in via
+            .iter()
+            .map(|v| (v, VIA_WIDTH_M))
+            .chain(std::iter::once((&strike, self.strike_width)))
+        {
+            let reach = self
+                .motor
+                .reach(&from, goal, width, &mut rng)
+                .map_err(reach_error)?;
+            let next_from = *reach.aimed_goal();
+            let next_t0 = t0 + overlap * reach.duration_s();
+            hand.reaches.push((t0, from, reach));
+            from = next_from;
+            t0 = next_t0;
+        }
+        let end = hand.end_s();
+        let turn = heading
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -yaw)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), lean)
+            * heading.inverse();
+        let chest_turn = MinimumJerkPose {
+            start: chest_at_guard,
+            end: pose_from_parts(
+                chest_at_guard.translation.vector,
+                turn * chest_at_guard.rotation,
+            ),
+            duration: end,
+        };
+        let ticks = ((end + spec.settle_s) / dt).ceil() as usize;
+        let mut recorded = Vec::with_capacity(ticks + 1);
+        recorded.push(self.frames.poses(model, &mut data, &q));
+        for tick in 1..=ticks {
+            let t = tick as f64 * dt;
+            let chest = chest_turn.sample(t);
+            let targets = IkTargets {
+                left_palm: Some(hand.target(t)),
+                chest: Some(FrameTarget {
+                    position: None,
+                    orientation: Some(chest.pose.rotation),
+                    linear_velocity: Vector3::zeros(),
+                    angular_velocity: chest.angular_velocity,
+                }),
+                ..IkTargets::default()
+            };
+            let output = ik.solve_tick(model, &q, &targets);
+            q.copy_from(&output.q);
+            recorded.push(self.frames.poses(model, &mut data, &q));
+        }
+
+        let positions: Vec<Vector3<f64>> =
+            recorded.iter().map(|p| p[0].translation.vector).collect();
+        let first = MotionStartDetector::default()
+            .first_moving_sample(&positions, dt)
+            .ok_or(PunchError::NoMotion {
+                technique: technique.name(),
+            })?;
+        let step = (PUNCH_SAMPLE_PERIOD / dt).round() as usize;
+        let to_target = self.t_world_target.inverse();
+        let kept: Vec<&[Pose; 3]> = recorded[first..].iter().step_by(step).collect();
+        Ok(PunchDemonstration {
+            technique,
+            split,
+            index,
+            strike_point,
+            left_palm: kept.iter().map(|p| to_target * p[0]).collect(),
+            left_forearm: kept
+                .iter()
+                .map(|p| to_target.rotation * p[1].rotation)
+                .collect(),
+            chest: kept
+                .iter()
+                .map(|p| to_target.rotation * p[2].rotation)
+                .collect(),
+        })
+    }
+}
+
+/// The `T × 4` rows `qx, qy, qz, qw` of orientations.
+fn orientation_rows(orientations: &[UnitQuaternion<f64>]) -> DMatrix<f64> {
+    let rows: Vec<[f64; 4]> = orientations.iter().map(quaternion_to_xyzw).collect();
+    DMatrix::from_fn(rows.len(), 4, |r, c| rows[r][c])
+}
+
+/// Records the demonstrator's punches at `target` (placed at `t_world_target` by the
+/// scenario) from `starts` and learns one ProMP per body part over all training punches
+/// (module documentation). `demonstrator`: the operator profile drawn (once, with
+/// `spec.seed`) as the demonstrator.
+pub fn learn_punches(
+    model: &Model,
+    target: &PunchTarget,
+    starts: &[StartPose],
+    demonstrator: &Path,
+    spec: &PunchSpec,
+) -> Result<PunchLibrary, PunchError> {
+    let first_start = starts.first().ok_or(PunchError::NoStartPoses)?;
+    let t_world_target = pose_of(&target.pose)
+        .filter(|p| p.translation.vector.iter().all(|x| x.is_finite()))
+        .ok_or_else(|| PunchError::TargetPose(target.name.clone()))?;
+    let operator = load_profile(demonstrator)?.sample(spec.seed);
+    let frames = PunchFrames::new(model)?;
+    // The face toward the punching shoulder of the first start pose.
+    let shoulder = Pose::from_parts(
+        Translation3::new(first_start.position_m[0], first_start.position_m[1], 0.0),
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), first_start.approach_yaw_rad),
+    ) * nalgebra::Point3::from(Vector3::from(GUARD));
+    let face = facing_side(target, &t_world_target, &shoulder.coords);
+    let strike_width = 2.0 * face.across[0].1.min(face.across[1].1);
+    let scene = PunchScene {
+        model,
+        frames,
+        motor: MotorModel::of_operator(&operator),
+        t_world_target,
+        face,
+        strike_width,
+        starts,
+        spec,
+    };
+    let mut demonstrations = Vec::new();
+    for technique in PunchTechnique::ALL {
+        for k in 0..spec.training_per_technique {
+            demonstrations.push(scene.record(technique, PunchSplit::Training, k)?);
+        }
+    }
+    for k in 0..spec.tests {
+        let technique = PunchTechnique::ALL[k % PunchTechnique::ALL.len()];
+        demonstrations.push(scene.record(
+            technique,
+            PunchSplit::Test,
+            k / PunchTechnique::ALL.len(),
+        )?);
+    }
+    let training: Vec<&PunchDemonstration> = demonstrations
+        .iter()
+        .filter(|d| d.split == PunchSplit::Training)
+        .collect();
+    let mut parts = BTreeMap::new();
+    parts.insert(
+        LEFT_HAND_PART.to_string(),
+        (
+            ValueLayout::Pose,
+            training
+                .iter()
+                .map(|d| pose_rows(d.left_palm.iter().copied()))
+                .collect(),
+        ),
+    );
+    parts.insert(
+        LEFT_FOREARM_PART.to_string(),
+        (
+            ValueLayout::Orientation,
+            training
+                .iter()
+                .map(|d| orientation_rows(&d.left_forearm))
+                .collect(),
+        ),
+    );
+    parts.insert(
+        CHEST_PART.to_string(),
+        (
+            ValueLayout::Orientation,
+            training
+                .iter()
+                .map(|d| orientation_rows(&d.chest))
+                .collect(),
+        ),
+    );
+    let options = LearnOptions {
+        sample_period: PUNCH_SAMPLE_PERIOD,
+        ..LearnOptions::default()
+    };
+    let models = BodyPartSet::learn(&parts, &options)?;
+    Ok(PunchLibrary {
+        target_name: target.name.clone(),
+        models,
+        demonstrations,
+        face_normal: face.normal,
+        face_centre: face.centre,
+    })
+}
+
+/// Options of [`train_tasks`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainOptions {
+    /// The door's plant settings, templates and demonstration spec (as the assisted runs use
+    /// them, so the cached door models are the ones they learn).
+    pub door: AssistedRunOptions,
+    pub punch: PunchSpec,
+    /// The demonstrator's operator profile.
+    pub demonstrator: PathBuf,
+}
+
+impl Default for TrainOptions {
+    fn default() -> Self {
+        TrainOptions {
+            door: AssistedRunOptions::default(),
+            punch: PunchSpec::default(),
+            demonstrator: demonstrator_profile_path(),
+        }
+    }
+}
+
+/// What [`train_tasks`] learned and wrote.
+#[derive(Debug, Clone)]
+pub struct TrainingOutcome {
+    /// The directory the files were written to.
+    pub out_dir: PathBuf,
+    /// Every file written, in writing order.
+    pub files: Vec<PathBuf>,
+    pub door: Option<DoorTaskLibrary>,
+    pub punch: Option<PunchLibrary>,
+}
+
+/// Why training failed; nothing was written.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainingError {
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    #[error("{}: nothing to train: expected a door or a punch target in objects", path.display())]
+    NothingToTrain { path: PathBuf },
+    #[error("{}: {source}", path.display())]
+    Robot {
+        path: PathBuf,
+        #[source]
+        source: TrialError,
+    },
+    #[error("{}: door tasks: {source}", path.display())]
+    Door {
+        path: PathBuf,
+        #[source]
+        source: Box<AssistedRunError>,
+    },
+    #[error("{}: punches: {source}", path.display())]
+    Punch {
+        path: PathBuf,
+        #[source]
+        source: PunchError,
+    },
+    #[error("{}: the file name has no stem to name the output directory", path.display())]
+    NoStem { path: PathBuf },
+    #[error("{}: cannot create the directory: {source}", path.display())]
+    CreateDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Write(#[from] DataError),
+}
+
+/// Trains the tasks of the scenario at `scenario_path` (module documentation) and writes them
+/// under `out_root/<scenario file stem>/`.
+pub fn train_tasks(
+    scenario_path: &Path,
+    out_root: &Path,
+    options: &TrainOptions,
+) -> Result<TrainingOutcome, TrainingError> {
+    let path = || scenario_path.to_path_buf();
+    let scenario = load_scenario(scenario_path)?;
+    let stem = scenario_path
+        .file_stem()
+        .ok_or_else(|| TrainingError::NoStem { path: path() })?;
+    let door = scenario.objects.iter().find_map(|o| match o {
+        WorldObject::Door(d) => Some(d),
+        _ => None,
+    });
+    let target = scenario.objects.iter().find_map(|o| match o {
+        WorldObject::PunchTarget(t) => Some(t),
+        _ => None,
+    });
+    if door.is_none() && target.is_none() {
+        return Err(TrainingError::NothingToTrain { path: path() });
+    }
+    let (model, _) = load_model(&urdf_path(&scenario, scenario_path)).map_err(|source| {
+        TrainingError::Robot {
+            path: path(),
+            source,
+        }
+    })?;
+    let starts = &scenario.robot.start_poses;
+    let door_library = door
+        .map(|d| learn_door_library(&model, d, starts, &options.door))
+        .transpose()
+        .map_err(|source| TrainingError::Door {
+            path: path(),
+            source: Box::new(source),
+        })?
+        .map(|d| d.library);
+    let punch_library = target
+        .map(|t| learn_punches(&model, t, starts, &options.demonstrator, &options.punch))
+        .transpose()
+        .map_err(|source| TrainingError::Punch {
+            path: path(),
+            source,
+        })?;
+
+    let out_dir = out_root.join(stem);
+    std::fs::create_dir_all(&out_dir).map_err(|source| TrainingError::CreateDir {
+        path: out_dir.clone(),
+        source,
+    })?;
+    let mut files = Vec::new();
+    if let Some(library) = &door_library {
+        for linked in &library.tasks {
+            let file = out_dir.join(format!("{}.json", linked.task.name));
+            save_model(
+                &file,
+                &SavedModel {
+                    demo_layout: DemoLayout::Pose,
+                    model: linked.task.hand.clone(),
+                },
+            )?;
+            files.push(file);
+        }
+        let file = out_dir.join("door-demonstrations.csv");
+        write_atomically(&file, door_csv(library).as_bytes())?;
+        files.push(file);
+    }
+    if let Some(library) = &punch_library {
+        let file = out_dir.join("punch.json");
+        save_body_part_set(&file, &library.models, DemoLayout::Pose)?;
+        files.push(file);
+        let file = out_dir.join("punch-demonstrations.csv");
+        write_atomically(&file, punch_csv(library).as_bytes())?;
+        files.push(file);
+    }
+    Ok(TrainingOutcome {
+        out_dir,
+        files,
+        door: door_library,
+        punch: punch_library,
+    })
+}
+
+fn push_pose(line: &mut String, pose: &Pose) {
+    let t = pose.translation.vector;
+    let _ = write!(line, ",{},{},{}", t.x, t.y, t.z);
+    push_orientation(line, &pose.rotation);
+}
+
+fn push_orientation(line: &mut String, q: &UnitQuaternion<f64>) {
+    let [x, y, z, w] = quaternion_to_xyzw(q);
+    let _ = write!(line, ",{x},{y},{z},{w}");
+}
+
+/// The door demonstrations, one row per sample (Rust's shortest round-trip floats, so the
+/// bytes are deterministic); palm in the door frame.
+pub fn door_csv(library: &DoorTaskLibrary) -> String {
+    let mut s = String::from("task,demo,start,sample,time_s,px,py,pz,qx,qy,qz,qw\n");
+    let mut counts = BTreeMap::new();
+    for d in &library.demonstrations {
+        let k = counts.entry(d.task).or_insert(0usize);
+        for (i, pose) in d.palm_in_door.iter().enumerate() {
+            let _ = write!(
+                s,
+                "{},{},{},{},{}",
+                d.task.name(),
+                k,
+                d.start.name,
+                i,
+                i as f64 * DOOR_SAMPLE_PERIOD
+            );
+            push_pose(&mut s, pose);
+            s.push('\n');
+        }
+        *k += 1;
+    }
+    s
+}
+
+/// The punches, one row per sample; everything in the target frame.
+pub fn punch_csv(library: &PunchLibrary) -> String {
+    let mut s = String::from(
+        "technique,split,demo,sample,time_s,hand_px,hand_py,hand_pz,hand_qx,hand_qy,hand_qz,\
+         hand_qw,forearm_qx,forearm_qy,forearm_qz,forearm_qw,chest_qx,chest_qy,chest_qz,\
+         chest_qw\n",
+    );
+    for d in &library.demonstrations {
+        for i in 0..d.left_palm.len() {
+            let _ = write!(
+                s,
+                "{},{},{},{},{}",
+                d.technique.name(),
+                d.split.name(),
+                d.index,
+                i,
+                i as f64 * PUNCH_SAMPLE_PERIOD
+            );
+            push_pose(&mut s, &d.left_palm[i]);
+            push_orientation(&mut s, &d.left_forearm[i]);
+            push_orientation(&mut s, &d.chest[i]);
+            s.push('\n');
+        }
+    }
+    s
+}
