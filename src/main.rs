@@ -163,6 +163,16 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
     },
+    /// Training phase: record the demonstrator's demonstrations of the scenario's tasks (door
+    /// reaches, punches) in simulation, learn their ProMPs and cache them as files under
+    /// OUT/<scenario file stem>/ (deterministic: same scenario, same bytes).
+    TrainTasks {
+        /// Scenario file (a door, a punch target, or both).
+        scenario: PathBuf,
+        /// Root directory of the cached models.
+        #[arg(long, default_value = "results/models")]
+        out: PathBuf,
+    },
     /// Run a scripted trial of the control chain (IK → whole-body QP → rapier plant) on nadia
     /// and print its tracking and balance figures: `--script NAME`, or a door opening along
     /// the affordance template placed with the ground-truth door, `--scenario FILE --start
@@ -304,6 +314,7 @@ fn main() -> ExitCode {
             out,
         } => assist_sweep(&scenario, runs, threads, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
+        Command::TrainTasks { scenario, out } => train_tasks(&scenario, &out),
         Command::Trial {
             script,
             duration,
@@ -405,6 +416,63 @@ fn assist_sweep(
         }
     })?;
     print!("{report}");
+    Ok(())
+}
+
+/// `train-tasks`: trains, then prints what it learned (counts, mean lengths) and the time.
+fn train_tasks(scenario: &Path, out: &Path) -> Result<(), CliError> {
+    use teleassist::study::training::{
+        PUNCH_SAMPLE_PERIOD, PunchTechnique, TrainOptions, train_tasks,
+    };
+    let started = std::time::Instant::now();
+    let spinner = ProgressBar::new_spinner();
+    spinner.set_message(format!("training {}", scenario.display()));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(200));
+    let outcome = train_tasks(scenario, out, &TrainOptions::default());
+    spinner.finish_and_clear();
+    let outcome = outcome.map_err(|e| argument_error("SCENARIO", scenario.display(), e))?;
+    let mean =
+        |lengths: Vec<usize>| lengths.iter().sum::<usize>() as f64 / lengths.len().max(1) as f64;
+    if let Some(door) = &outcome.door {
+        for task in DoorTask::ALL {
+            let lengths: Vec<usize> = door
+                .demonstrations
+                .iter()
+                .filter(|d| d.task == task)
+                .map(|d| d.palm_in_door.len())
+                .collect();
+            let (count, m) = (lengths.len(), mean(lengths));
+            println!(
+                "door {:<10} {count} demonstrations, mean {m:.1} samples ({:.2} s)",
+                task.name(),
+                m * teleassist::study::door_tasks::DOOR_SAMPLE_PERIOD
+            );
+        }
+    }
+    if let Some(punch) = &outcome.punch {
+        for technique in PunchTechnique::ALL {
+            for (split, demos) in [
+                ("training", punch.training().collect::<Vec<_>>()),
+                ("test", punch.tests().collect()),
+            ] {
+                let lengths: Vec<usize> = demos
+                    .iter()
+                    .filter(|d| d.technique == technique)
+                    .map(|d| d.left_palm.len())
+                    .collect();
+                let (count, m) = (lengths.len(), mean(lengths));
+                println!(
+                    "punch {:<8} {count:>2} {split:<8} mean {m:.1} samples ({:.2} s)",
+                    technique.name(),
+                    m * PUNCH_SAMPLE_PERIOD
+                );
+            }
+        }
+    }
+    for file in &outcome.files {
+        println!("wrote {}", file.display());
+    }
+    println!("trained in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }
 
