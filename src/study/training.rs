@@ -122,20 +122,20 @@ impl PunchSplit {
 /// fingers (the fist's knuckles) and the palm's normal.
 const GUARD: [f64; 3] = [0.22, 0.20, 1.30];
 const GUARD_FINGERS: [f64; 3] = [0.4, 0.0, 1.0];
-const GUARD_PALM: [f64; 3] = [0.0, -1.0, 0.0];
 const HOOK_VIA: [f64; 3] = [0.30, 0.42, 1.30];
 const HOOK_VIA_FINGERS: [f64; 3] = [1.0, -0.5, 0.0];
 const UPPERCUT_VIA: [f64; 3] = [0.25, 0.18, 1.00];
 const UPPERCUT_VIA_FINGERS: [f64; 3] = [0.5, 0.0, 1.0];
-const UPPERCUT_VIA_PALM: [f64; 3] = [-1.0, 0.0, 0.5];
 /// At impact: the jab's fist straight ahead, palm down; the hook's forearm level and turned
 /// 45° inward (farther across the body the elbow cannot reach a pad 0.5 m ahead), palm down;
-/// the uppercut's forearm raised 30°, palm toward the boxer.
+/// the uppercut's forearm raised 30°, knuckles up and forward, palm toward the midline (a
+/// palm-up fist would be a half turn from the jab's, which the pad 0.5 m ahead and the
+/// arm's reach do not leave room for).
 const JAB_FINGERS: [f64; 3] = [1.0, 0.0, 0.0];
 const HOOK_FINGERS: [f64; 3] = [1.0, -1.0, 0.0];
 const UPPERCUT_FINGERS: [f64; 3] = [0.866, 0.0, 0.5];
-const UPPERCUT_PALM: [f64; 3] = [-0.5, 0.0, 0.866];
 const PALM_DOWN: [f64; 3] = [0.0, 0.0, -1.0];
+const PALM_IN: [f64; 3] = [0.0, -1.0, 0.0];
 
 /// Fitts width of a via point, m: a loose point the hand passes near (precision not
 /// required, paper §III).
@@ -423,7 +423,7 @@ impl PunchScene<'_> {
         // The punch's points, drawn in a fixed order.
         let guard = in_world(
             jittered(&mut rng, GUARD, spec.point_jitter_m),
-            hand_orientation(&identity, GUARD_FINGERS, GUARD_PALM),
+            hand_orientation(&identity, GUARD_FINGERS, PALM_IN),
         );
         let via = match technique {
             PunchTechnique::Jab => None,
@@ -433,7 +433,7 @@ impl PunchScene<'_> {
             )),
             PunchTechnique::Uppercut => Some(in_world(
                 jittered(&mut rng, UPPERCUT_VIA, spec.point_jitter_m),
-                hand_orientation(&identity, UPPERCUT_VIA_FINGERS, UPPERCUT_VIA_PALM),
+                hand_orientation(&identity, UPPERCUT_VIA_FINGERS, PALM_IN),
             )),
         };
         let mut strike_point = self.face.centre;
@@ -444,7 +444,7 @@ impl PunchScene<'_> {
         let (fingers, palm) = match technique {
             PunchTechnique::Jab => (JAB_FINGERS, PALM_DOWN),
             PunchTechnique::Hook => (HOOK_FINGERS, PALM_DOWN),
-            PunchTechnique::Uppercut => (UPPERCUT_FINGERS, UPPERCUT_PALM),
+            PunchTechnique::Uppercut => (UPPERCUT_FINGERS, PALM_IN),
         };
         let strike = pose_from_parts(
             (self.t_world_target * nalgebra::Point3::from(strike_point)).coords,
