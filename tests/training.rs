@@ -63,6 +63,7 @@ fn punches_are_nine_per_technique_and_ten_held_out() {
             d.index,
             d.left_palm.len()
         );
+        assert_eq!(d.ik_holds, 0, "the IK never failed");
         assert_eq!(d.left_forearm.len(), d.left_palm.len());
         assert_eq!(d.chest.len(), d.left_palm.len());
     }
@@ -379,6 +380,27 @@ fn bad_scenarios_are_errors_naming_the_file_and_write_nothing() {
     let e = train_tasks(&repo("scenarios/punch-rms.toml"), &out, &options).expect_err("profile");
     assert!(matches!(e, TrainingError::Punch { .. }), "{e}");
     assert!(e.to_string().contains("nobody.toml"), "{e}");
+
+    // The pad moved 1 m farther away: out of reach, an error rather than models of misses.
+    let far = text
+        .replace(
+            "position_m = [0.6, 0.15, 1.3]",
+            "position_m = [1.6, 0.15, 1.3]",
+        )
+        .replace(
+            "urdf = \"../robots/nadia/nadia.urdf\"",
+            &format!("urdf = {:?}", urdf.display().to_string()),
+        );
+    assert_ne!(far, text);
+    let far_path = dir.path().join("far-pad.toml");
+    std::fs::write(&far_path, far).expect("write");
+    let e = train_tasks(&far_path, &out, &TrainOptions::default()).expect_err("out of reach");
+    let message = e.to_string();
+    eprintln!("{message}");
+    assert!(
+        message.contains("far-pad.toml") && message.contains("reach"),
+        "{message}"
+    );
 
     assert!(!out.exists(), "nothing is written on error");
 }

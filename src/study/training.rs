@@ -137,6 +137,11 @@ const UPPERCUT_FINGERS: [f64; 3] = [0.866, 0.0, 0.5];
 const PALM_DOWN: [f64; 3] = [0.0, 0.0, -1.0];
 const PALM_IN: [f64; 3] = [0.0, -1.0, 0.0];
 
+/// A punch whose palm ends farther than this from its aimed strike point, m, means the pad is
+/// out of the arm's reach from the start pose (measured on the shipped scenario: at most
+/// 0.041 m, from 1 cm of aim noise per axis and the ghost's lag).
+pub const STRIKE_MISS_LIMIT_M: f64 = 0.1;
+
 /// Fitts width of a via point, m: a loose point the hand passes near (precision not
 /// required, paper §III).
 const VIA_WIDTH_M: f64 = 0.1;
@@ -207,6 +212,8 @@ pub struct PunchDemonstration {
     pub left_palm: Vec<Pose>,
     pub left_forearm: Vec<UnitQuaternion<f64>>,
     pub chest: Vec<UnitQuaternion<f64>>,
+    /// IK ticks that failed and held the ghost (to the guard and during the punch).
+    pub ik_holds: usize,
 }
 
 /// The punch models with their demonstrations.
@@ -251,6 +258,15 @@ pub enum PunchError {
         technique: &'static str,
         #[source]
         source: ReachError,
+    },
+    #[error(
+        "a {technique} from start pose `{start}` ends {miss_m:.3} m from its aim on the pad \
+         (limit {STRIKE_MISS_LIMIT_M} m): is the target within the left arm's reach?"
+    )]
+    OutOfReach {
+        technique: &'static str,
+        start: String,
+        miss_m: f64,
     },
     #[error("a {technique} never moved past the motion-start threshold")]
     NoMotion { technique: &'static str },
@@ -474,6 +490,7 @@ impl PunchScene<'_> {
         };
         let chest_hold = FrameTarget::orientation(chest0.rotation);
         let guard_ticks = ((spec.to_guard_s + spec.guard_hold_s) / dt).round() as usize;
+        let mut ik_holds = 0;
         for tick in 1..=guard_ticks {
             let s = to_guard.sample(tick as f64 * dt);
             let targets = IkTargets {
@@ -487,6 +504,7 @@ impl PunchScene<'_> {
                 ..IkTargets::default()
             };
             let output = ik.solve_tick(model, &q, &targets);
+            ik_holds += usize::from(output.is_hold());
             q.copy_from(&output.q);
         }
 
@@ -547,12 +565,23 @@ impl PunchScene<'_> {
                 ..IkTargets::default()
             };
             let output = ik.solve_tick(model, &q, &targets);
+            ik_holds += usize::from(output.is_hold());
             q.copy_from(&output.q);
             recorded.push(self.frames.poses(model, &mut data, &q));
         }
 
         let positions: Vec<Vector3<f64>> =
             recorded.iter().map(|p| p[0].translation.vector).collect();
+        let miss_m = positions
+            .last()
+            .map_or(f64::INFINITY, |p| (p - strike.translation.vector).norm());
+        if miss_m.is_nan() || miss_m > STRIKE_MISS_LIMIT_M {
+            return Err(PunchError::OutOfReach {
+                technique: technique.name(),
+                start: start.name.clone(),
+                miss_m,
+            });
+        }
         let first = MotionStartDetector::default()
             .first_moving_sample(&positions, dt)
             .ok_or(PunchError::NoMotion {
@@ -575,6 +604,7 @@ impl PunchScene<'_> {
                 .iter()
                 .map(|p| to_target.rotation * p[2].rotation)
                 .collect(),
+            ik_holds,
         })
     }
 }
