@@ -276,19 +276,15 @@ pub enum PunchError {
     Trial(#[from] TrialError),
 }
 
-/// A rotation whose fingers axis (the palm frame's −Y) is `fingers` and whose Z is the palm
-/// normal `palm` (made orthogonal to the fingers), both in `frame`'s axes.
-fn hand_orientation(
-    frame: &UnitQuaternion<f64>,
-    fingers: [f64; 3],
-    palm: [f64; 3],
-) -> UnitQuaternion<f64> {
+/// A palm-frame rotation whose fingers axis (the palm frame's −Y) is `fingers` and whose Z is
+/// the palm normal `palm` (made orthogonal to the fingers).
+fn hand_orientation(fingers: [f64; 3], palm: [f64; 3]) -> UnitQuaternion<f64> {
     let f = Vector3::from(fingers).normalize();
     let n = Vector3::from(palm);
     let z = (n - f * f.dot(&n)).normalize();
     let y = -f;
     let x = y.cross(&z);
-    frame * UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]))
+    UnitQuaternion::from_rotation_matrix(&Rotation3::from_basis_unchecked(&[x, y, z]))
 }
 
 /// The face of `target`'s box that faces `from` (world): its outward normal and centre in the
@@ -434,22 +430,21 @@ impl PunchScene<'_> {
         );
         let in_world =
             |p: Vector3<f64>, r: UnitQuaternion<f64>| t_world_robot * pose_from_parts(p, r);
-        let identity = UnitQuaternion::identity();
 
         // The punch's points, drawn in a fixed order.
         let guard = in_world(
             jittered(&mut rng, GUARD, spec.point_jitter_m),
-            hand_orientation(&identity, GUARD_FINGERS, PALM_IN),
+            hand_orientation(GUARD_FINGERS, PALM_IN),
         );
         let via = match technique {
             PunchTechnique::Jab => None,
             PunchTechnique::Hook => Some(in_world(
                 jittered(&mut rng, HOOK_VIA, spec.point_jitter_m),
-                hand_orientation(&identity, HOOK_VIA_FINGERS, PALM_DOWN),
+                hand_orientation(HOOK_VIA_FINGERS, PALM_DOWN),
             )),
             PunchTechnique::Uppercut => Some(in_world(
                 jittered(&mut rng, UPPERCUT_VIA, spec.point_jitter_m),
-                hand_orientation(&identity, UPPERCUT_VIA_FINGERS, PALM_IN),
+                hand_orientation(UPPERCUT_VIA_FINGERS, PALM_IN),
             )),
         };
         let mut strike_point = self.face.centre;
@@ -464,7 +459,7 @@ impl PunchScene<'_> {
         };
         let strike = pose_from_parts(
             (self.t_world_target * nalgebra::Point3::from(strike_point)).coords,
-            hand_orientation(&heading, fingers, palm),
+            heading * hand_orientation(fingers, palm),
         );
         let overlap = uniform(&mut rng, spec.overlap.0, spec.overlap.1);
         let (lo, hi) = spec.chest_yaw_rad[technique.index()];
