@@ -238,6 +238,8 @@ enum CliError {
     DoorRun(#[from] DoorRunError),
     #[error(transparent)]
     Assisted(#[from] AssistedRunError),
+    #[error(transparent)]
+    Training(#[from] teleassist::study::training::TrainingError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -430,7 +432,7 @@ fn train_tasks(scenario: &Path, out: &Path) -> Result<(), CliError> {
     spinner.enable_steady_tick(std::time::Duration::from_millis(200));
     let outcome = train_tasks(scenario, out, &TrainOptions::default());
     spinner.finish_and_clear();
-    let outcome = outcome.map_err(|e| argument_error("SCENARIO", scenario.display(), e))?;
+    let outcome = outcome?;
     let mean =
         |lengths: Vec<usize>| lengths.iter().sum::<usize>() as f64 / lengths.len().max(1) as f64;
     if let Some(door) = &outcome.door {
