@@ -404,3 +404,51 @@ fn bad_scenarios_are_errors_naming_the_file_and_write_nothing() {
 
     assert!(!out.exists(), "nothing is written on error");
 }
+
+#[test]
+fn a_scenario_with_a_door_and_a_target_trains_both() {
+    // The feasibility door with a pad placed within the left arm's reach of its start poses.
+    let text = std::fs::read_to_string(repo("scenarios/door-feasibility.toml")).expect("scenario");
+    let urdf = repo("robots/nadia/nadia.urdf");
+    let both = text
+        .replace(
+            "urdf = \"../robots/nadia/nadia.urdf\"",
+            &format!("urdf = {:?}", urdf.display().to_string()),
+        )
+        .replace("[success]\n", "[success]\ntargets_hit = 1\n")
+        + "[[objects]]\n[objects.punch_target]\nname = \"pad\"\n\
+           pose = { position_m = [2.3, 0.25, 1.3], orientation_xyzw = [0.0, 0.0, 0.0, 1.0] }\n\
+           size_m = [0.2, 0.25, 0.35]\nhit_speed_threshold_m_per_s = 2.0\n";
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let path = dir.path().join("door-and-pad.toml");
+    std::fs::write(&path, both).expect("write");
+    let outcome = train_tasks(&path, dir.path(), &TrainOptions::default()).expect("trains");
+    assert!(outcome.door.is_some() && outcome.punch.is_some());
+    let files = read_dir_bytes(&dir.path().join("door-and-pad"));
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "door-demonstrations.csv",
+            "open-lever.json",
+            "punch-demonstrations.csv",
+            "punch.json",
+            "push-leaf.json"
+        ]
+    );
+    // The door's models do not depend on the pad: they are the committed door-feasibility cache
+    // (which `.ci/run` also regenerates).
+    for name in [
+        "open-lever.json",
+        "push-leaf.json",
+        "door-demonstrations.csv",
+    ] {
+        let committed =
+            std::fs::read(repo("results/models/door-feasibility").join(name)).expect("committed");
+        let trained = &files.iter().find(|(n, _)| n == name).expect("trained").1;
+        assert!(
+            *trained == committed,
+            "{name} differs from the committed cache"
+        );
+    }
+}
