@@ -750,7 +750,7 @@ pub enum TrainingError {
     Robot {
         path: PathBuf,
         #[source]
-        source: TrialError,
+        source: Box<TrialError>,
     },
     #[error("{}: door tasks: {source}", path.display())]
     Door {
@@ -762,7 +762,7 @@ pub enum TrainingError {
     Punch {
         path: PathBuf,
         #[source]
-        source: PunchError,
+        source: Box<PunchError>,
     },
     #[error("{}: the file name has no stem to name the output directory", path.display())]
     NoStem { path: PathBuf },
@@ -802,7 +802,7 @@ pub fn train_tasks(
     let (model, _) = load_model(&urdf_path(&scenario, scenario_path)).map_err(|source| {
         TrainingError::Robot {
             path: path(),
-            source,
+            source: Box::new(source),
         }
     })?;
     let starts = &scenario.robot.start_poses;
@@ -819,7 +819,7 @@ pub fn train_tasks(
         .transpose()
         .map_err(|source| TrainingError::Punch {
             path: path(),
-            source,
+            source: Box::new(source),
         })?;
 
     let out_dir = out_root.join(stem);
