@@ -17,7 +17,10 @@
 //! The second reach starts before the first ends and the two are summed, as overlapping
 //! submovements superpose (Flash & Henis 1991), so the fist does not stop at the via point.
 //! The chest turns into the punch by a minimum-jerk turn over the punch (its amplitude drawn
-//! per punch); the forearm follows whatever the IK gives the arm. The robot follows through
+//! per punch; the IK weighs it 1 against the palm's 20, so the chest turns about 60–80 % of
+//! it); the forearm follows whatever the IK gives the arm. The paper's demonstrator wore
+//! trackers on the forearms and chest; ours streams only the hand through the motor model,
+//! the chest's turn is planned without tracker noise. The robot follows through
 //! the kinematic IK ghost at 200 Hz (as the door demonstrations do); the palm pose, forearm
 //! and chest orientations are recorded in the target frame, trimmed at motion start by the
 //! 4 cm rule ([`MotionStartDetector`]) and sampled every [`PUNCH_SAMPLE_PERIOD`].
