@@ -925,3 +925,91 @@ pub fn punch_csv(library: &PunchLibrary) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::operator::{MotorParams, TrackingParams};
+
+    #[test]
+    fn hand_orientation_points_the_fingers_and_the_palm() {
+        for (fingers, palm) in [
+            (GUARD_FINGERS, PALM_IN),
+            (JAB_FINGERS, PALM_DOWN),
+            (HOOK_FINGERS, PALM_DOWN),
+            (UPPERCUT_FINGERS, PALM_IN),
+        ] {
+            let r = hand_orientation(fingers, palm);
+            let f = Vector3::from(fingers).normalize();
+            assert!((r * -Vector3::y() - f).norm() < 1e-12);
+            let z = r * Vector3::z();
+            assert!(z.dot(&f).abs() < 1e-12 && z.dot(&Vector3::from(palm)) > 0.0);
+        }
+    }
+
+    #[test]
+    fn the_struck_face_is_the_one_toward_the_robot() {
+        let target = PunchTarget {
+            name: "pad".into(),
+            pose: crate::scenario::PoseSpec {
+                position_m: [0.6, 0.15, 1.3],
+                // Turned 90° about Z: the target's +Y points back at the robot (−X).
+                orientation_xyzw: [
+                    0.0,
+                    0.0,
+                    std::f64::consts::FRAC_1_SQRT_2,
+                    std::f64::consts::FRAC_1_SQRT_2,
+                ],
+            },
+            size_m: [0.2, 0.25, 0.35],
+            hit_speed_threshold_m_per_s: 2.0,
+        };
+        let pose = pose_of(&target.pose).expect("pose");
+        let face = facing_side(&target, &pose, &Vector3::new(0.2, 0.2, 1.3));
+        assert_eq!(face.normal, Vector3::new(0.0, 1.0, 0.0));
+        assert_eq!(face.centre, Vector3::new(0.0, 0.125, 0.0));
+        assert_eq!(face.across, [(2, 0.175), (0, 0.1)]);
+    }
+
+    #[test]
+    fn one_submovement_is_the_tracked_reach_and_two_add_up() {
+        let motor = MotorModel::new(
+            MotorParams {
+                fitts_intercept_s: 0.15,
+                fitts_slope_s_per_bit: 0.12,
+                constant_noise_m: 0.0,
+                constant_noise_rad: 0.0,
+                signal_dependent_noise_s: 0.0,
+                noise_correlation_s: 0.1,
+                tremor_frequency_hz: 10.0,
+                tremor_amplitude_m: 0.0,
+            },
+            TrackingParams {
+                jitter_m: 0.0,
+                jitter_rad: 0.0,
+            },
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let a = Pose::identity();
+        let b = pose_from_parts(Vector3::new(0.3, 0.1, 0.0), UnitQuaternion::identity());
+        let c = pose_from_parts(Vector3::new(0.5, -0.1, 0.2), UnitQuaternion::identity());
+        let first = motor.reach(&a, &b, 0.1, &mut rng).expect("reach");
+        let second = motor.reach(&b, &c, 0.1, &mut rng).expect("reach");
+        let one = Submovements {
+            origin: a,
+            reaches: vec![(0.0, a, first.clone())],
+        };
+        for t in [0.0, 0.05, 0.2, 1.0] {
+            assert_eq!(one.pose(t), first.pose_at(t));
+        }
+        let t2 = 0.6 * first.duration_s();
+        let two = Submovements {
+            origin: a,
+            reaches: vec![(0.0, a, first), (t2, b, second)],
+        };
+        // Before the second starts the hand is on the first; after both end, at the last goal.
+        assert_eq!(two.pose(0.5 * t2), one.pose(0.5 * t2));
+        let end = two.pose(two.end_s() + 0.1).translation.vector;
+        assert!((end - c.translation.vector).norm() < 1e-12, "{end:?}");
+    }
+}
