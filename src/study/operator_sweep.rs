@@ -9,7 +9,7 @@
 //! ([`operator_trial_spec`], which `teleassist trial --operator` uses too). So the first `k`
 //! operators of a sweep of `N ≥ k` are the operators of a sweep of `k`, trial for trial.
 
-use super::assisted_door::{AssistedDoorSetup, AssistedRunError};
+use super::assisted_door::{AssistedDoorSetup, AssistedRunError, mean_sd};
 use super::trial::{FailureKind, TrialOutcome, TrialSpec};
 use crate::operator::{Method, OperatorProfile};
 use crate::random::derive_seed;
@@ -86,20 +86,6 @@ pub fn operator_sweep(
             })
         })
         .collect()
-}
-
-fn mean_sd(values: &[f64]) -> (f64, f64) {
-    if values.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let var = if values.len() > 1 {
-        values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
 }
 
 /// One table row of a trial (also what `.ci/run` compares line by line).
