@@ -43,8 +43,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::pose::{Pose, quaternion_from_xyzw, quaternion_to_xyzw};
 use crate::promp::io::write_atomically;
-use crate::scenario::load::{Validator, toml_problem};
-use crate::scenario::{Opening, Problem};
+use crate::scenario::Opening;
+use crate::scenario::load::{FileError, Validator, toml_problem};
 
 /// What the gripper does once a waypoint is reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -118,40 +118,11 @@ pub struct AffordanceTemplate {
 }
 
 /// A template file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum TemplateError {
-    #[error("{}: cannot read: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{}: {} problem(s):{}", path.display(), problems.len(), list(problems))]
-    Invalid {
-        path: PathBuf,
-        problems: Vec<Problem>,
-    },
-    #[error("{}: cannot write: {message}", path.display())]
-    Write { path: PathBuf, message: String },
-}
-
-fn list(problems: &[Problem]) -> String {
-    problems.iter().map(|p| format!("\n  {p}")).collect()
-}
-
-impl TemplateError {
-    /// The problems found (empty for read and write errors).
-    pub fn problems(&self) -> &[Problem] {
-        match self {
-            TemplateError::Invalid { problems, .. } => problems,
-            _ => &[],
-        }
-    }
-}
+pub type TemplateError = FileError;
 
 /// Reads and validates a template file.
 pub fn load_template(path: &Path) -> Result<AffordanceTemplate, TemplateError> {
-    let text = std::fs::read_to_string(path).map_err(|source| TemplateError::Read {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
         path: path.to_path_buf(),
         source,
     })?;
@@ -160,7 +131,7 @@ pub fn load_template(path: &Path) -> Result<AffordanceTemplate, TemplateError> {
 
 /// Parses and validates template text; `path` names the file in errors.
 pub fn parse_template(text: &str, path: &Path) -> Result<AffordanceTemplate, TemplateError> {
-    let invalid = |problems| TemplateError::Invalid {
+    let invalid = |problems| FileError::Invalid {
         path: path.to_path_buf(),
         problems,
     };
@@ -261,7 +232,7 @@ impl AffordanceTemplate {
     /// Saves the template (the paper's editing and saving), atomically: a failed write leaves
     /// any existing file untouched.
     pub fn save(&self, path: &Path) -> Result<(), TemplateError> {
-        write_atomically(path, self.to_toml().as_bytes()).map_err(|e| TemplateError::Write {
+        write_atomically(path, self.to_toml().as_bytes()).map_err(|e| FileError::Write {
             path: path.to_path_buf(),
             message: e.to_string(),
         })
@@ -402,7 +373,7 @@ impl DoorKinematics {
 
 /// Every `*.toml` template in a directory, sorted by file name; the first bad file is the error.
 pub fn load_templates_in(dir: &Path) -> Result<Vec<AffordanceTemplate>, TemplateError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| TemplateError::Read {
+    let entries = std::fs::read_dir(dir).map_err(|source| FileError::Read {
         path: dir.to_path_buf(),
         source,
     })?;

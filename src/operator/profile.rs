@@ -27,7 +27,7 @@
 //! [`MAX_REDRAWS`] times; should every redraw fail (probability below 1e-180) the distribution's
 //! centre (mean or median, inside the domain by validation) is used. Nothing is clamped.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -36,7 +36,7 @@ use toml::Spanned;
 
 use crate::random::{standard_normal, uniform};
 use crate::scenario::Problem;
-use crate::scenario::load::{Validator, toml_problem};
+use crate::scenario::load::{FileError, Validator, toml_problem};
 
 /// Redraws of an out-of-domain normal or lognormal draw before falling back to its centre.
 pub const MAX_REDRAWS: usize = 64;
@@ -544,38 +544,11 @@ impl OperatorProfile {
 }
 
 /// A profile file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ProfileError {
-    #[error("{}: cannot read: {source}", path.display())]
-    Read {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{}: {} problem(s):{}", path.display(), problems.len(), list(problems))]
-    Invalid {
-        path: PathBuf,
-        problems: Vec<Problem>,
-    },
-}
-
-fn list(problems: &[Problem]) -> String {
-    problems.iter().map(|p| format!("\n  {p}")).collect()
-}
-
-impl ProfileError {
-    /// The problems found (empty for a read error).
-    pub fn problems(&self) -> &[Problem] {
-        match self {
-            ProfileError::Read { .. } => &[],
-            ProfileError::Invalid { problems, .. } => problems,
-        }
-    }
-}
+pub type ProfileError = FileError;
 
 /// Reads and validates a profile file.
 pub fn load_profile(path: &Path) -> Result<OperatorProfile, ProfileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Read {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
         path: path.to_path_buf(),
         source,
     })?;
@@ -585,7 +558,7 @@ pub fn load_profile(path: &Path) -> Result<OperatorProfile, ProfileError> {
 /// Parses and validates profile text; `path` names the file in errors. Every semantic problem
 /// is reported, each with its field path and the line of its parameter.
 pub fn parse_profile(text: &str, path: &Path) -> Result<OperatorProfile, ProfileError> {
-    let invalid = |problems| ProfileError::Invalid {
+    let invalid = |problems| FileError::Invalid {
         path: path.to_path_buf(),
         problems,
     };

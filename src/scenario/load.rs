@@ -33,8 +33,10 @@ impl fmt::Display for Problem {
     }
 }
 
+/// A user-written file (scenario, affordance template, operator profile) that cannot be used:
+/// unreadable, invalid with every problem found, or not writable.
 #[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
+pub enum FileError {
     #[error("{}: cannot read: {source}", path.display())]
     Read {
         path: PathBuf,
@@ -46,18 +48,23 @@ pub enum ScenarioError {
         path: PathBuf,
         problems: Vec<Problem>,
     },
+    #[error("{}: cannot write: {message}", path.display())]
+    Write { path: PathBuf, message: String },
 }
+
+/// A scenario file that cannot be used.
+pub type ScenarioError = FileError;
 
 fn list(problems: &[Problem]) -> String {
     problems.iter().map(|p| format!("\n  {p}")).collect()
 }
 
-impl ScenarioError {
-    /// The problems found (empty for a read error).
+impl FileError {
+    /// The problems found (empty for read and write errors).
     pub fn problems(&self) -> &[Problem] {
         match self {
-            ScenarioError::Read { .. } => &[],
-            ScenarioError::Invalid { problems, .. } => problems,
+            FileError::Invalid { problems, .. } => problems,
+            FileError::Read { .. } | FileError::Write { .. } => &[],
         }
     }
 }

@@ -7,8 +7,8 @@ pub mod load;
 pub mod schema;
 
 pub use load::{
-    Problem, START_POSE_DOOR_CLEARANCE_M, ScenarioError, camera_tick_divisor, load_scenario,
-    parse_scenario, pose_of, start_distance_to_door, urdf_path,
+    FileError, Problem, START_POSE_DOOR_CLEARANCE_M, ScenarioError, camera_tick_divisor,
+    load_scenario, parse_scenario, pose_of, start_distance_to_door, urdf_path,
 };
 pub use schema::{
     Door, FiducialNoise, HeadCamera, HingeSide, Opening, PoseSpec, PunchTarget, RobotSpec,

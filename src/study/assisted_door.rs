@@ -13,6 +13,7 @@
 //! the task it intends (its goal taken from the scene as a person would see it), accepts the
 //! preview after a judging delay and holds the joystick at full tilt.
 
+use crate::assist::palm_targets;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -520,16 +521,7 @@ impl AssistedDoorSetup {
                         ghost_q: chain.ghost_configuration(),
                     },
                 );
-                targets = match hand {
-                    Side::Left => IkTargets {
-                        left_palm: Some(command.palm),
-                        ..IkTargets::default()
-                    },
-                    Side::Right => IkTargets {
-                        right_palm: Some(command.palm),
-                        ..IkTargets::default()
-                    },
-                };
+                targets = palm_targets(hand, command.palm);
                 match command.gripper {
                     Some(GripperAction::Close) => {
                         plant.set_gripper(hand, GripperCommand::Closed);

@@ -9,6 +9,7 @@
 //! [`RapierPlant`] at 1 kHz. The run stops when the leaf passes the scenario's success angle,
 //! when the robot falls, or at the time limit; [`DoorRunFigures`] holds what happened.
 
+use crate::assist::palm_targets;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,15 +19,15 @@ use super::scripted::{
     BalanceMonitor, ControlChain, NOMINAL_PELVIS_HEIGHT, TrialError, TrialFigures, load_model,
 };
 use crate::assist::{
-    AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, WorldWaypoint,
-    fingers_down_grip, load_templates_in,
+    AffordanceTemplate, BindError, DoorKinematics, GripperAction, WorldWaypoint, fingers_down_grip,
+    load_templates_in,
 };
 use crate::control::ik::{LEFT_PALM, RIGHT_PALM};
 use crate::control::{FrameTarget, IkSettings, IkTargets, MinimumJerkPose, WbcSettings};
 use crate::pose::{Pose, geodesic_angle};
 use crate::robot::{FrameIndex, Model};
 use crate::scenario::{
-    Door, Opening, Scenario, ScenarioError, StartPose, WorldObject, load_scenario, urdf_path,
+    Door, FileError, Opening, Scenario, StartPose, WorldObject, load_scenario, urdf_path,
 };
 use crate::sim::{
     DoorGeometry, DoorId, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side,
@@ -69,12 +70,11 @@ impl Default for DoorRunOptions {
 /// Why a door run could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum DoorRunError {
+    /// The scenario or the template file.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    File(#[from] FileError),
     #[error(transparent)]
     Trial(#[from] TrialError),
-    #[error(transparent)]
-    Template(#[from] TemplateError),
     #[error("{}: no start pose `{name}` (it has: {})", path.display(), available.join(", "))]
     UnknownStart {
         path: PathBuf,
@@ -416,17 +416,7 @@ pub fn run_door_opening(
     for tick in 0..steps {
         let t = tick as f64 * plant_dt;
         if chain.is_ik_tick(tick) {
-            let target = Some(script.target(t));
-            targets = match hand {
-                Side::Left => IkTargets {
-                    left_palm: target,
-                    ..IkTargets::default()
-                },
-                Side::Right => IkTargets {
-                    right_palm: target,
-                    ..IkTargets::default()
-                },
-            };
+            targets = palm_targets(hand, script.target(t));
         }
         chain.control(
             &model,

@@ -17,6 +17,7 @@
 //! assistance's own [`crate::promp::MotionStartDetector`] rule (so phase 0 of the models is
 //! where live observation begins) and sampled every [`DOOR_SAMPLE_PERIOD`].
 
+use crate::assist::palm_targets;
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -25,7 +26,7 @@ use super::door_opening::{fingers_in_palm, standing_configuration};
 use super::scripted::TrialError;
 use crate::assist::predict::{Task, pose_rows};
 use crate::assist::{AffordanceTemplate, BindError, DoorKinematics, LinkedTask, fingers_down_grip};
-use crate::control::{ActiveSetQp, FrameTarget, IkSettings, IkSolver, IkTargets, MinimumJerkPose};
+use crate::control::{ActiveSetQp, FrameTarget, IkSettings, IkSolver, MinimumJerkPose};
 use crate::pose::Pose;
 use crate::promp::{LearnOptions, MotionStartDetector, PoseProMP, PrompError, ValueLayout};
 use crate::random::{derive_seed, uniform};
@@ -345,16 +346,7 @@ pub fn learn_door_tasks(
             recorded.push(palm_pose(model, &mut data, &q, palm));
             for tick in 1..=ticks {
                 let target = reach.target(tick as f64 * ik_settings.dt);
-                let targets = match hand {
-                    Side::Left => IkTargets {
-                        left_palm: Some(target),
-                        ..IkTargets::default()
-                    },
-                    Side::Right => IkTargets {
-                        right_palm: Some(target),
-                        ..IkTargets::default()
-                    },
-                };
+                let targets = palm_targets(hand, target);
                 let output = ik.solve_tick(model, &q, &targets);
                 q.copy_from(&output.q);
                 recorded.push(palm_pose(model, &mut data, &q, palm));

@@ -19,6 +19,7 @@
 //! open before the hand let go ([`FailureKind::NotPushedOpen`]). An attempt still under way when
 //! the trial ends is not counted as failed.
 
+use crate::assist::palm_targets;
 use std::time::Instant;
 
 use nalgebra::Vector3;
@@ -36,7 +37,7 @@ use crate::operator::{
 };
 use crate::pose::Pose;
 use crate::random::derive_seed;
-use crate::sim::{DoorState, GraspAttempt, GraspOutcome, GripperCommand, Plant, Side};
+use crate::sim::{DoorState, GraspAttempt, GraspOutcome, GripperCommand, Plant};
 
 /// History samples are kept every this many base ticks (50 Hz at 1 ms).
 pub const HISTORY_EVERY_TICKS: u64 = 20;
@@ -438,11 +439,7 @@ impl AssistedDoorSetup {
                         },
                     )
                 });
-                targets = IkTargets::default();
-                match hand {
-                    Side::Left => targets.left_palm = Some(command.palm),
-                    Side::Right => targets.right_palm = Some(command.palm),
-                }
+                targets = palm_targets(hand, command.palm);
                 match command.gripper {
                     Some(GripperAction::Close) if !gripper_closed => {
                         plant.set_gripper(hand, GripperCommand::Closed);
