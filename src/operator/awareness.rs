@@ -28,7 +28,6 @@ use nalgebra::Vector3;
 use rand::Rng;
 
 use super::profile::AwarenessParams;
-use crate::pose::Pose;
 use crate::random::standard_normal;
 
 /// Noise across the line of sight, as a fraction of the noise along it (depth judgements from
@@ -97,14 +96,6 @@ impl Awareness {
         hand: &Vector3<f64>,
     ) -> Vector3<f64> {
         truth + self.error(truth, eye, hand)
-    }
-
-    /// [`Self::believed_point`] for a pose: its position is misjudged, its orientation (the
-    /// lie of a lever, the plane of a door) is seen as it is.
-    pub fn believed_pose(&self, truth: &Pose, eye: &Vector3<f64>, hand: &Vector3<f64>) -> Pose {
-        let mut belief = *truth;
-        belief.translation.vector += self.error(&truth.translation.vector, eye, hand);
-        belief
     }
 
     /// The far-field misjudgement of the scene point `truth` seen from `eye` (module
