@@ -179,6 +179,42 @@ enum Command {
         #[arg(long, default_value = "results/operators.md")]
         out: PathBuf,
     },
+    /// The feasibility study (paper Table II; the main job): operators of each population open
+    /// the scenario's door by DC and by DC-AA from every start pose; prints the table beside
+    /// the paper's and writes OUT/{table.md, trials.csv, summary.json}. Deterministic for a
+    /// seed, whatever the thread count.
+    Study {
+        scenario: PathBuf,
+        /// Operator profiles, one population each.
+        #[arg(long, num_args = 1.., default_values = ["operators/expert.toml", "operators/novice.toml"])]
+        profiles: Vec<PathBuf>,
+        /// Operators per population (the paper: 4; more for Monte Carlo statistics).
+        #[arg(long, default_value_t = 4)]
+        operators: u64,
+        /// Study seed: every operator draw and trial seed derives from it.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: all cores); the results are the same for any count.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only slice k of n (e.g. 2/8) and write its rows to OUT/trials-shard-K-of-N.csv
+        /// for `teleassist merge`.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Simulated seconds per trial (default: the scenario's limit).
+        #[arg(long, allow_hyphen_values = true)]
+        time_limit: Option<f64>,
+        #[arg(long, default_value = "results/feasibility")]
+        out: PathBuf,
+    },
+    /// Merge the shard files of one study (`study --shard k/n`) into its results, the same bytes
+    /// as one run.
+    Merge {
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        #[arg(long, default_value = "results/feasibility")]
+        out: PathBuf,
+    },
     /// Validate scenario files; reports every problem of each and fails if any file has one.
     Validate {
         #[arg(required = true)]
@@ -292,6 +328,8 @@ enum CliError {
     Profile(#[from] ProfileError),
     #[error(transparent)]
     Training(#[from] teleassist::study::training::TrainingError),
+    #[error(transparent)]
+    Shard(#[from] teleassist::study::feasibility::ShardError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -374,6 +412,26 @@ fn main() -> ExitCode {
             threads,
             out,
         } => run_operator_sweep(&scenario, &profiles, operators, threads, &out),
+        Command::Study {
+            scenario,
+            profiles,
+            operators,
+            seed,
+            threads,
+            shard,
+            time_limit,
+            out,
+        } => run_study(
+            &scenario,
+            &profiles,
+            operators,
+            seed,
+            threads,
+            shard.as_deref(),
+            time_limit,
+            &out,
+        ),
+        Command::Merge { shards, out } => merge(&shards, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
         Command::TrainTasks { scenario, out } => train_tasks(&scenario, &out),
         Command::Trial {
@@ -574,6 +632,155 @@ fn run_operator_sweep(
     teleassist::promp::io::write_atomically(out, report.as_bytes())
         .map_err(|source| argument_error("--out", out.display(), source))?;
     print!("{report}");
+    Ok(())
+}
+
+/// `study`: the feasibility study (whole, or one shard).
+#[allow(clippy::too_many_arguments)]
+fn run_study(
+    scenario: &Path,
+    profile_paths: &[PathBuf],
+    operators: u64,
+    seed: u64,
+    threads: Option<usize>,
+    shard: Option<&str>,
+    time_limit: Option<f64>,
+    out: &Path,
+) -> Result<(), CliError> {
+    use teleassist::study::feasibility::{Shard, StudyPlan, StudyReport, run_study, trials_csv};
+    use teleassist::study::trial::WallTimes;
+    if operators == 0 {
+        return Err(argument_error(
+            "--operators",
+            operators,
+            "expected at least 1 operator",
+        ));
+    }
+    if threads == Some(0) {
+        return Err(argument_error("--threads", 0, "expected at least 1 thread"));
+    }
+    let shard = shard
+        .map(|s| Shard::parse(s).map_err(|e| argument_error("--shard", s, e)))
+        .transpose()?;
+    if let Some(limit) = time_limit.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(argument_error(
+            "--time-limit",
+            limit,
+            "expected a positive number of seconds",
+        ));
+    }
+    let profiles = profile_paths
+        .iter()
+        .map(|p| load_profile(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, p) in profiles.iter().enumerate() {
+        if profiles[..i].iter().any(|q| q.name == p.name) {
+            return Err(argument_error(
+                "--profiles",
+                profile_paths[i].display(),
+                format!("population `{}` is given twice", p.name),
+            ));
+        }
+    }
+    let started = std::time::Instant::now();
+    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let plan = StudyPlan {
+        scenario: scenario.display().to_string(),
+        profiles: profile_paths
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
+        populations: profiles.iter().map(|p| p.name.clone()).collect(),
+        operators,
+        seed,
+        starts: setup
+            .scenario()
+            .robot
+            .start_poses
+            .iter()
+            .map(|s| s.name.clone())
+            .collect(),
+        time_limit_s: time_limit.unwrap_or(setup.scenario().time.limit_s),
+    };
+    let slice = shard.unwrap_or(Shard::WHOLE);
+    let progress = ProgressBar::new(plan.shard_keys(slice).len() as u64);
+    progress.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} trials, {elapsed} (ETA {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| argument_error("--threads", threads.unwrap_or(0), e))?;
+    let trials = pool.install(|| {
+        run_study(&setup, &plan, &profiles, slice, false, &|_, _| {
+            progress.inc(1)
+        })
+    })?;
+    progress.finish_and_clear();
+    let records: Vec<_> = trials.iter().map(|t| t.record.clone()).collect();
+    let wrote = if let Some(shard) = shard {
+        let path = out.join(format!(
+            "trials-shard-{}-of-{}.csv",
+            shard.index, shard.count
+        ));
+        std::fs::create_dir_all(out).map_err(|e| argument_error("--out", out.display(), e))?;
+        write_atomically(&path, trials_csv(&plan, shard, &records).as_bytes())
+            .map_err(|e| argument_error("--out", out.display(), e))?;
+        println!(
+            "shard {shard}: {} of {} trials",
+            records.len(),
+            plan.keys().len()
+        );
+        path.display().to_string()
+    } else {
+        let report = StudyReport::new(plan, records);
+        teleassist::study::feasibility::write_report(out, &report)
+            .map_err(|e| argument_error("--out", out.display(), e))?;
+        print!("{}", report.table());
+        format!("{}/{{table.md, trials.csv, summary.json}}", out.display())
+    };
+    let mut wall = WallTimes::default();
+    for t in &trials {
+        wall += t.wall;
+    }
+    let simulated: f64 = trials.iter().map(|t| t.simulated_s).sum();
+    let share = |x: f64| 100.0 * x / wall.total_s.max(1e-9);
+    println!(
+        "wrote {wrote}: {} trials, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",
+        trials.len(),
+        started.elapsed().as_secs_f64(),
+        pool.current_num_threads(),
+        share(wall.plant_s),
+        share(wall.control_s),
+        share(wall.assistance_s),
+        share(wall.operator_s),
+        share(wall.total_s - wall.plant_s - wall.control_s - wall.assistance_s - wall.operator_s),
+    );
+    Ok(())
+}
+
+/// `merge`: shard files of one study into its results.
+fn merge(shards: &[PathBuf], out: &Path) -> Result<(), CliError> {
+    use teleassist::study::feasibility::{StudyReport, merge_shards, write_report};
+    let texts = shards
+        .iter()
+        .map(|p| {
+            std::fs::read_to_string(p)
+                .map(|t| (p.display().to_string(), t))
+                .map_err(|e| argument_error("shard", p.display(), e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let (plan, records) = merge_shards(&texts)?;
+    let report = StudyReport::new(plan, records);
+    write_report(out, &report).map_err(|e| argument_error("--out", out.display(), e))?;
+    print!("{}", report.table());
+    println!(
+        "wrote {}/{{table.md, trials.csv, summary.json}}: {} trials from {} shards",
+        out.display(),
+        report.records.len(),
+        shards.len()
+    );
     Ok(())
 }
 

@@ -28,6 +28,7 @@ use super::door_tasks::{
     door_task_goal, learn_door_tasks, palm_frame, standing_and_looking,
 };
 use super::scripted::{BalanceMonitor, ControlChain, TrialError, TrialFigures, load_model};
+use super::statistics::mean_sd;
 use crate::assist::{
     AffordanceTemplate, AssistState, Autonomy, AutonomySettings, DoorKinematics, Event,
     GripperAction, LogEntry, OperatorInput, RobotView,
@@ -824,21 +825,6 @@ pub fn sweep(
         }
     }
     Ok(rows)
-}
-
-/// Mean and sample SD (NaN for none).
-pub(super) fn mean_sd(values: &[f64]) -> (f64, f64) {
-    if values.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n;
-    let var = if values.len() > 1 {
-        values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (mean, var.sqrt())
 }
 
 /// The sweep as a Markdown report (simulated quantities only: byte-identical across machines

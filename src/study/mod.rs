@@ -8,12 +8,16 @@
 //! phase, the door's and the punch's models recorded and cached by `teleassist train-tasks`;
 //! [`trial`]: one measured trial of a synthetic operator by DC or DC-AA, with [`truth`] sealing
 //! ground truth from the operator and the assistance; [`operator_sweep`]: many of them (issue 7).
+//! [`feasibility`]: the paper's feasibility study (Table II), its shards and report, with the
+//! bootstrap intervals and paired tests of [`statistics`] (issue 8).
 
 pub mod assisted_door;
 pub mod door_opening;
 pub mod door_tasks;
+pub mod feasibility;
 pub mod operator_sweep;
 pub mod scripted;
+pub mod statistics;
 pub mod training;
 pub mod trial;
 pub mod truth;

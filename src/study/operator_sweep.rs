@@ -9,17 +9,12 @@
 //! ([`operator_trial_spec`], which `teleassist trial --operator` uses too). So the first `k`
 //! operators of a sweep of `N ≥ k` are the operators of a sweep of `k`, trial for trial.
 
-use super::assisted_door::{AssistedDoorSetup, AssistedRunError, mean_sd};
+use super::assisted_door::{AssistedDoorSetup, AssistedRunError};
+use super::feasibility::population_key;
+use super::statistics::mean_sd;
 use super::trial::{FailureKind, TrialOutcome, TrialSpec};
 use crate::operator::{Method, OperatorProfile};
 use crate::random::derive_seed;
-
-/// A stable 64-bit hash of a population's name (FNV-1a).
-fn population_key(name: &str) -> u64 {
-    name.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
-}
 
 /// The trial of operator `operator` (1-based) of `profile`'s population by `method` from
 /// `start_pose` (module documentation).

@@ -150,6 +150,34 @@ pub struct TrialOutcome {
     pub assistance_log: Vec<LogEntry>,
     pub history: Vec<TrialSample>,
     pub figures: TrialFigures,
+    /// Where the wall-clock time went (measurement only: not deterministic, never written to
+    /// a results file).
+    pub wall: WallTimes,
+}
+
+/// Wall-clock seconds a trial spent in each part of its loop.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallTimes {
+    /// The rapier plant's steps.
+    pub plant_s: f64,
+    /// The control chain: IK at 200 Hz and the whole-body QP at 500 Hz.
+    pub control_s: f64,
+    /// The assistance: the autonomy's step (recognition, conditioning, blending, template).
+    pub assistance_s: f64,
+    /// The synthetic operator's `act`.
+    pub operator_s: f64,
+    /// Everything: the four above plus perception, the displayed scene, metrics and history.
+    pub total_s: f64,
+}
+
+impl std::ops::AddAssign for WallTimes {
+    fn add_assign(&mut self, other: WallTimes) {
+        self.plant_s += other.plant_s;
+        self.control_s += other.control_s;
+        self.assistance_s += other.assistance_s;
+        self.operator_s += other.operator_s;
+        self.total_s += other.total_s;
+    }
 }
 
 impl TrialOutcome {
@@ -400,7 +428,8 @@ impl AssistedDoorSetup {
         let mut input = crate::assist::OperatorInput::hand_only(plant.frame_pose(palm));
         let mut opened_at = None;
         let mut max_opening: f64 = 0.0;
-        let wall = Instant::now();
+        let trial_started = Instant::now();
+        let mut wall = WallTimes::default();
         let mut ticks_run = 0;
         for tick in 0..steps {
             let t = tick as f64 * plant_dt;
@@ -428,8 +457,11 @@ impl AssistedDoorSetup {
                 let object = camera.estimate();
                 let ghost_q = chain.ghost_configuration();
                 let command = sealed(|| {
+                    let started = Instant::now();
                     input = operator.act(&scene);
-                    autonomy.step(
+                    let acted = Instant::now();
+                    wall.operator_s += (acted - started).as_secs_f64();
+                    let command = autonomy.step(
                         tick,
                         &input,
                         &RobotView {
@@ -437,7 +469,9 @@ impl AssistedDoorSetup {
                             palm: &palm_now,
                             ghost_q,
                         },
-                    )
+                    );
+                    wall.assistance_s += acted.elapsed().as_secs_f64();
+                    command
                 });
                 targets = palm_targets(hand, command.palm);
                 match command.gripper {
@@ -477,6 +511,7 @@ impl AssistedDoorSetup {
                     });
                 }
             }
+            let started = Instant::now();
             chain.control(
                 model,
                 &mut plant,
@@ -487,7 +522,10 @@ impl AssistedDoorSetup {
                 &mut figures,
                 false,
             )?;
+            let controlled = Instant::now();
             plant.step();
+            wall.plant_s += controlled.elapsed().as_secs_f64();
+            wall.control_s += (controlled - started).as_secs_f64();
             ticks_run = tick + 1;
             balance.record(model, &plant, &chain.polygon, &mut figures);
             if let Some(state) = plant.door_state(door_id) {
@@ -507,7 +545,8 @@ impl AssistedDoorSetup {
         }
         let elapsed = ticks_run as f64 * plant_dt;
         figures.simulated_seconds = elapsed;
-        figures.wall_seconds = wall.elapsed().as_secs_f64();
+        figures.wall_seconds = trial_started.elapsed().as_secs_f64();
+        wall.total_s = figures.wall_seconds;
         figures.real_time_factor = figures.simulated_seconds / figures.wall_seconds.max(1e-9);
         figures.wbc_failures = chain.wbc_failures();
         let fell_back_to_dc = spec.method == Method::Assisted && operator.in_direct_control();
@@ -527,6 +566,7 @@ impl AssistedDoorSetup {
             assistance_log: autonomy.log().to_vec(),
             history,
             figures,
+            wall,
         })
     }
 }
