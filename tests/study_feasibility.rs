@@ -107,7 +107,7 @@ fn bad_command_lines_get_one_clear_error_and_write_nothing() {
         (vec!["--shard", "two"], "--shard \"two\": expected k/n"),
         (
             vec!["--operators", "0"],
-            "--operators \"0\": expected at least 1 operator",
+            "--operators \"0\": expected 1..=1000000 operators",
         ),
         (
             vec!["--threads", "0"],

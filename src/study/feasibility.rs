@@ -59,6 +59,10 @@ pub const PAPER_TABLE_II: [(&str, Method, [f64; 6]); 4] = [
 /// The paper's protocol: 4 operators per population.
 pub const PAPER_OPERATORS: u64 = 4;
 
+/// The most operators per population a study takes (12 million trials with two populations of
+/// the feasibility scenario: far beyond any machine, and a bound on what a file can ask for).
+pub const MAX_OPERATORS: u64 = 1_000_000;
+
 /// What a study runs (module documentation).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StudyPlan {
@@ -98,10 +102,6 @@ impl Shard {
         }
         Ok(Shard { index, count })
     }
-
-    fn holds(self, trial_index: usize) -> bool {
-        trial_index as u64 % self.count == self.index - 1
-    }
 }
 
 impl std::fmt::Display for Shard {
@@ -121,33 +121,47 @@ pub struct TrialKey {
 }
 
 impl StudyPlan {
-    /// Every trial of the plan, in order.
-    pub fn keys(&self) -> Vec<TrialKey> {
-        let mut keys = Vec::new();
-        for population in 0..self.populations.len() {
-            for operator in 1..=self.operators {
-                for start in 0..self.starts.len() {
-                    for method in Method::ALL {
-                        keys.push(TrialKey {
-                            population,
-                            operator,
-                            start,
-                            method,
-                        });
-                    }
-                }
-            }
-        }
-        keys
+    /// How many trials the plan has.
+    pub fn trial_count(&self) -> u64 {
+        (self.populations.len() as u64)
+            .saturating_mul(self.operators)
+            .saturating_mul(self.starts.len() as u64)
+            .saturating_mul(Method::ALL.len() as u64)
     }
 
-    /// The trials of one shard.
+    /// Trial `j` (0-based) in plan order: population, then operator, start pose, method.
+    pub fn key_at(&self, j: u64) -> TrialKey {
+        let methods = Method::ALL.len() as u64;
+        let starts = self.starts.len().max(1) as u64;
+        let operators = self.operators.max(1);
+        TrialKey {
+            method: Method::ALL[(j % methods) as usize],
+            start: ((j / methods) % starts) as usize,
+            operator: (j / methods / starts) % operators + 1,
+            population: (j / methods / starts / operators) as usize,
+        }
+    }
+
+    /// Every trial of the plan, in order.
+    pub fn keys(&self) -> Vec<TrialKey> {
+        self.shard_keys(Shard::WHOLE)
+    }
+
+    /// How many trials one shard holds.
+    pub fn shard_len(&self, shard: Shard) -> u64 {
+        let total = self.trial_count();
+        let first = shard.index - 1;
+        if total <= first {
+            0
+        } else {
+            (total - first).div_ceil(shard.count)
+        }
+    }
+
+    /// The trials of one shard: `j = k − 1, k − 1 + n, …`.
     pub fn shard_keys(&self, shard: Shard) -> Vec<TrialKey> {
-        self.keys()
-            .into_iter()
-            .enumerate()
-            .filter(|&(j, _)| shard.holds(j))
-            .map(|(_, k)| k)
+        (0..self.shard_len(shard))
+            .map(|i| self.key_at(shard.index - 1 + i * shard.count))
             .collect()
     }
 
@@ -365,10 +379,15 @@ pub fn parse_trials_csv(
             ),
         ));
     }
-    if starts.is_empty() || !(time_limit_s.is_finite() && time_limit_s > 0.0) || operators == 0 {
+    if starts.is_empty()
+        || !(time_limit_s.is_finite() && time_limit_s > 0.0)
+        || !(1..=MAX_OPERATORS).contains(&operators)
+    {
         return Err(error(
             0,
-            "expected at least one start, one operator and a positive time limit".into(),
+            format!(
+                "expected at least one start, 1..={MAX_OPERATORS} operators and a positive time limit"
+            ),
         ));
     }
     let plan = StudyPlan {
@@ -445,15 +464,17 @@ pub fn parse_trials_csv(
             max_opening: max_opening.to_string(),
         });
     }
-    let expected = plan.shard_keys(shard);
-    let found: Vec<TrialKey> = records.iter().map(|r| r.key).collect();
-    if found != expected {
+    let expected = plan.shard_len(shard);
+    let in_order = records
+        .iter()
+        .enumerate()
+        .all(|(i, r)| r.key == plan.key_at(shard.index - 1 + i as u64 * shard.count));
+    if records.len() as u64 != expected || !in_order {
         return Err(error(
             0,
             format!(
-                "holds {} trials; shard {shard} of its plan holds {} (in plan order): the file is incomplete or edited",
-                found.len(),
-                expected.len()
+                "holds {} trials; shard {shard} of its plan holds {expected} (in plan order): the file is incomplete or edited",
+                records.len(),
             ),
         ));
     }
@@ -583,15 +604,21 @@ const MEASURES: [&str; 3] = ["completion_percent", "time_on_task_s", "failed_att
 impl StudyReport {
     /// The report of a whole plan's rows (plan order).
     pub fn new(plan: StudyPlan, records: Vec<TrialRecord>) -> StudyReport {
+        // Each operator's trials by each method, in one pass.
+        let mut by_operator: std::collections::BTreeMap<(usize, u64, Method), Vec<&TrialRecord>> =
+            std::collections::BTreeMap::new();
+        for r in &records {
+            by_operator
+                .entry((r.key.population, r.key.operator, r.key.method))
+                .or_default()
+                .push(r);
+        }
         let scores = |p: usize, method: Method| -> Vec<OperatorScores> {
             (1..=plan.operators)
                 .map(|i| {
-                    let rows: Vec<&TrialRecord> = records
-                        .iter()
-                        .filter(|r| {
-                            r.key.population == p && r.key.operator == i && r.key.method == method
-                        })
-                        .collect();
+                    let rows = by_operator
+                        .get(&(p, i, method))
+                        .map_or(&[][..], Vec::as_slice);
                     let n = rows.len().max(1) as f64;
                     let done: Vec<f64> = rows
                         .iter()
@@ -910,6 +937,25 @@ mod tests {
         let plan = plan();
         let all = plan.keys();
         assert_eq!(all.len(), 2 * 2 * 2 * 2);
+        let mut nested = Vec::new();
+        for population in 0..2 {
+            for operator in 1..=2 {
+                for start in 0..2 {
+                    for method in Method::ALL {
+                        nested.push(TrialKey {
+                            population,
+                            operator,
+                            start,
+                            method,
+                        });
+                    }
+                }
+            }
+        }
+        assert_eq!(
+            all, nested,
+            "plan order: population, operator, start, method"
+        );
         for n in 1..=5 {
             let mut union: Vec<TrialKey> = (1..=n)
                 .flat_map(|k| plan.shard_keys(Shard { index: k, count: n }))
