@@ -18,11 +18,13 @@
 //! - [`operator`] — synthetic operators: population profiles, seeded draws, the motor model
 //!   (minimum-jerk reaches timed by Fitts' law, noise, tremor, 90 Hz tracking; DESIGN §7).
 //! - [`study`] — scripted developer runs of the control chain on the plant (issue 4).
+//! - [`plot`] — multi-panel PNG/SVG line figures (paper Figs. 4–6) with `plotters`.
 
 pub mod assist;
 pub mod control;
 pub mod operator;
 pub mod perception;
+pub mod plot;
 pub mod pose;
 pub mod promp;
 pub mod random;

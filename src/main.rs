@@ -194,6 +194,32 @@ enum Command {
         #[arg(long, default_value = "results/models")]
         out: PathBuf,
     },
+    /// The punch RMS study (paper Table I) and Fig. 6: the scenario's punch ProMPs (cached by
+    /// train-tasks under MODELS/<scenario stem>/, trained there first when absent), each test
+    /// punch conditioned on its first third; writes OUT/table.md, tests.csv and
+    /// fig6-punch.{png,svg} and prints the table.
+    Punch {
+        /// Scenario file with a punch target (scenarios/punch-rms.toml).
+        scenario: PathBuf,
+        #[arg(long, default_value = "results/punch")]
+        out: PathBuf,
+        /// Root directory of the cached models.
+        #[arg(long, default_value = "results/models")]
+        models: PathBuf,
+    },
+    /// Paper Figs. 4 and 5 for the scenario's door: the open-lever ProMP with its demonstrations
+    /// and updates after held-out user input, and the reference of one DC-AA trial through
+    /// user input, ProMP, blending and template; writes OUT/fig4-door-promp.{png,svg} and
+    /// OUT/fig5-promp-at.{png,svg}.
+    Figures {
+        /// Scenario file with a door (scenarios/door-feasibility.toml).
+        scenario: PathBuf,
+        #[arg(long, default_value = "results/figures")]
+        out: PathBuf,
+        /// Root directory of the cached models.
+        #[arg(long, default_value = "results/models")]
+        models: PathBuf,
+    },
     /// Run a scripted trial of the control chain (IK → whole-body QP → rapier plant) on nadia
     /// and print its tracking and balance figures: `--script NAME`, or a door opening along
     /// the affordance template placed with the ground-truth door, `--scenario FILE --start
@@ -292,6 +318,10 @@ enum CliError {
     Profile(#[from] ProfileError),
     #[error(transparent)]
     Training(#[from] teleassist::study::training::TrainingError),
+    #[error(transparent)]
+    Punch(#[from] teleassist::study::punch::PunchStudyError),
+    #[error(transparent)]
+    Figures(#[from] teleassist::study::figures::FiguresError),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -376,6 +406,16 @@ fn main() -> ExitCode {
         } => run_operator_sweep(&scenario, &profiles, operators, threads, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
         Command::TrainTasks { scenario, out } => train_tasks(&scenario, &out),
+        Command::Punch {
+            scenario,
+            out,
+            models,
+        } => punch(&scenario, &models, &out),
+        Command::Figures {
+            scenario,
+            out,
+            models,
+        } => figures(&scenario, &models, &out),
         Command::Trial {
             script,
             duration,
@@ -631,6 +671,40 @@ fn train_tasks(scenario: &Path, out: &Path) -> Result<(), CliError> {
         println!("wrote {}", file.display());
     }
     println!("trained in {:.1} s", started.elapsed().as_secs_f64());
+    Ok(())
+}
+
+fn punch(scenario: &Path, models: &Path, out: &Path) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
+    let outcome = teleassist::study::punch::run_punch(scenario, models, out)?;
+    print!("{}", outcome.table);
+    for file in &outcome.files {
+        println!("wrote {}", file.display());
+    }
+    println!(
+        "{} in {:.1} s",
+        if outcome.cached {
+            "cached models"
+        } else {
+            "trained models"
+        },
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn figures(scenario: &Path, models: &Path, out: &Path) -> Result<(), CliError> {
+    let started = std::time::Instant::now();
+    let outcome = teleassist::study::figures::run_figures(scenario, models, out)?;
+    let (start, completed, time) = &outcome.trial;
+    println!(
+        "Fig. 5 trial: DC-AA from `{start}`, {} at {time:.2} s",
+        if *completed { "opened" } else { "not opened" }
+    );
+    for file in &outcome.files {
+        println!("wrote {}", file.display());
+    }
+    println!("figures in {:.1} s", started.elapsed().as_secs_f64());
     Ok(())
 }
 

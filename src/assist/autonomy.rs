@@ -407,6 +407,27 @@ impl Autonomy {
         self.interface.progress()
     }
 
+    /// The blending weight α (paper eq. 9) where the play head is: 0 on the ProMP part before
+    /// its blended tail, rising over the tail's `N_b` samples, 1 on the template. `None` while
+    /// no reference is played or when it has no template part (nothing was blended into).
+    pub fn blend_weight(&self) -> Option<f64> {
+        let length = self.interface.reference()?;
+        let head = self.interface.reference_index()?;
+        if length.template_samples == 0 {
+            return None;
+        }
+        let last = length.promp_samples.saturating_sub(1);
+        let span = self.settings.blend.samples.min(last);
+        let start = (last - span) as f64;
+        Some(if span == 0 || head >= last as f64 {
+            1.0
+        } else {
+            self.settings
+                .blend
+                .alpha(((head - start) / span as f64).max(0.0))
+        })
+    }
+
     /// The current reference (empty before a prediction).
     pub fn reference(&self) -> &[Pose] {
         &self.reference

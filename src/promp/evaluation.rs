@@ -2,7 +2,7 @@
 //! `promp-demo` jobs: learn on all demonstrations but one, condition on the first part of the
 //! held-out one plus its final pose, and measure how far the conditioned mean is from it.
 
-use nalgebra::{DMatrix, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, UnitQuaternion};
 
 use super::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
 use super::error::PrompError;
@@ -199,23 +199,37 @@ pub fn render_sweep_markdown(sweep: &[(f64, TrajectoryError)]) -> String {
     out
 }
 
-/// Errors of the model's mean at `phases` against `target` rows (pose layout).
+/// Errors of the model's mean at `phases` against `target` rows, in the model's layout: the
+/// position error over the first three values of a pose (the whole vector of a plain layout),
+/// the geodesic angle between the quaternions of a pose or an orientation (0 where the layout
+/// has none of either).
 pub fn trajectory_error(
     model: &PoseProMP,
     target: &DMatrix<f64>,
     phases: &[f64],
 ) -> Result<TrajectoryError, PrompError> {
     let predicted = model.mean_values(phases);
+    let layout = model.layout();
+    let offset = layout.quaternion_offset();
+    let position_columns = match layout {
+        ValueLayout::Orientation => 0..0,
+        ValueLayout::Pose => 0..3,
+        ValueLayout::Plain { dims } => 0..dims,
+    };
     let mut position = 0.0;
     let mut orientation = 0.0;
     for t in 0..target.nrows() {
-        let p = |m: &DMatrix<f64>| Vector3::new(m[(t, 0)], m[(t, 1)], m[(t, 2)]);
-        position += (p(&predicted) - p(target)).norm_squared();
-        let q = |m: &DMatrix<f64>| -> Result<UnitQuaternion<f64>, PrompError> {
-            quaternion_from_xyzw([m[(t, 3)], m[(t, 4)], m[(t, 5)], m[(t, 6)]])
-                .map_err(|source| PrompError::InvalidQuaternion { row: t, source })
-        };
-        orientation += geodesic_angle(&q(&predicted)?, &q(target)?).powi(2);
+        position += position_columns
+            .clone()
+            .map(|c| (predicted[(t, c)] - target[(t, c)]).powi(2))
+            .sum::<f64>();
+        if let Some(o) = offset {
+            let q = |m: &DMatrix<f64>| -> Result<UnitQuaternion<f64>, PrompError> {
+                quaternion_from_xyzw([m[(t, o)], m[(t, o + 1)], m[(t, o + 2)], m[(t, o + 3)]])
+                    .map_err(|source| PrompError::InvalidQuaternion { row: t, source })
+            };
+            orientation += geodesic_angle(&q(&predicted)?, &q(target)?).powi(2);
+        }
     }
     let count = target.nrows() as f64;
     Ok(TrajectoryError {

@@ -75,7 +75,7 @@ impl ValueLayout {
     }
 
     /// Offset of the quaternion within the values, if any.
-    fn quaternion_offset(&self) -> Option<usize> {
+    pub fn quaternion_offset(&self) -> Option<usize> {
         match self {
             Self::Plain { .. } => None,
             Self::Pose => Some(3),

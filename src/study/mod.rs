@@ -7,12 +7,16 @@
 //! and the seeded sweep behind `teleassist assist-sweep` (issue 6). [`training`]: the training
 //! phase, the door's and the punch's models recorded and cached by `teleassist train-tasks`;
 //! [`trial`]: one measured trial of a synthetic operator by DC or DC-AA, with [`truth`] sealing
-//! ground truth from the operator and the assistance; [`operator_sweep`]: many of them (issue 7).
+//! ground truth from the operator and the assistance; [`operator_sweep`]: many of them (issue 7). [`punch`]: the punch RMS study (paper Table I, Fig. 6) on the
+//! models [`cache`] reads back from `train-tasks`; [`figures`]: paper Figs. 4 and 5 (issue 8).
 
 pub mod assisted_door;
+pub mod cache;
 pub mod door_opening;
 pub mod door_tasks;
+pub mod figures;
 pub mod operator_sweep;
+pub mod punch;
 pub mod scripted;
 pub mod training;
 pub mod trial;

@@ -608,7 +608,7 @@ impl PunchScene<'_> {
 }
 
 /// The `T × 4` rows `qx, qy, qz, qw` of orientations.
-fn orientation_rows(orientations: &[UnitQuaternion<f64>]) -> DMatrix<f64> {
+pub fn orientation_rows(orientations: &[UnitQuaternion<f64>]) -> DMatrix<f64> {
     let rows: Vec<[f64; 4]> = orientations.iter().map(quaternion_to_xyzw).collect();
     DMatrix::from_fn(rows.len(), 4, |r, c| rows[r][c])
 }

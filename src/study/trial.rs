@@ -127,6 +127,8 @@ pub struct TrialSample {
     pub lever_angle_rad: f64,
     pub leaf_angle_rad: f64,
     pub latched: bool,
+    /// The blending weight at the play head ([`crate::assist::Autonomy::blend_weight`]).
+    pub blend_weight: Option<f64>,
 }
 
 /// What one trial did (times in simulated s from its start).
@@ -474,6 +476,7 @@ impl AssistedDoorSetup {
                         lever_angle_rad: state.handle_angle_rad,
                         leaf_angle_rad: state.opening_angle_rad,
                         latched: state.latched,
+                        blend_weight: autonomy.blend_weight(),
                     });
                 }
             }

@@ -1,0 +1,776 @@
+//! The punch RMS study (paper §IV-B, Table I and Fig. 6; issue 8): `teleassist punch SCENARIO`.
+//!
+//! One ProMP per body part (left hand pose, left forearm and chest orientations) learned over
+//! all 27 training punches ([`super::training::learn_punches`]); each of the 10 test punches is
+//! observed over its first third ([`DEFAULT_OBSERVATION_FRACTION`] of its own samples) and every
+//! part is conditioned on its own observed prefix (the paper's demonstrator wore trackers on the
+//! forearm and chest, so they are observed too). No goal is conditioned on: the paper's punch
+//! has no affordance template and the table measures adaptation to the user's motion alone.
+//!
+//! Timing, three ways, all measured at the test's own samples:
+//! - **estimated speed** (the table's main column, what an online system can do): the pace
+//!   `s` that explains the hand's prefix best ([`estimate_speed`]); observation `j` at phase
+//!   `s · j Δt / D` (`D` the model's mean duration), the prediction compared at `s · t / D`
+//!   (clamped to 1: a test longer than predicted is compared with the predicted end);
+//! - **own timing** (an oracle): the test's own phases `j / (T − 1)`, its duration known;
+//! - **prior**: the learned mean at the test's own phases, nothing observed.
+//!
+//! RMS per test over all its samples (position in cm, orientation as the geodesic angle in
+//! rad, [`trajectory_error`]); the table gives mean (SD) over the tests, the SD with `n − 1`.
+//!
+//! The models and demonstrations come from `MODELS/<scenario stem>/` when `train-tasks` cached
+//! them there; otherwise they are trained (and cached) first, as `train-tasks` does.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use nalgebra::DMatrix;
+
+use super::cache::{CacheError, read_labelled_csv};
+use super::training::{
+    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD, PunchLibrary, PunchSplit,
+    PunchTechnique, TrainOptions, TrainingError, orientation_rows, train_tasks,
+};
+use crate::assist::predict::pose_rows;
+use crate::plot::{Band, Figure, Line, Panel, PlotError, Rgb, palette};
+use crate::promp::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
+use crate::promp::evaluation::{TrajectoryError, trajectory_error};
+use crate::promp::io::{load_body_part_set, write_atomically};
+use crate::promp::model::linspace_phases;
+use crate::promp::phase::{
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
+    phases_at_times,
+};
+use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
+
+/// The paper's Table I: (row, mean, SD), units as in the row name.
+pub const PAPER_TABLE_I: [(&str, f64, f64); 4] = [
+    ("left hand position [cm]", 2.35, 0.87),
+    ("left hand orientation [rad]", 0.03, 0.01),
+    ("left forearm orientation [rad]", 0.05, 0.02),
+    ("chest orientation [rad]", 0.04, 0.01),
+];
+
+/// The parts in table order.
+pub const PARTS: [&str; 3] = [LEFT_HAND_PART, LEFT_FOREARM_PART, CHEST_PART];
+
+/// Header of `punch-demonstrations.csv` ([`super::training::punch_csv`]).
+const PUNCH_CSV_HEADER: &str = "technique,split,demo,sample,time_s,hand_px,hand_py,hand_pz,\
+     hand_qx,hand_qy,hand_qz,hand_qw,forearm_qx,forearm_qy,forearm_qz,forearm_qw,chest_qx,\
+     chest_qy,chest_qz,chest_qw";
+
+/// One recorded punch as rows in each part's layout (hand `T × 7`, forearm and chest `T × 4`),
+/// target frame, one row per [`PUNCH_SAMPLE_PERIOD`] from motion start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunchRecord {
+    pub technique: PunchTechnique,
+    pub split: PunchSplit,
+    pub index: usize,
+    /// Rows by part name ([`PARTS`]).
+    pub parts: BTreeMap<String, DMatrix<f64>>,
+}
+
+impl PunchRecord {
+    pub fn samples(&self) -> usize {
+        self.parts.values().next().map_or(0, |m| m.nrows())
+    }
+}
+
+/// The punch models and the punches they were learned from and are tested on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunchData {
+    pub models: BodyPartSet,
+    pub records: Vec<PunchRecord>,
+    /// Read from these cached files; `None`: trained by this run (and cached).
+    pub cached_from: Option<[PathBuf; 2]>,
+}
+
+impl PunchData {
+    /// From a freshly learned library.
+    pub fn from_library(library: &PunchLibrary) -> PunchData {
+        let records = library
+            .demonstrations
+            .iter()
+            .map(|d| PunchRecord {
+                technique: d.technique,
+                split: d.split,
+                index: d.index,
+                parts: BTreeMap::from([
+                    (
+                        LEFT_HAND_PART.to_string(),
+                        pose_rows(d.left_palm.iter().copied()),
+                    ),
+                    (
+                        LEFT_FOREARM_PART.to_string(),
+                        orientation_rows(&d.left_forearm),
+                    ),
+                    (CHEST_PART.to_string(), orientation_rows(&d.chest)),
+                ]),
+            })
+            .collect();
+        PunchData {
+            models: library.models.clone(),
+            records,
+            cached_from: None,
+        }
+    }
+
+    pub fn training(&self) -> impl Iterator<Item = &PunchRecord> {
+        self.records
+            .iter()
+            .filter(|r| r.split == PunchSplit::Training)
+    }
+
+    pub fn tests(&self) -> impl Iterator<Item = &PunchRecord> {
+        self.records.iter().filter(|r| r.split == PunchSplit::Test)
+    }
+
+    fn model(&self, part: &str) -> Result<&PoseProMP, PunchStudyError> {
+        self.models
+            .parts
+            .get(part)
+            .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
+    }
+}
+
+/// Why the study could not run; nothing was written.
+#[derive(Debug, thiserror::Error)]
+pub enum PunchStudyError {
+    #[error(transparent)]
+    Training(#[from] TrainingError),
+    #[error("{}: the scenario has no punch target to study", path.display())]
+    NoPunchTarget { path: PathBuf },
+    #[error("{}: the file name has no stem to name the model directory", path.display())]
+    NoStem { path: PathBuf },
+    #[error(transparent)]
+    Cache(#[from] CacheError),
+    #[error(transparent)]
+    Data(#[from] DataError),
+    #[error("the punch models have no part `{0}` (expected left_hand, left_forearm, chest)")]
+    MissingPart(String),
+    #[error("{}: line {line}: {reason}", path.display())]
+    Label {
+        path: PathBuf,
+        line: usize,
+        reason: String,
+    },
+    #[error("{0} test punches; the study needs at least one of each technique")]
+    TooFewTests(usize),
+    #[error("conditioning test {test}: {source}")]
+    Promp {
+        test: String,
+        #[source]
+        source: PrompError,
+    },
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    #[error("{}: cannot create the directory: {source}", path.display())]
+    CreateDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// The cached files of `scenario` under `models_root`: `punch.json`, `punch-demonstrations.csv`.
+pub fn cached_punch_files(
+    scenario: &Path,
+    models_root: &Path,
+) -> Result<[PathBuf; 2], PunchStudyError> {
+    let stem = scenario
+        .file_stem()
+        .ok_or_else(|| PunchStudyError::NoStem {
+            path: scenario.to_path_buf(),
+        })?;
+    let dir = models_root.join(stem);
+    Ok([dir.join("punch.json"), dir.join("punch-demonstrations.csv")])
+}
+
+/// The cached models and punches when both files exist, else trains them (writing the cache).
+pub fn load_or_train_punches(
+    scenario: &Path,
+    models_root: &Path,
+) -> Result<PunchData, PunchStudyError> {
+    let files = cached_punch_files(scenario, models_root)?;
+    if files.iter().all(|f| f.is_file()) {
+        let models = load_body_part_set(&files[0])?;
+        let records = read_punch_csv(&files[1])?;
+        return Ok(PunchData {
+            models,
+            records,
+            cached_from: Some(files),
+        });
+    }
+    let outcome = train_tasks(scenario, models_root, &TrainOptions::default())?;
+    let library = outcome
+        .punch
+        .ok_or_else(|| PunchStudyError::NoPunchTarget {
+            path: scenario.to_path_buf(),
+        })?;
+    Ok(PunchData::from_library(&library))
+}
+
+/// Reads `punch-demonstrations.csv`.
+pub fn read_punch_csv(path: &Path) -> Result<Vec<PunchRecord>, PunchStudyError> {
+    let rows = read_labelled_csv(path, PUNCH_CSV_HEADER, 3, &[3, 7, 11])?;
+    let label_error = |k: usize, reason: String| PunchStudyError::Label {
+        path: path.to_path_buf(),
+        // The header, then each demonstration's rows: the first line of demonstration `k`.
+        line: 2 + rows[..k].iter().map(|r| r.values.nrows()).sum::<usize>(),
+        reason,
+    };
+    let mut records = Vec::with_capacity(rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        let technique = PunchTechnique::ALL
+            .into_iter()
+            .find(|t| t.name() == row.labels[0])
+            .ok_or_else(|| label_error(k, format!("technique {:?}", row.labels[0])))?;
+        let split = [PunchSplit::Training, PunchSplit::Test]
+            .into_iter()
+            .find(|s| s.name() == row.labels[1])
+            .ok_or_else(|| label_error(k, format!("split {:?}", row.labels[1])))?;
+        let index = row.labels[2]
+            .parse()
+            .map_err(|_| label_error(k, format!("demo {:?} is not an index", row.labels[2])))?;
+        let v = &row.values;
+        records.push(PunchRecord {
+            technique,
+            split,
+            index,
+            parts: BTreeMap::from([
+                (LEFT_HAND_PART.to_string(), v.columns(0, 7).into_owned()),
+                (LEFT_FOREARM_PART.to_string(), v.columns(7, 4).into_owned()),
+                (CHEST_PART.to_string(), v.columns(11, 4).into_owned()),
+            ]),
+        });
+    }
+    Ok(records)
+}
+
+/// Settings of [`run_punch_study`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PunchStudyOptions {
+    /// Fraction of each test observed. Default a third (paper: "about a third").
+    pub observation_fraction: f64,
+    /// Via-point noise variance per learned coordinate.
+    pub via_variance: f64,
+    pub speed_search: SpeedSearch,
+}
+
+impl Default for PunchStudyOptions {
+    fn default() -> Self {
+        PunchStudyOptions {
+            observation_fraction: DEFAULT_OBSERVATION_FRACTION,
+            via_variance: DEFAULT_VIA_POINT_VARIANCE,
+            speed_search: SpeedSearch::default(),
+        }
+    }
+}
+
+/// One part of one test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PartResult {
+    pub prior: TrajectoryError,
+    pub estimated_speed: TrajectoryError,
+    pub own_timing: TrajectoryError,
+    /// The model conditioned at the estimated speed (Fig. 6).
+    pub conditioned: PoseProMP,
+}
+
+/// One test punch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestResult {
+    pub technique: PunchTechnique,
+    pub index: usize,
+    pub samples: usize,
+    pub observed: usize,
+    /// Pace estimated from the hand's prefix (1 = the demonstrations' mean).
+    pub speed: f64,
+    /// The model's mean duration over the test's (the pace an oracle would use).
+    pub true_speed: f64,
+    /// By part name.
+    pub parts: BTreeMap<String, PartResult>,
+}
+
+impl TestResult {
+    pub fn name(&self) -> String {
+        format!("{}-{}", self.technique.name(), self.index)
+    }
+}
+
+/// Mean and SD (`n − 1`) of values.
+pub fn mean_sd(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n.max(1.0);
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, var.sqrt())
+}
+
+/// `model` conditioned on the first `observed` rows of `rows` (its layout), observation `j` at
+/// `phases[j]`.
+pub fn condition_on_prefix(
+    model: &PoseProMP,
+    rows: &DMatrix<f64>,
+    phases: &[f64],
+    via_variance: f64,
+) -> Result<PoseProMP, PrompError> {
+    let learned = model.to_learned_rows(rows)?;
+    let via: Vec<ViaPoint> = phases
+        .iter()
+        .enumerate()
+        .map(|(j, &z)| ViaPoint::new(z, learned.row(j).transpose(), via_variance))
+        .collect();
+    model.condition_on_via_points(&via)
+}
+
+/// The pace of the first `observed` rows of `rows` under `model` (paper §IV future work, as
+/// the assistance estimates it).
+pub fn prefix_speed(
+    model: &PoseProMP,
+    rows: &DMatrix<f64>,
+    observed: usize,
+    search: &SpeedSearch,
+) -> Result<f64, PrompError> {
+    let learned = model.to_learned_rows(&rows.rows(0, observed).into_owned())?;
+    let prefix = ObservedPrefix::uniform(learned, model.promp().sample_period());
+    Ok(estimate_speed(model.promp(), &prefix, search)?.speed)
+}
+
+/// Runs the study on every test punch (module documentation).
+pub fn run_punch_study(
+    data: &PunchData,
+    options: &PunchStudyOptions,
+) -> Result<Vec<TestResult>, PunchStudyError> {
+    let hand = data.model(LEFT_HAND_PART)?;
+    let mut results = Vec::new();
+    for test in data.tests() {
+        let name = format!("{}-{}", test.technique.name(), test.index);
+        let promp_error = |source| PunchStudyError::Promp {
+            test: name.clone(),
+            source,
+        };
+        let samples = test.samples();
+        if samples < 3 {
+            return Err(promp_error(PrompError::InvalidArgument {
+                what: "test punch".into(),
+                reason: format!("{samples} samples; at least 3 are needed"),
+            }));
+        }
+        let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
+        let hand_rows = &test.parts[LEFT_HAND_PART];
+        let speed =
+            prefix_speed(hand, hand_rows, observed, &options.speed_search).map_err(promp_error)?;
+        let period = hand.promp().sample_period();
+        let duration = hand.promp().mean_duration();
+        let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
+        let timed = phases_at_times(&times, duration, speed);
+        let own = linspace_phases(samples);
+        let mut parts = BTreeMap::new();
+        for part in PARTS {
+            let model = data.model(part)?;
+            let rows = test
+                .parts
+                .get(part)
+                .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))?;
+            let run = || -> Result<PartResult, PrompError> {
+                let conditioned =
+                    condition_on_prefix(model, rows, &timed[..observed], options.via_variance)?;
+                let oracle =
+                    condition_on_prefix(model, rows, &own[..observed], options.via_variance)?;
+                Ok(PartResult {
+                    prior: trajectory_error(model, rows, &own)?,
+                    estimated_speed: trajectory_error(&conditioned, rows, &timed)?,
+                    own_timing: trajectory_error(&oracle, rows, &own)?,
+                    conditioned,
+                })
+            };
+            parts.insert(part.to_string(), run().map_err(promp_error)?);
+        }
+        results.push(TestResult {
+            technique: test.technique,
+            index: test.index,
+            samples,
+            observed,
+            speed,
+            true_speed: duration / ((samples - 1) as f64 * period),
+            parts,
+        });
+    }
+    Ok(results)
+}
+
+/// The four rows of Table I for a choice of error: (paper row, per-test values in its unit).
+fn table_rows(
+    results: &[TestResult],
+    pick: fn(&PartResult) -> TrajectoryError,
+) -> [(usize, Vec<f64>); 4] {
+    let of = |part: &str, f: fn(TrajectoryError) -> f64| -> Vec<f64> {
+        results.iter().map(|r| f(pick(&r.parts[part]))).collect()
+    };
+    [
+        (0, of(LEFT_HAND_PART, |e| 100.0 * e.position_rms)),
+        (1, of(LEFT_HAND_PART, |e| e.orientation_rms)),
+        (2, of(LEFT_FOREARM_PART, |e| e.orientation_rms)),
+        (3, of(CHEST_PART, |e| e.orientation_rms)),
+    ]
+}
+
+/// `table.md`: Table I, ours beside the paper's (fixed formatting, deterministic).
+pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> String {
+    let mut s = format!(
+        "# Punch RMS study (paper Table I)\n\n\
+         Generated by `teleassist punch {scenario}` from {}. One ProMP per body part over the \
+         27 training punches (9 jabs, 9 hooks, 9 uppercuts, target frame); each of the {} test \
+         punches conditioned on its first third (every part on its own observed samples, no \
+         goal). RMS per test over all its samples, then mean (SD) over the tests. Orientation \
+         errors are geodesic angles.\n\n",
+        if cached {
+            "the models cached by `train-tasks`"
+        } else {
+            "models trained by this run"
+        },
+        results.len()
+    );
+    s.push_str(
+        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) |\n\
+         |---|---:|---:|---:|---:|\n",
+    );
+    let est = table_rows(results, |p| p.estimated_speed);
+    let own = table_rows(results, |p| p.own_timing);
+    let prior = table_rows(results, |p| p.prior);
+    for k in 0..4 {
+        let (name, pm, psd) = PAPER_TABLE_I[k];
+        let cell = |v: &[f64]| {
+            let (m, sd) = mean_sd(v);
+            if k == 0 {
+                format!("{m:.2} ({sd:.2})")
+            } else {
+                format!("{m:.3} ({sd:.3})")
+            }
+        };
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} |",
+            cell(&est[k].1),
+            cell(&own[k].1),
+            cell(&prior[k].1)
+        );
+    }
+    s.push_str(
+        "\n*Estimated speed*: observations at phase s·t/D, s the pace that explains the hand's \
+         prefix best (maximum likelihood), D the model's mean duration; the prediction compared \
+         at the same phases (what the assistance can do online). *Own timing*: the test's own \
+         phases j/(T−1), its duration known. *Prior*: the learned mean at the test's own \
+         phases. Per-test values: `tests.csv`.\n",
+    );
+    s
+}
+
+/// `tests.csv`: one row per test and part (Rust's shortest round-trip floats).
+pub fn tests_csv(results: &[TestResult]) -> String {
+    let mut s = String::from(
+        "test,technique,samples,observed,speed,true_speed,part,prior_position_cm,\
+         prior_orientation_rad,estimated_position_cm,estimated_orientation_rad,\
+         own_timing_position_cm,own_timing_orientation_rad\n",
+    );
+    for r in results {
+        for part in PARTS {
+            let p = &r.parts[part];
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{part},{},{},{},{},{},{}",
+                r.name(),
+                r.technique.name(),
+                r.samples,
+                r.observed,
+                r.speed,
+                r.true_speed,
+                100.0 * p.prior.position_rms,
+                p.prior.orientation_rms,
+                100.0 * p.estimated_speed.position_rms,
+                p.estimated_speed.orientation_rms,
+                100.0 * p.own_timing.position_rms,
+                p.own_timing.orientation_rms,
+            );
+        }
+    }
+    s
+}
+
+/// Colour of a technique's demonstrations.
+fn technique_color(t: PunchTechnique) -> Rgb {
+    match t {
+        PunchTechnique::Jab => palette::BLUE,
+        PunchTechnique::Hook => palette::VERMILION,
+        PunchTechnique::Uppercut => palette::GREEN,
+    }
+}
+
+/// Colour of the learned ProMP (light thick line and band) and of the updated one.
+pub const LEARNED: Rgb = palette::SKY;
+pub const UPDATED: Rgb = palette::BLACK;
+
+/// A plotted coordinate: a part and a learned-space column, with its axis label.
+#[derive(Debug, Clone)]
+pub struct Coordinate {
+    pub part: String,
+    pub column: usize,
+    pub label: String,
+}
+
+/// The band (mean ± 2σ) and mean of `model`'s learned column over time at `speed`.
+pub fn learned_band(
+    model: &PoseProMP,
+    column: usize,
+    speed: f64,
+    color: Rgb,
+    alpha: f64,
+) -> (Band, Line) {
+    let promp = model.promp();
+    let phases = linspace_phases(promp.mean_length().max(2) * 2);
+    let duration = promp.mean_duration() / speed;
+    let mean = promp.mean_trajectory(&phases);
+    let std = promp.std_trajectory(&phases);
+    let x: Vec<f64> = phases.iter().map(|z| z * duration).collect();
+    let band = Band {
+        x: x.clone(),
+        lower: (0..phases.len())
+            .map(|t| mean[(t, column)] - 2.0 * std[(t, column)])
+            .collect(),
+        upper: (0..phases.len())
+            .map(|t| mean[(t, column)] + 2.0 * std[(t, column)])
+            .collect(),
+        color,
+        alpha,
+    };
+    let line = Line {
+        points: x
+            .iter()
+            .enumerate()
+            .map(|(t, &x)| (x, mean[(t, column)]))
+            .collect(),
+        color,
+        alpha: 1.0,
+        width: 3,
+    };
+    (band, line)
+}
+
+/// A recorded trajectory's learned column over time (one row per `period`).
+pub fn trajectory_line(
+    model: &PoseProMP,
+    rows: &DMatrix<f64>,
+    column: usize,
+    period: f64,
+    style: (Rgb, f64, u32),
+) -> Result<Line, PrompError> {
+    let learned = model.to_learned_rows(rows)?;
+    Ok(Line {
+        points: (0..learned.nrows())
+            .map(|t| (t as f64 * period, learned[(t, column)]))
+            .collect(),
+        color: style.0,
+        alpha: style.1,
+        width: style.2,
+    })
+}
+
+/// The coordinates Fig. 6 shows: the hand's x, y, z, then for each orientation (hand, forearm,
+/// chest) the rotation-vector component (about the part's mean orientation) that varies most
+/// over the demonstrations (largest mean σ of the learned model): the one that tells the
+/// techniques apart.
+pub fn fig6_coordinates(models: &BodyPartSet) -> Vec<Coordinate> {
+    let mut out: Vec<Coordinate> = ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .map(|(c, axis)| Coordinate {
+            part: LEFT_HAND_PART.to_string(),
+            column: c,
+            label: format!("left hand {axis} [m]"),
+        })
+        .collect();
+    for part in PARTS {
+        let Some(model) = models.parts.get(part) else {
+            continue;
+        };
+        let offset = model.layout().quaternion_offset().unwrap_or(0);
+        let std = model.std_learned(&linspace_phases(50));
+        let spread = |c: usize| std.column(c).sum();
+        let best = (offset..offset + 3)
+            .max_by(|&a, &b| spread(a).total_cmp(&spread(b)))
+            .unwrap_or(offset);
+        out.push(Coordinate {
+            part: part.to_string(),
+            column: best,
+            label: format!(
+                "{} r{} [rad]",
+                part.replace('_', " "),
+                ["x", "y", "z"][best - offset]
+            ),
+        });
+    }
+    out
+}
+
+/// Fig. 6 (module documentation): the learned ProMPs with the training punches, then the first
+/// test jab, hook and uppercut with their observed third, a gray bar, and the updated ProMPs.
+pub fn fig6(data: &PunchData, results: &[TestResult]) -> Result<Figure, PunchStudyError> {
+    let shown: Vec<(&PunchRecord, &TestResult)> = PunchTechnique::ALL
+        .iter()
+        .filter_map(|&t| {
+            data.tests()
+                .zip(results)
+                .find(|(record, _)| record.technique == t)
+        })
+        .collect();
+    if shown.len() < PunchTechnique::ALL.len() {
+        return Err(PunchStudyError::TooFewTests(results.len()));
+    }
+    let coordinates = fig6_coordinates(&data.models);
+    let period = PUNCH_SAMPLE_PERIOD;
+    let mut panels = Vec::new();
+    for c in &coordinates {
+        let model = data.model(&c.part)?;
+        let fail = |source| PunchStudyError::Promp {
+            test: "figure".into(),
+            source,
+        };
+        let (band, mean) = learned_band(model, c.column, 1.0, LEARNED, 0.35);
+        let mut lines = Vec::new();
+        for record in data.training() {
+            let style = (technique_color(record.technique), 0.8, 1);
+            lines.push(
+                trajectory_line(model, &record.parts[&c.part], c.column, period, style)
+                    .map_err(fail)?,
+            );
+        }
+        lines.push(mean.clone());
+        panels.push(Panel {
+            title: format!("learned: {}", c.label),
+            x_label: "time [s]".into(),
+            y_label: c.label.clone(),
+            bands: vec![band.clone()],
+            lines,
+            ..Panel::default()
+        });
+        for (record, result) in &shown {
+            let rows = &record.parts[&c.part];
+            let observed = result.observed;
+            let test = trajectory_line(model, rows, c.column, period, (palette::GRAY, 0.6, 1))
+                .map_err(fail)?;
+            let observed_part = Line {
+                points: test.points[..observed].to_vec(),
+                color: palette::ORANGE,
+                alpha: 1.0,
+                width: 2,
+            };
+            let updated = &result.parts[&c.part].conditioned;
+            let (updated_band, updated_mean) =
+                learned_band(updated, c.column, result.speed, UPDATED, 0.15);
+            panels.push(Panel {
+                title: format!("test {}: {}", result.name(), c.label),
+                x_label: "time [s]".into(),
+                y_label: c.label.clone(),
+                bands: vec![band.clone(), updated_band],
+                lines: vec![mean.clone(), test, updated_mean, observed_part],
+                bars: vec![(observed - 1) as f64 * period],
+                ..Panel::default()
+            });
+        }
+    }
+    Ok(Figure {
+        title: "Fig. 6: punch ProMPs (target frame; orientations as rotation vectors about each \
+                part's mean) learned, then updated after the first third of a test"
+            .into(),
+        legend: vec![
+            ("learned ProMP (mean, ±2σ)".into(), LEARNED),
+            ("jab demos".into(), technique_color(PunchTechnique::Jab)),
+            ("hook demos".into(), technique_color(PunchTechnique::Hook)),
+            (
+                "uppercut demos".into(),
+                technique_color(PunchTechnique::Uppercut),
+            ),
+            ("test punch".into(), palette::GRAY),
+            ("observed third".into(), palette::ORANGE),
+            ("updated ProMP (estimated speed)".into(), UPDATED),
+        ],
+        rows: coordinates.len(),
+        cols: 1 + shown.len(),
+        panels,
+        panel_size: (420, 230),
+    })
+}
+
+/// What [`run_punch`] did.
+#[derive(Debug, Clone)]
+pub struct PunchOutcome {
+    pub results: Vec<TestResult>,
+    pub table: String,
+    pub files: Vec<PathBuf>,
+    pub cached: bool,
+}
+
+/// `teleassist punch`: the study, `table.md`, `tests.csv` and Fig. 6 in `out_dir`.
+pub fn run_punch(
+    scenario: &Path,
+    models_root: &Path,
+    out_dir: &Path,
+) -> Result<PunchOutcome, PunchStudyError> {
+    let data = load_or_train_punches(scenario, models_root)?;
+    let results = run_punch_study(&data, &PunchStudyOptions::default())?;
+    let table = render_table(
+        &results,
+        &scenario.display().to_string(),
+        data.cached_from.is_some(),
+    );
+    let csv = tests_csv(&results);
+    let figure = fig6(&data, &results)?;
+    // Rendered before anything is written, so a missing font writes nothing.
+    let png = figure.png()?;
+    let svg = figure.svg()?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PunchStudyError::CreateDir {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    let files = vec![
+        out_dir.join("table.md"),
+        out_dir.join("tests.csv"),
+        out_dir.join("fig6-punch.png"),
+        out_dir.join("fig6-punch.svg"),
+    ];
+    write_atomically(&files[0], table.as_bytes())?;
+    write_atomically(&files[1], csv.as_bytes())?;
+    write_atomically(&files[2], &png)?;
+    write_atomically(&files[3], svg.as_bytes())?;
+    Ok(PunchOutcome {
+        results,
+        table,
+        files,
+        cached: data.cached_from.is_some(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_sd_uses_n_minus_one() {
+        let (m, sd) = mean_sd(&[1.0, 2.0, 3.0]);
+        assert_eq!(m, 2.0);
+        assert!((sd - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_table_lists_the_papers_values() {
+        let table = render_table(&[], "x.toml", true);
+        for (name, m, sd) in PAPER_TABLE_I {
+            assert!(
+                table.contains(&format!("| {name} |"))
+                    && table.contains(&format!("{m:.2} ({sd:.2})")),
+                "{name}"
+            );
+        }
+    }
+}
