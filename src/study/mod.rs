@@ -9,13 +9,18 @@
 //! [`trial`]: one measured trial of a synthetic operator by DC or DC-AA, with [`truth`] sealing
 //! ground truth from the operator and the assistance; [`operator_sweep`]: many of them (issue 7).
 //! [`feasibility`]: the paper's feasibility study (Table II), its shards and report, with the
-//! bootstrap intervals and paired tests of [`statistics`] (issue 8).
+//! bootstrap intervals and paired tests of [`statistics`]; [`punch`]: the punch RMS study
+//! (paper Table I, Fig. 6) on the models [`cache`] reads back from `train-tasks`; [`figures`]:
+//! paper Figs. 4 and 5 (issue 8).
 
 pub mod assisted_door;
+pub mod cache;
 pub mod door_opening;
 pub mod door_tasks;
 pub mod feasibility;
+pub mod figures;
 pub mod operator_sweep;
+pub mod punch;
 pub mod scripted;
 pub mod statistics;
 pub mod training;
