@@ -357,6 +357,8 @@ enum CliError {
     #[error(transparent)]
     Shard(#[from] teleassist::study::feasibility::ShardError),
     #[error(transparent)]
+    Plot(#[from] teleassist::plot::PlotError),
+    #[error(transparent)]
     Punch(#[from] teleassist::study::punch::PunchStudyError),
     #[error(transparent)]
     Figures(#[from] teleassist::study::figures::FiguresError),
@@ -722,6 +724,10 @@ fn run_study(
             ));
         }
     }
+    if shard.is_none() {
+        // The report's figure needs a font: say so now, not after the trials.
+        teleassist::plot::ensure_font()?;
+    }
     let started = std::time::Instant::now();
     let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
     let plan = StudyPlan {
@@ -775,10 +781,12 @@ fn run_study(
         path.display().to_string()
     } else {
         let report = StudyReport::new(plan, records);
-        teleassist::study::feasibility::write_report(out, &report)
-            .map_err(|e| argument_error("--out", out.display(), e))?;
+        teleassist::study::feasibility::write_report(out, &report)?;
         print!("{}", report.table());
-        format!("{}/{{table.md, trials.csv, summary.json}}", out.display())
+        format!(
+            "{}/{{table.md, trials.csv, summary.json, feasibility.png, feasibility.svg}}",
+            out.display()
+        )
     };
     let mut wall = WallTimes::default();
     for t in &trials {
@@ -811,12 +819,13 @@ fn merge(shards: &[PathBuf], out: &Path) -> Result<(), CliError> {
                 .map_err(|e| argument_error("shard", p.display(), e))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    teleassist::plot::ensure_font()?;
     let (plan, records) = merge_shards(&texts)?;
     let report = StudyReport::new(plan, records);
-    write_report(out, &report).map_err(|e| argument_error("--out", out.display(), e))?;
+    write_report(out, &report)?;
     print!("{}", report.table());
     println!(
-        "wrote {}/{{table.md, trials.csv, summary.json}}: {} trials from {} shards",
+        "wrote {}/{{table.md, trials.csv, summary.json, feasibility.png, feasibility.svg}}: {} trials from {} shards",
         out.display(),
         report.records.len(),
         shards.len()

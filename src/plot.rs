@@ -299,8 +299,9 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Reads and registers the font once per process (module documentation).
-fn ensure_font() -> Result<(), PlotError> {
+/// Reads and registers the font once per process (module documentation); a command that will
+/// draw calls it before long work, so a missing font is reported before, not after.
+pub fn ensure_font() -> Result<(), PlotError> {
     static FONT: OnceLock<Result<(), String>> = OnceLock::new();
     let outcome = FONT.get_or_init(|| {
         let (path, bytes) = find_font().map_err(|e| e.to_string())?;

@@ -37,6 +37,7 @@ use super::statistics::{
 };
 use super::trial::{FailureKind, TrialOutcome, TrialSpec, WallTimes};
 use crate::operator::{Method, OperatorProfile};
+use crate::plot::{Figure, Line, Panel, PlotError, Rgb};
 use crate::random::derive_seed;
 
 /// The paper's Table II: (population, method, completion % mean and SD, time on task s mean and
@@ -590,13 +591,28 @@ pub struct StudyReport {
     pub comparisons: Vec<Comparison>,
     #[serde(skip)]
     pub records: Vec<TrialRecord>,
+    /// Per population, per method ([`Method::ALL`] order), each operator's means.
+    #[serde(skip)]
+    operator_scores: Vec<[Vec<OperatorScores>; 2]>,
 }
 
 /// One operator's means over its trials by one method.
+#[derive(Debug, Clone)]
 struct OperatorScores {
     completion: f64,
     time: Option<f64>,
     failed: f64,
+}
+
+impl OperatorScores {
+    /// Measure `m` of [`MEASURES`].
+    fn value(&self, m: usize) -> Option<f64> {
+        match m {
+            0 => Some(self.completion),
+            1 => self.time,
+            _ => Some(self.failed),
+        }
+    }
 }
 
 const MEASURES: [&str; 3] = ["completion_percent", "time_on_task_s", "failed_attempts"];
@@ -635,19 +651,15 @@ impl StudyReport {
                 .collect()
         };
         let values = |s: &[OperatorScores], m: usize| -> Vec<Option<f64>> {
-            s.iter()
-                .map(|o| match m {
-                    0 => Some(o.completion),
-                    1 => o.time,
-                    _ => Some(o.failed),
-                })
-                .collect()
+            s.iter().map(|o| o.value(m)).collect()
         };
+        let mut operator_scores = Vec::new();
         let mut cells = Vec::new();
         let mut comparisons = Vec::new();
         for (p, population) in plan.populations.iter().enumerate() {
             let h = population_key(population);
             let by_method = Method::ALL.map(|m| scores(p, m));
+            operator_scores.push(by_method.clone());
             for (mi, method) in Method::ALL.into_iter().enumerate() {
                 let rows: Vec<&TrialRecord> = records
                     .iter()
@@ -726,6 +738,7 @@ impl StudyReport {
             cells,
             comparisons,
             records,
+            operator_scores,
         }
     }
 
@@ -872,20 +885,155 @@ impl StudyReport {
     }
 }
 
-/// Writes `table.md`, `trials.csv` and `summary.json` into `dir` (created if missing), each
-/// atomically, after all three are rendered.
-pub fn write_report(dir: &Path, report: &StudyReport) -> Result<(), crate::promp::DataError> {
-    let files = [
-        ("table.md", report.markdown()),
-        ("trials.csv", report.trials_csv()),
-        ("summary.json", report.summary_json()),
+impl StudyReport {
+    /// `feasibility.{png,svg}`: one panel per measure; per population and method the operators'
+    /// own means (dots), our mean with its 95 % bootstrap interval, and the paper's mean ± SD
+    /// beside it.
+    pub fn figure(&self) -> Figure {
+        use crate::plot::palette;
+        let slot = |p: usize, mi: usize| (3 * p + mi + 1) as f64;
+        let x_label = self
+            .plan
+            .populations
+            .iter()
+            .enumerate()
+            .flat_map(|(p, population)| {
+                Method::ALL
+                    .into_iter()
+                    .enumerate()
+                    .map(move |(mi, m)| format!("{} {population} {}", slot(p, mi), m.name()))
+            })
+            .collect::<Vec<_>>()
+            .join(" · ");
+        let mut panels = Vec::new();
+        for (m, (title, unit)) in [
+            ("completion rate", "%"),
+            ("time on task (completed trials)", "s"),
+            ("failed attempts", "per trial"),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut panel = Panel {
+                title: title.to_string(),
+                x_label: x_label.clone(),
+                y_label: format!("{title} [{unit}]"),
+                x_range: Some((0.0, 3.0 * self.plan.populations.len() as f64)),
+                ..Panel::default()
+            };
+            let segment = |points: Vec<(f64, f64)>, color: Rgb, alpha: f64, width: u32| Line {
+                points,
+                color,
+                alpha,
+                width,
+            };
+            for (p, population) in self.plan.populations.iter().enumerate() {
+                for (mi, method) in Method::ALL.into_iter().enumerate() {
+                    let x = slot(p, mi);
+                    let color = [palette::ORANGE, palette::BLUE][mi];
+                    let Some(cell) = self
+                        .cells
+                        .iter()
+                        .find(|c| &c.population == population && c.method == method.name())
+                    else {
+                        continue;
+                    };
+                    let measure = [
+                        &cell.completion_percent,
+                        &cell.time_on_task_s,
+                        &cell.failed_attempts,
+                    ][m];
+                    for v in self.operator_scores[p][mi]
+                        .iter()
+                        .filter_map(|o| o.value(m))
+                    {
+                        panel
+                            .lines
+                            .push(segment(vec![(x - 0.3, v), (x - 0.1, v)], color, 0.6, 2));
+                    }
+                    if let (Some(mean), Some([lo, hi])) = (measure.mean, measure.ci95) {
+                        panel
+                            .lines
+                            .push(segment(vec![(x, lo), (x, hi)], color, 1.0, 2));
+                        panel.lines.push(segment(
+                            vec![(x - 0.12, mean), (x + 0.12, mean)],
+                            color,
+                            1.0,
+                            4,
+                        ));
+                    }
+                    if let Some(paper) = cell.paper {
+                        let [mean, sd] = [
+                            paper.completion_percent,
+                            paper.time_on_task_s,
+                            paper.failed_attempts,
+                        ][m];
+                        let px = x + 0.3;
+                        panel.lines.push(segment(
+                            vec![(px, mean - sd), (px, mean + sd)],
+                            palette::BLACK,
+                            1.0,
+                            2,
+                        ));
+                        panel.lines.push(segment(
+                            vec![(px - 0.1, mean), (px + 0.1, mean)],
+                            palette::BLACK,
+                            1.0,
+                            4,
+                        ));
+                    }
+                }
+            }
+            panels.push(panel);
+        }
+        Figure {
+            title: format!(
+                "Feasibility study (paper Table II): {} operators per population, {} trials",
+                self.plan.operators,
+                self.records.len()
+            ),
+            legend: vec![
+                (
+                    "DC: operators (left), mean and 95 % CI".into(),
+                    palette::ORANGE,
+                ),
+                (
+                    "DC-AA: operators (left), mean and 95 % CI".into(),
+                    palette::BLUE,
+                ),
+                ("paper: mean ± SD (right)".into(), palette::BLACK),
+            ],
+            rows: 1,
+            cols: panels.len(),
+            panels,
+            panel_size: (520, 420),
+        }
+    }
+}
+
+/// Writes `table.md`, `trials.csv`, `summary.json` and `feasibility.{png,svg}` into `dir`
+/// (created if missing), each atomically, after all of them are rendered.
+pub fn write_report(dir: &Path, report: &StudyReport) -> Result<(), PlotError> {
+    let figure = report.figure();
+    let (png, svg) = (figure.png()?, figure.svg()?);
+    let (markdown, csv, json) = (
+        report.markdown(),
+        report.trials_csv(),
+        report.summary_json(),
+    );
+    let files: [(&str, &[u8]); 5] = [
+        ("table.md", markdown.as_bytes()),
+        ("trials.csv", csv.as_bytes()),
+        ("summary.json", json.as_bytes()),
+        ("feasibility.png", &png),
+        ("feasibility.svg", svg.as_bytes()),
     ];
     std::fs::create_dir_all(dir).map_err(|source| crate::promp::DataError::Io {
         path: dir.to_owned(),
         source,
     })?;
-    for (name, contents) in &files {
-        crate::promp::io::write_atomically(&dir.join(name), contents.as_bytes())?;
+    for (name, contents) in files {
+        crate::promp::io::write_atomically(&dir.join(name), contents)?;
     }
     Ok(())
 }
