@@ -26,6 +26,7 @@ pub mod perception;
 pub mod pose;
 pub mod promp;
 pub mod random;
+pub mod record;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

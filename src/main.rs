@@ -31,6 +31,7 @@ use teleassist::promp::{
     Basis, BasisPreset, DataError, Decision, LearnOptions, MotionStartDetector, ObservedPrefix,
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
+use teleassist::record;
 use teleassist::study::assisted_door::{
     AssistedDoorSetup, AssistedRunError, AssistedRunOptions, render_sweep, sweep,
 };
@@ -239,7 +240,14 @@ enum Command {
         /// Write the operator trial's time history (50 Hz) to this CSV file.
         #[arg(long, requires = "operator")]
         history: Option<PathBuf>,
+        /// Record the operator trial as MCAP (Foxglove schemas) into this directory:
+        /// DIR/<profile>-<operator>-<start>-<method>.mcap, and beside it a .summary.json of
+        /// its channels and message counts.
+        #[arg(long, requires = "operator", value_name = "DIR")]
+        record: Option<PathBuf>,
     },
+    /// Print the schemas, channels, message counts and time range of an MCAP file.
+    McapInfo { file: PathBuf },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -292,6 +300,8 @@ enum CliError {
     Profile(#[from] ProfileError),
     #[error(transparent)]
     Training(#[from] teleassist::study::training::TrainingError),
+    #[error(transparent)]
+    Mcap(Box<record::McapReadError>),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -375,6 +385,7 @@ fn main() -> ExitCode {
             out,
         } => run_operator_sweep(&scenario, &profiles, operators, threads, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
+        Command::McapInfo { file } => mcap_info(&file),
         Command::TrainTasks { scenario, out } => train_tasks(&scenario, &out),
         Command::Trial {
             script,
@@ -388,6 +399,7 @@ fn main() -> ExitCode {
             operator_index,
             method,
             history,
+            record,
         } => match (script, scenario, start) {
             (Some(script), _, _) => trial(script, duration),
             (None, Some(scenario), Some(start)) if operator.is_some() => operator_trial(
@@ -398,6 +410,7 @@ fn main() -> ExitCode {
                 method.into(),
                 duration,
                 history.as_deref(),
+                record.as_deref(),
             ),
             (None, Some(scenario), Some(start)) if assisted => {
                 assisted_trial(&scenario, &start, task.into(), seed, duration)
@@ -464,12 +477,14 @@ fn operator_trial(
     method: Method,
     duration: Option<f64>,
     history: Option<&Path>,
+    record: Option<&Path>,
 ) -> Result<(), CliError> {
     let profile = load_profile(profile)?;
     let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
     let spec = TrialSpec {
         time_limit_s: duration,
         record_history: history.is_some(),
+        record_scene: record.is_some(),
         ..operator_trial_spec(&profile, operator_index, start, method)
     };
     let outcome = setup.run_trial(&spec)?;
@@ -482,6 +497,34 @@ fn operator_trial(
         profile.name
     );
     print!("{}", outcome.render());
+    if let Some(dir) = record {
+        let record_error = |e: &dyn std::fmt::Display| argument_error("--record", dir.display(), e);
+        std::fs::create_dir_all(dir).map_err(|e| record_error(&e))?;
+        let path = dir.join(record::trial_file_name(
+            &profile.name,
+            operator_index,
+            &outcome,
+        ));
+        let wall = std::time::Instant::now();
+        let summary =
+            record::write_trial_mcap(&path, &setup, &outcome).map_err(|e| record_error(&e))?;
+        let seconds = wall.elapsed().as_secs_f64();
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| record_error(&e))? + "\n";
+        write_atomically(&path.with_extension("summary.json"), json.as_bytes())?;
+        println!(
+            "recorded                    {} ({} bytes, {} messages, written in {:.3} s)",
+            path.display(),
+            summary.bytes,
+            summary.messages,
+            seconds
+        );
+    }
+    Ok(())
+}
+
+fn mcap_info(file: &Path) -> Result<(), CliError> {
+    let info = record::read_mcap_info(file).map_err(|e| CliError::Mcap(Box::new(e)))?;
+    print!("{}", info.render());
     Ok(())
 }
 

@@ -416,6 +416,21 @@ impl AssistedDoorSetup {
         &self.options
     }
 
+    /// The robot model (what the recording draws with, [`crate::record`]).
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The robot's URDF text (its visuals for the recording).
+    pub fn urdf_text(&self) -> &str {
+        &self.urdf_text
+    }
+
+    /// The scenario door's geometry.
+    pub fn door_geometry(&self) -> &DoorGeometry {
+        &self.geometry
+    }
+
     /// One run from start pose `start_name` with `seed` (perception noise and the operator's
     /// draws), the operator intending `intended`.
     pub fn run(

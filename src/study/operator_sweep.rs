@@ -37,6 +37,7 @@ pub fn operator_trial_spec(
         seed: derive_seed(operator, &[key, 1]),
         time_limit_s: None,
         record_history: false,
+        record_scene: false,
     }
 }
 

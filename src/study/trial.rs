@@ -58,6 +58,9 @@ pub struct TrialSpec {
     pub time_limit_s: Option<f64>,
     /// Keep the time history (50 Hz) for recording.
     pub record_history: bool,
+    /// Also keep what an MCAP recording draws ([`crate::record::SceneTrack`], one entry per
+    /// history sample; implies `record_history`).
+    pub record_scene: bool,
 }
 
 /// How a failed attempt failed (module documentation).
@@ -149,6 +152,8 @@ pub struct TrialOutcome {
     pub assistance_events: Vec<Event>,
     pub assistance_log: Vec<LogEntry>,
     pub history: Vec<TrialSample>,
+    /// With [`TrialSpec::record_scene`]: the scene per history sample.
+    pub scene: Option<crate::record::SceneTrack>,
     pub figures: TrialFigures,
 }
 
@@ -388,7 +393,14 @@ impl AssistedDoorSetup {
             path: self.scenario_path.clone(),
         })?);
         let steps = (time_limit_s / plant_dt).round() as u64;
-        let mut history = Vec::with_capacity(if spec.record_history {
+        let keep_history = spec.record_history || spec.record_scene;
+        let mut scene_track = spec.record_scene.then(|| {
+            crate::record::SceneTrack::with_capacity(
+                model.nq(),
+                steps as usize / HISTORY_EVERY_TICKS as usize + 1,
+            )
+        });
+        let mut history = Vec::with_capacity(if keep_history {
             (steps / HISTORY_EVERY_TICKS + 1) as usize
         } else {
             0
@@ -453,7 +465,20 @@ impl AssistedDoorSetup {
                     }
                     _ => {}
                 }
-                if spec.record_history && tick.is_multiple_of(HISTORY_EVERY_TICKS) {
+                if let Some(track) = scene_track
+                    .as_mut()
+                    .filter(|_| tick.is_multiple_of(HISTORY_EVERY_TICKS))
+                {
+                    let preview = autonomy.preview().map(|p| (p, autonomy.reference()));
+                    track.push(
+                        plant.configuration().as_slice(),
+                        chain.ghost_configuration().as_slice(),
+                        door.get(),
+                        &input,
+                        preview,
+                    );
+                }
+                if keep_history && tick.is_multiple_of(HISTORY_EVERY_TICKS) {
                     let state = door.get();
                     history.push(TrialSample {
                         time_s: t,
@@ -526,6 +551,7 @@ impl AssistedDoorSetup {
             assistance_events: autonomy.events().to_vec(),
             assistance_log: autonomy.log().to_vec(),
             history,
+            scene: scene_track,
             figures,
         })
     }
