@@ -469,6 +469,7 @@ fn assisted_trial(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn operator_trial(
     scenario: &Path,
     start: &str,
