@@ -339,3 +339,22 @@ fn sampling_the_scene_allocates_nothing() {
     assert_eq!(track.len(), 100);
     assert_eq!(allocations, 0, "sampling allocated {allocations} times");
 }
+
+#[test]
+fn the_fuzz_seeds_are_read_without_panics() {
+    // Among them `chunk_record_overrun.mcap`: a record longer than its uncompressed chunk,
+    // on which mcap 0.26's own in-chunk reader underflows (the fuzz target's first find).
+    let dir = root().join("fuzz/seeds/mcap_reader");
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).expect("seeds") {
+        let path = entry.expect("entry").path();
+        let bytes = std::fs::read(&path).expect("seed");
+        let name = path.display().to_string();
+        match inspect_mcap(&bytes[..], bytes.len() as u64, &name) {
+            Ok(info) => assert!(name.contains("small_"), "{name} accepted: {info:?}"),
+            Err(e) => assert!(e.to_string().starts_with(&name), "{e}"),
+        }
+        seen += 1;
+    }
+    assert!(seen >= 5);
+}

@@ -39,6 +39,10 @@ pub enum McapReadErrorKind {
     RecordTooLong { opcode: u8, len: u64, limit: usize },
     #[error("the file ends inside a record (truncated?)")]
     Truncated,
+    #[error(
+        "a record (opcode {opcode:#04x}) in a chunk claims {len} bytes, the chunk has {left} left"
+    )]
+    ChunkRecordTooLong { opcode: u8, len: u64, left: usize },
     #[error("not a valid MCAP file: {0}")]
     Invalid(String),
     #[error("message {sequence} names channel {channel}, which no channel record defines")]
@@ -177,11 +181,11 @@ pub fn inspect_mcap<R: Read>(
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_record_length_limit(limit)
-            .with_validate_chunk_crcs(true),
+            // Whole chunks, split below: mcap 0.26's in-chunk reader underflows on a record
+            // longer than its chunk (found by fuzz/fuzz_targets/mcap_reader.rs).
+            .with_emit_chunks(true),
     );
-    let mut info = McapInfo::default();
-    let mut schemas: BTreeMap<u16, SchemaInfo> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, ChannelInfo> = BTreeMap::new();
+    let mut state = Tally::default();
     let mut at_eof = false;
     while let Some(event) = reader.next_event() {
         match event.map_err(|e| error(classify(e, limit)))? {
@@ -198,70 +202,148 @@ pub fn inspect_mcap<R: Read>(
             }
             LinearReadEvent::Record { data, opcode } => {
                 at_eof = false;
+                if !NEEDED_OPCODES.contains(&opcode) {
+                    continue;
+                }
                 let record =
                     mcap::parse_record(opcode, data).map_err(|e| error(classify(e, limit)))?;
-                match record {
-                    mcap::records::Record::Header(h) => {
-                        info.profile = h.profile;
-                        info.library = h.library;
+                if let mcap::records::Record::Chunk { header, data } = record {
+                    if !header.compression.is_empty() {
+                        return Err(error(McapReadErrorKind::UnsupportedCompression(
+                            header.compression,
+                        )));
                     }
-                    mcap::records::Record::Schema { header, data } => {
-                        let schema = SchemaInfo {
-                            id: header.id,
-                            name: header.name,
-                            encoding: header.encoding,
-                            data_bytes: data.len(),
-                        };
-                        define(&mut schemas, "schema", header.id, schema, |a, b| a == b)
-                            .map_err(error)?;
-                    }
-                    mcap::records::Record::Channel(c) => {
-                        let channel = ChannelInfo {
-                            id: c.id,
-                            topic: c.topic,
-                            schema_id: c.schema_id,
-                            message_encoding: c.message_encoding,
-                            messages: 0,
-                            first_ns: None,
-                            last_ns: None,
-                        };
-                        if channel.schema_id != 0 && !schemas.contains_key(&channel.schema_id) {
-                            return Err(error(McapReadErrorKind::UnknownSchema {
-                                channel: channel.id,
-                                topic: channel.topic,
-                                schema: channel.schema_id,
-                            }));
+                    for inner in ChunkRecords(&data) {
+                        let (opcode, body) = inner.map_err(error)?;
+                        if !NEEDED_OPCODES.contains(&opcode) {
+                            continue;
                         }
-                        define(&mut channels, "channel", c.id, channel, |a, b| {
-                            (&a.topic, a.schema_id, &a.message_encoding)
-                                == (&b.topic, b.schema_id, &b.message_encoding)
-                        })
-                        .map_err(error)?;
+                        let record = mcap::parse_record(opcode, body)
+                            .map_err(|e| error(classify(e, limit)))?;
+                        state.take(record).map_err(error)?;
                     }
-                    mcap::records::Record::Message { header, .. } => {
-                        let Some(c) = channels.get_mut(&header.channel_id) else {
-                            return Err(error(McapReadErrorKind::UnknownChannel {
-                                sequence: header.sequence,
-                                channel: header.channel_id,
-                            }));
-                        };
-                        let t = header.log_time;
-                        c.messages += 1;
-                        c.first_ns = Some(c.first_ns.map_or(t, |f| f.min(t)));
-                        c.last_ns = Some(c.last_ns.map_or(t, |l| l.max(t)));
-                        info.messages += 1;
-                        info.start_ns = Some(info.start_ns.map_or(t, |f| f.min(t)));
-                        info.end_ns = Some(info.end_ns.map_or(t, |l| l.max(t)));
-                    }
-                    mcap::records::Record::Metadata(m) => info.metadata.push(m.name),
-                    _ => {}
+                } else {
+                    state.take(record).map_err(error)?;
                 }
             }
         }
     }
+    let Tally {
+        mut info,
+        schemas,
+        channels,
+    } = state;
     info.schemas = schemas.into_values().collect();
     info.channels = channels.into_values().collect();
     Ok(info)
+}
+
+/// Header, schema, channel, message, chunk, metadata: the only records parsed. The others
+/// are skipped unparsed (mcap 0.26's attachment parser slices before checking the length,
+/// found by the fuzz target).
+const NEEDED_OPCODES: [u8; 6] = [0x01, 0x03, 0x04, 0x05, 0x06, 0x0C];
+
+/// The records of an uncompressed chunk, each bounded by what is left of the chunk.
+struct ChunkRecords<'a>(&'a [u8]);
+
+impl<'a> Iterator for ChunkRecords<'a> {
+    type Item = Result<(u8, &'a [u8]), McapReadErrorKind>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let (&opcode, rest) = self.0.split_first()?;
+        let (len, rest) = match rest.split_first_chunk::<8>() {
+            Some((len, rest)) => (u64::from_le_bytes(*len), rest),
+            None => {
+                self.0 = &[];
+                return Some(Err(McapReadErrorKind::Truncated));
+            }
+        };
+        match usize::try_from(len).ok().filter(|&n| n <= rest.len()) {
+            Some(n) => {
+                self.0 = &rest[n..];
+                Some(Ok((opcode, &rest[..n])))
+            }
+            None => {
+                self.0 = &[];
+                Some(Err(McapReadErrorKind::ChunkRecordTooLong {
+                    opcode,
+                    len,
+                    left: rest.len(),
+                }))
+            }
+        }
+    }
+}
+
+/// Schemas, channels and counters so far.
+#[derive(Default)]
+struct Tally {
+    info: McapInfo,
+    schemas: BTreeMap<u16, SchemaInfo>,
+    channels: BTreeMap<u16, ChannelInfo>,
+}
+
+impl Tally {
+    fn take(&mut self, record: mcap::records::Record) -> Result<(), McapReadErrorKind> {
+        let info = &mut self.info;
+        match record {
+            mcap::records::Record::Header(h) => {
+                info.profile = h.profile;
+                info.library = h.library;
+            }
+            mcap::records::Record::Schema { header, data } => {
+                let schema = SchemaInfo {
+                    id: header.id,
+                    name: header.name,
+                    encoding: header.encoding,
+                    data_bytes: data.len(),
+                };
+                define(&mut self.schemas, "schema", header.id, schema, |a, b| {
+                    a == b
+                })?;
+            }
+            mcap::records::Record::Channel(c) => {
+                if c.schema_id != 0 && !self.schemas.contains_key(&c.schema_id) {
+                    return Err(McapReadErrorKind::UnknownSchema {
+                        channel: c.id,
+                        topic: c.topic,
+                        schema: c.schema_id,
+                    });
+                }
+                let channel = ChannelInfo {
+                    id: c.id,
+                    topic: c.topic,
+                    schema_id: c.schema_id,
+                    message_encoding: c.message_encoding,
+                    messages: 0,
+                    first_ns: None,
+                    last_ns: None,
+                };
+                define(&mut self.channels, "channel", c.id, channel, |a, b| {
+                    (&a.topic, a.schema_id, &a.message_encoding)
+                        == (&b.topic, b.schema_id, &b.message_encoding)
+                })?;
+            }
+            mcap::records::Record::Message { header, .. } => {
+                let Some(c) = self.channels.get_mut(&header.channel_id) else {
+                    return Err(McapReadErrorKind::UnknownChannel {
+                        sequence: header.sequence,
+                        channel: header.channel_id,
+                    });
+                };
+                let t = header.log_time;
+                c.messages += 1;
+                c.first_ns = Some(c.first_ns.map_or(t, |f| f.min(t)));
+                c.last_ns = Some(c.last_ns.map_or(t, |l| l.max(t)));
+                info.messages += 1;
+                info.start_ns = Some(info.start_ns.map_or(t, |f| f.min(t)));
+                info.end_ns = Some(info.end_ns.map_or(t, |l| l.max(t)));
+            }
+            mcap::records::Record::Metadata(m) => info.metadata.push(m.name),
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 /// Fills as much of `buf` as the source gives in one read (retrying interruptions).
