@@ -28,6 +28,7 @@ pub mod plot;
 pub mod pose;
 pub mod promp;
 pub mod random;
+pub mod record;
 pub mod robot;
 pub mod scenario;
 pub mod sim;

@@ -31,6 +31,7 @@ use teleassist::promp::{
     Basis, BasisPreset, DataError, Decision, LearnOptions, MotionStartDetector, ObservedPrefix,
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
+use teleassist::record;
 use teleassist::study::assisted_door::{
     AssistedDoorSetup, AssistedRunError, AssistedRunOptions, render_sweep, sweep,
 };
@@ -206,6 +207,10 @@ enum Command {
         time_limit: Option<f64>,
         #[arg(long, default_value = "results/feasibility")]
         out: PathBuf,
+        /// Record every trial as MCAP (Foxglove schemas) in this directory:
+        /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
+        #[arg(long)]
+        record: Option<PathBuf>,
     },
     /// Merge the shard files of one study (`study --shard k/n`) into its results, the same bytes
     /// as one run.
@@ -301,7 +306,14 @@ enum Command {
         /// Write the operator trial's time history (50 Hz) to this CSV file.
         #[arg(long, requires = "operator")]
         history: Option<PathBuf>,
+        /// Record the operator trial as MCAP (Foxglove schemas) into this directory:
+        /// DIR/<profile>-<operator>-<start>-<method>.mcap, and beside it a .summary.json of
+        /// its channels and message counts.
+        #[arg(long, requires = "operator", value_name = "DIR")]
+        record: Option<PathBuf>,
     },
+    /// Print the schemas, channels, message counts and time range of an MCAP file.
+    McapInfo { file: PathBuf },
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -362,6 +374,8 @@ enum CliError {
     Punch(#[from] teleassist::study::punch::PunchStudyError),
     #[error(transparent)]
     Figures(#[from] teleassist::study::figures::FiguresError),
+    #[error(transparent)]
+    Mcap(Box<record::McapReadError>),
     #[error("{option} {value:?}: {source}")]
     Promp {
         option: String,
@@ -453,18 +467,23 @@ fn main() -> ExitCode {
             shard,
             time_limit,
             out,
+            record,
         } => run_study(
             &scenario,
             &profiles,
-            operators,
-            seed,
-            threads,
-            shard.as_deref(),
-            time_limit,
-            &out,
+            &StudyArgs {
+                operators,
+                seed,
+                threads,
+                shard: shard.as_deref(),
+                time_limit,
+                out: &out,
+                record: record.as_deref(),
+            },
         ),
         Command::Merge { shards, out } => merge(&shards, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
+        Command::McapInfo { file } => mcap_info(&file),
         Command::TrainTasks { scenario, out } => train_tasks(&scenario, &out),
         Command::Punch {
             scenario,
@@ -488,6 +507,7 @@ fn main() -> ExitCode {
             operator_index,
             method,
             history,
+            record,
         } => match (script, scenario, start) {
             (Some(script), _, _) => trial(script, duration),
             (None, Some(scenario), Some(start)) if operator.is_some() => operator_trial(
@@ -498,6 +518,7 @@ fn main() -> ExitCode {
                 method.into(),
                 duration,
                 history.as_deref(),
+                record.as_deref(),
             ),
             (None, Some(scenario), Some(start)) if assisted => {
                 assisted_trial(&scenario, &start, task.into(), seed, duration)
@@ -556,6 +577,7 @@ fn assisted_trial(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn operator_trial(
     scenario: &Path,
     start: &str,
@@ -564,12 +586,14 @@ fn operator_trial(
     method: Method,
     duration: Option<f64>,
     history: Option<&Path>,
+    record: Option<&Path>,
 ) -> Result<(), CliError> {
     let profile = load_profile(profile)?;
     let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
     let spec = TrialSpec {
         time_limit_s: duration,
         record_history: history.is_some(),
+        record_scene: record.is_some(),
         ..operator_trial_spec(&profile, operator_index, start, method)
     };
     let outcome = setup.run_trial(&spec)?;
@@ -582,6 +606,34 @@ fn operator_trial(
         profile.name
     );
     print!("{}", outcome.render());
+    if let Some(dir) = record {
+        let record_error = |e: &dyn std::fmt::Display| argument_error("--record", dir.display(), e);
+        std::fs::create_dir_all(dir).map_err(|e| record_error(&e))?;
+        let path = dir.join(record::trial_file_name(
+            &profile.name,
+            operator_index,
+            &outcome,
+        ));
+        let wall = std::time::Instant::now();
+        let summary =
+            record::write_trial_mcap(&path, &setup, &outcome).map_err(|e| record_error(&e))?;
+        let seconds = wall.elapsed().as_secs_f64();
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| record_error(&e))? + "\n";
+        write_atomically(&path.with_extension("summary.json"), json.as_bytes())?;
+        println!(
+            "recorded                    {} ({} bytes, {} messages, written in {:.3} s)",
+            path.display(),
+            summary.bytes,
+            summary.messages,
+            seconds
+        );
+    }
+    Ok(())
+}
+
+fn mcap_info(file: &Path) -> Result<(), CliError> {
+    let info = record::read_mcap_info(file).map_err(|e| CliError::Mcap(Box::new(e)))?;
+    print!("{}", info.render());
     Ok(())
 }
 
@@ -677,25 +729,37 @@ fn run_operator_sweep(
     Ok(())
 }
 
-/// `study`: the feasibility study (whole, or one shard).
-#[allow(clippy::too_many_arguments)]
-fn run_study(
-    scenario: &Path,
-    profile_paths: &[PathBuf],
+/// The options of `study`.
+struct StudyArgs<'a> {
     operators: u64,
     seed: u64,
     threads: Option<usize>,
-    shard: Option<&str>,
+    shard: Option<&'a str>,
     time_limit: Option<f64>,
-    out: &Path,
-) -> Result<(), CliError> {
-    use teleassist::study::feasibility::{Shard, StudyPlan, StudyReport, run_study, trials_csv};
-    use teleassist::study::trial::WallTimes;
-    if operators == 0 {
+    out: &'a Path,
+    record: Option<&'a Path>,
+}
+
+/// `study`: the feasibility study (whole, or one shard).
+fn run_study(scenario: &Path, profile_paths: &[PathBuf], args: &StudyArgs) -> Result<(), CliError> {
+    let StudyArgs {
+        operators,
+        seed,
+        threads,
+        shard,
+        time_limit,
+        out,
+        record,
+    } = *args;
+    use teleassist::study::feasibility::{
+        MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, run_study, trials_csv,
+    };
+    use teleassist::study::trial::{TrialOutcome, WallTimes};
+    if !(1..=MAX_OPERATORS).contains(&operators) {
         return Err(argument_error(
             "--operators",
             operators,
-            "expected at least 1 operator",
+            format!("expected 1..={MAX_OPERATORS} operators"),
         ));
     }
     if threads == Some(0) {
@@ -758,11 +822,27 @@ fn run_study(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| argument_error("--threads", threads.unwrap_or(0), e))?;
-    let trials = pool.install(|| {
-        run_study(&setup, &plan, &profiles, slice, false, &|_, _| {
-            progress.inc(1)
+    let scene_model = record
+        .map(|dir| {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| argument_error("--record", dir.display(), e))?;
+            record::SceneModel::of(&setup).map_err(|e| argument_error("--record", dir.display(), e))
         })
-    })?;
+        .transpose()?;
+    let on_trial = |key: TrialKey, outcome: &TrialOutcome| -> Result<(), CliError> {
+        if let (Some(dir), Some(scene_model)) = (record, scene_model.as_ref()) {
+            let name =
+                record::trial_file_name(&plan.populations[key.population], key.operator, outcome);
+            let (bytes, _) = record::trial_mcap_bytes(scene_model, outcome)
+                .map_err(|e| argument_error("--record", dir.display(), e))?;
+            write_atomically(&dir.join(name), &bytes)
+                .map_err(|e| argument_error("--record", dir.display(), e))?;
+        }
+        progress.inc(1);
+        Ok(())
+    };
+    let trials =
+        pool.install(|| run_study(&setup, &plan, &profiles, slice, record.is_some(), &on_trial))?;
     progress.finish_and_clear();
     let records: Vec<_> = trials.iter().map(|t| t.record.clone()).collect();
     let wrote = if let Some(shard) = shard {

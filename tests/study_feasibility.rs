@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use teleassist::operator::load_profile;
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
+use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunError, AssistedRunOptions};
 use teleassist::study::feasibility::{
     Shard, StudyPlan, StudyReport, merge_shards, run_study, trials_csv,
 };
@@ -47,11 +47,13 @@ fn thread_count_and_shards_do_not_change_a_byte() {
             .num_threads(threads)
             .build()
             .expect("pool");
-        pool.install(|| run_study(&setup, &plan, &profiles, shard, false, &|_, _| {}))
-            .expect("study runs")
-            .into_iter()
-            .map(|t| t.record)
-            .collect::<Vec<_>>()
+        pool.install(|| {
+            run_study::<AssistedRunError>(&setup, &plan, &profiles, shard, false, &|_, _| Ok(()))
+        })
+        .expect("study runs")
+        .into_iter()
+        .map(|t| t.record)
+        .collect::<Vec<_>>()
     };
     let one = StudyReport::new(plan.clone(), run(1, Shard::WHOLE));
     assert_eq!(one.records.len(), 4);

@@ -177,6 +177,7 @@ impl StudyPlan {
             seed: derive_seed(self.seed, &[h, key.operator, key.start as u64 + 1]),
             time_limit_s: Some(self.time_limit_s),
             record_history: false,
+            record_scene: false,
         }
     }
 }
@@ -239,25 +240,32 @@ pub struct StudyTrial {
 }
 
 /// Runs the shard's trials in parallel on the current rayon pool; results in plan order
-/// whatever the thread count. `on_trial` sees each outcome as it finishes (recording, progress).
-pub fn run_study(
+/// whatever the thread count. With `record_scene` each trial keeps what an MCAP recording
+/// needs; `on_trial` sees each outcome as it finishes (to record it, count progress), after
+/// which the history and scene are dropped.
+pub fn run_study<E>(
     setup: &AssistedDoorSetup,
     plan: &StudyPlan,
     profiles: &[OperatorProfile],
     shard: Shard,
-    record_history: bool,
-    on_trial: &(dyn Fn(TrialKey, &TrialOutcome) + Sync),
-) -> Result<Vec<StudyTrial>, AssistedRunError> {
+    record_scene: bool,
+    on_trial: &(dyn Fn(TrialKey, &TrialOutcome) -> Result<(), E> + Sync),
+) -> Result<Vec<StudyTrial>, E>
+where
+    E: From<AssistedRunError> + Send,
+{
     use rayon::prelude::*;
     plan.shard_keys(shard)
         .par_iter()
         .map(|&key| {
             let spec = TrialSpec {
-                record_history,
+                record_scene,
                 ..plan.trial_spec(profiles, key)
             };
-            let outcome = setup.run_trial(&spec)?;
-            on_trial(key, &outcome);
+            let mut outcome = setup.run_trial(&spec)?;
+            on_trial(key, &outcome)?;
+            outcome.history = Vec::new();
+            outcome.scene = None;
             Ok(StudyTrial {
                 record: TrialRecord::from_outcome(key, &outcome),
                 wall: outcome.wall,

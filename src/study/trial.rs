@@ -58,6 +58,9 @@ pub struct TrialSpec {
     pub time_limit_s: Option<f64>,
     /// Keep the time history (50 Hz) for recording.
     pub record_history: bool,
+    /// Also keep what an MCAP recording draws ([`crate::record::SceneTrack`], one entry per
+    /// history sample; implies `record_history`).
+    pub record_scene: bool,
 }
 
 /// How a failed attempt failed (module documentation).
@@ -151,6 +154,8 @@ pub struct TrialOutcome {
     pub assistance_events: Vec<Event>,
     pub assistance_log: Vec<LogEntry>,
     pub history: Vec<TrialSample>,
+    /// With [`TrialSpec::record_scene`]: the scene per history sample.
+    pub scene: Option<crate::record::SceneTrack>,
     pub figures: TrialFigures,
     /// Where the wall-clock time went (measurement only: not deterministic, never written to
     /// a results file).
@@ -418,7 +423,14 @@ impl AssistedDoorSetup {
             path: self.scenario_path.clone(),
         })?);
         let steps = (time_limit_s / plant_dt).round() as u64;
-        let mut history = Vec::with_capacity(if spec.record_history {
+        let keep_history = spec.record_history || spec.record_scene;
+        let mut scene_track = spec.record_scene.then(|| {
+            crate::record::SceneTrack::with_capacity(
+                model.nq(),
+                steps as usize / HISTORY_EVERY_TICKS as usize + 1,
+            )
+        });
+        let mut history = Vec::with_capacity(if keep_history {
             (steps / HISTORY_EVERY_TICKS + 1) as usize
         } else {
             0
@@ -489,7 +501,20 @@ impl AssistedDoorSetup {
                     }
                     _ => {}
                 }
-                if spec.record_history && tick.is_multiple_of(HISTORY_EVERY_TICKS) {
+                if let Some(track) = scene_track
+                    .as_mut()
+                    .filter(|_| tick.is_multiple_of(HISTORY_EVERY_TICKS))
+                {
+                    let preview = autonomy.preview().map(|p| (p, autonomy.reference()));
+                    track.push(
+                        plant.configuration().as_slice(),
+                        chain.ghost_configuration().as_slice(),
+                        door.get(),
+                        &input,
+                        preview,
+                    );
+                }
+                if keep_history && tick.is_multiple_of(HISTORY_EVERY_TICKS) {
                     let state = door.get();
                     history.push(TrialSample {
                         time_s: t,
@@ -568,6 +593,7 @@ impl AssistedDoorSetup {
             assistance_events: autonomy.events().to_vec(),
             assistance_log: autonomy.log().to_vec(),
             history,
+            scene: scene_track,
             figures,
             wall,
         })
