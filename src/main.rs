@@ -182,35 +182,12 @@ enum Command {
     },
     /// The feasibility study (paper Table II; the main job): operators of each population open
     /// the scenario's door by DC and by DC-AA from every start pose; prints the table beside
-    /// the paper's and writes OUT/{table.md, trials.csv, summary.json}. Deterministic for a
-    /// seed, whatever the thread count.
+    /// the paper's and writes OUT/{table.md, trials.csv, summary.json, feasibility.png, .svg}.
+    /// Deterministic for a seed, whatever the thread count.
     Study {
         scenario: PathBuf,
-        /// Operator profiles, one population each.
-        #[arg(long, num_args = 1.., default_values = ["operators/expert.toml", "operators/novice.toml"])]
-        profiles: Vec<PathBuf>,
-        /// Operators per population (the paper: 4; more for Monte Carlo statistics).
-        #[arg(long, default_value_t = 4)]
-        operators: u64,
-        /// Study seed: every operator draw and trial seed derives from it.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Worker threads (default: all cores); the results are the same for any count.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Run only slice k of n (e.g. 2/8) and write its rows to OUT/trials-shard-K-of-N.csv
-        /// for `teleassist merge`.
-        #[arg(long)]
-        shard: Option<String>,
-        /// Simulated seconds per trial (default: the scenario's limit).
-        #[arg(long, allow_hyphen_values = true)]
-        time_limit: Option<f64>,
-        #[arg(long, default_value = "results/feasibility")]
-        out: PathBuf,
-        /// Record every trial as MCAP (Foxglove schemas) in this directory:
-        /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
-        #[arg(long)]
-        record: Option<PathBuf>,
+        #[command(flatten)]
+        args: StudyArgs,
     },
     /// Merge the shard files of one study (`study --shard k/n`) into its results, the same bytes
     /// as one run.
@@ -458,29 +435,7 @@ fn main() -> ExitCode {
             threads,
             out,
         } => run_operator_sweep(&scenario, &profiles, operators, threads, &out),
-        Command::Study {
-            scenario,
-            profiles,
-            operators,
-            seed,
-            threads,
-            shard,
-            time_limit,
-            out,
-            record,
-        } => run_study(
-            &scenario,
-            &profiles,
-            &StudyArgs {
-                operators,
-                seed,
-                threads,
-                shard: shard.as_deref(),
-                time_limit,
-                out: &out,
-                record: record.as_deref(),
-            },
-        ),
+        Command::Study { scenario, args } => run_study(&scenario, &args),
         Command::Merge { shards, out } => merge(&shards, &out),
         Command::Validate { scenarios } => return validate_scenarios(&scenarios),
         Command::McapInfo { file } => mcap_info(&file),
@@ -730,27 +685,49 @@ fn run_operator_sweep(
 }
 
 /// The options of `study`.
-struct StudyArgs<'a> {
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// Operator profiles, one population each.
+    #[arg(long, num_args = 1.., default_values = ["operators/expert.toml", "operators/novice.toml"])]
+    profiles: Vec<PathBuf>,
+    /// Operators per population (the paper: 4; more for Monte Carlo statistics).
+    #[arg(long, default_value_t = 4)]
     operators: u64,
+    /// Study seed: every operator draw and trial seed derives from it.
+    #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Worker threads (default: all cores); the results are the same for any count.
+    #[arg(long)]
     threads: Option<usize>,
-    shard: Option<&'a str>,
+    /// Run only slice k of n (e.g. 2/8) and write its rows to OUT/trials-shard-K-of-N.csv
+    /// for `teleassist merge`.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Simulated seconds per trial (default: the scenario's limit).
+    #[arg(long, allow_hyphen_values = true)]
     time_limit: Option<f64>,
-    out: &'a Path,
-    record: Option<&'a Path>,
+    #[arg(long, default_value = "results/feasibility")]
+    out: PathBuf,
+    /// Record every trial as MCAP (Foxglove schemas) in this directory:
+    /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
+    #[arg(long)]
+    record: Option<PathBuf>,
 }
 
 /// `study`: the feasibility study (whole, or one shard).
-fn run_study(scenario: &Path, profile_paths: &[PathBuf], args: &StudyArgs) -> Result<(), CliError> {
-    let StudyArgs {
-        operators,
-        seed,
-        threads,
-        shard,
-        time_limit,
-        out,
-        record,
-    } = *args;
+fn run_study(scenario: &Path, args: &StudyArgs) -> Result<(), CliError> {
+    let (profile_paths, operators, seed, threads, time_limit) = (
+        &args.profiles,
+        args.operators,
+        args.seed,
+        args.threads,
+        args.time_limit,
+    );
+    let (shard, out, record) = (
+        args.shard.as_deref(),
+        args.out.as_path(),
+        args.record.as_deref(),
+    );
     use teleassist::study::feasibility::{
         MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, run_study, trials_csv,
     };

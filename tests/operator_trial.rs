@@ -3,30 +3,15 @@
 //! goes through the real path — recognition, conditioning, preview, joystick, blending,
 //! template — with the operator and the assistance sealed from ground truth.
 
-use std::path::PathBuf;
-use std::sync::OnceLock;
-
 use teleassist::assist::{AssistState, LogEntry};
 use teleassist::operator::{Method, OperatorAction, OperatorProfile, load_profile};
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
 use teleassist::study::operator_sweep::operator_trial_spec;
 use teleassist::study::trial::{TrialOutcome, TrialSpec};
 use teleassist::study::truth::sealed_calls;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn setup() -> &'static AssistedDoorSetup {
-    static SETUP: OnceLock<AssistedDoorSetup> = OnceLock::new();
-    SETUP.get_or_init(|| {
-        AssistedDoorSetup::new(
-            &root().join("scenarios/door-feasibility.toml"),
-            AssistedRunOptions::default(),
-        )
-        .expect("feasibility setup")
-    })
-}
+#[path = "support/feasibility_setup.rs"]
+mod feasibility_setup;
+use feasibility_setup::{root, setup};
 
 fn expert() -> OperatorProfile {
     load_profile(&root().join("operators/expert.toml")).expect("expert profile")

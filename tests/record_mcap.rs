@@ -6,7 +6,6 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use teleassist::assist::{AssistState, OperatorInput};
@@ -16,7 +15,6 @@ use teleassist::record::{
     RecordSummary, SceneModel, SceneTrack, inspect_mcap, trial_file_name, trial_mcap_bytes,
     write_trial_mcap,
 };
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
 use teleassist::study::operator_sweep::operator_trial_spec;
 use teleassist::study::trial::{TrialOutcome, TrialSpec};
 
@@ -58,20 +56,9 @@ fn measure<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
     (out, COUNT.with(Cell::get) - count, LARGEST.with(Cell::get))
 }
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn setup() -> &'static AssistedDoorSetup {
-    static SETUP: OnceLock<AssistedDoorSetup> = OnceLock::new();
-    SETUP.get_or_init(|| {
-        AssistedDoorSetup::new(
-            &root().join("scenarios/door-feasibility.toml"),
-            AssistedRunOptions::default(),
-        )
-        .expect("feasibility setup")
-    })
-}
+#[path = "support/feasibility_setup.rs"]
+mod feasibility_setup;
+use feasibility_setup::{root, setup};
 
 fn spec(method: Method, limit_s: f64) -> TrialSpec {
     let profile = load_profile(&root().join("operators/expert.toml")).expect("expert profile");
