@@ -847,9 +847,12 @@ fn run_study(scenario: &Path, args: &StudyArgs) -> Result<(), CliError> {
     };
     let mut wall = WallTimes::default();
     for t in &trials {
-        wall += t.wall;
+        wall += t.outcome.wall;
     }
-    let simulated: f64 = trials.iter().map(|t| t.simulated_s).sum();
+    let simulated: f64 = trials
+        .iter()
+        .map(|t| t.outcome.figures.simulated_seconds)
+        .sum();
     let share = |x: f64| 100.0 * x / wall.total_s.max(1e-9);
     println!(
         "wrote {wrote}: {} trials, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",

@@ -35,7 +35,7 @@ use super::assisted_door::{AssistedDoorSetup, AssistedRunError};
 use super::statistics::{
     BOOTSTRAP_RESAMPLES, SIGN_FLIP_DRAWS, bootstrap_mean_ci, mean_sd, paired_sign_flip_p,
 };
-use super::trial::{FailureKind, TrialOutcome, TrialSpec, WallTimes};
+use super::trial::{FailureKind, TrialOutcome, TrialSpec};
 use crate::operator::{Method, OperatorProfile};
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb};
 use crate::random::derive_seed;
@@ -230,12 +230,11 @@ impl TrialRecord {
     }
 }
 
-/// A trial run of a study, with its wall-clock split (not part of any results file).
+/// A trial run of a study: its row and its outcome (whose wall-clock split, `outcome.wall`, is
+/// not part of any results file).
 #[derive(Debug, Clone)]
 pub struct StudyTrial {
     pub record: TrialRecord,
-    pub wall: WallTimes,
-    pub simulated_s: f64,
     pub outcome: TrialOutcome,
 }
 
@@ -268,8 +267,6 @@ where
             outcome.scene = None;
             Ok(StudyTrial {
                 record: TrialRecord::from_outcome(key, &outcome),
-                wall: outcome.wall,
-                simulated_s: outcome.figures.simulated_seconds,
                 outcome,
             })
         })
