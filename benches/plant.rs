@@ -1,50 +1,85 @@
-//! Cost of one rapier plant step while the robot stands under the holding controller
-//! (DESIGN §6.3; issue 4 "Benchmarks"). The real-time factor at the 1 ms step is
+//! Cost of one plant step while the robot stands under the holding controller (DESIGN §6.3;
+//! issue 4 "Benchmarks"), on rapier and — in a build with `--features mujoco` — on MuJoCo,
+//! measured in the same run. The real-time factor at the 1 ms step is
 //! `1 ms / median step time` on one core.
 //!
-//! `plant/step_with_hold_torques` is what a closed-loop tick costs (controller + step);
-//! `plant/hold_torques` is the controller alone, so the step itself is the difference.
+//! `plant/<backend>/step_with_hold_torques` is what a closed-loop tick costs (controller +
+//! step); `plant/hold_torques` is the controller alone, so the step itself is the difference.
+//! The door scenario's objects are in the scene (`with_door`): what a study trial steps.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use teleassist::robot::Model;
-use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant};
+use teleassist::scenario::load_scenario;
+use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantBackend, PlantConfig, build_plant};
 
-fn standing_robot() -> (Model, JointHold, RapierPlant) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
-    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn standing_robot(backend: PlantBackend, with_door: bool) -> (Model, JointHold, Box<dyn Plant>) {
+    let text = std::fs::read_to_string(root().join("robots/nadia/nadia.urdf"))
+        .expect("robots/nadia/nadia.urdf is readable");
     let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
-    let config = RapierConfig::default();
+    let config = PlantConfig {
+        backend,
+        ..PlantConfig::default()
+    };
     let mut q = model.neutral_configuration();
     q[2] = 1.001; // nominal pelvis height, robots/nadia/README.md
     let gains = JointHoldGains::from_effort_limits(&model, &q, config.armature, 0.1, 1.0)
         .expect("valid gain rule");
     let controller = JointHold::new(&model, q.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])
         .expect("the model has both soles");
-    let plant = RapierPlant::new(model.clone(), &text, config, &q).expect("the plant builds");
+    let objects = if with_door {
+        load_scenario(&root().join("scenarios/door-feasibility.toml"))
+            .expect("the feasibility scenario loads")
+            .objects
+    } else {
+        Vec::new()
+    };
+    let (plant, _) =
+        build_plant(model.clone(), &text, config, &q, &objects).expect("the plant builds");
     (model, controller, plant)
 }
 
-fn bench_plant(c: &mut Criterion) {
-    let (model, mut controller, mut plant) = standing_robot();
-    // Settle into contact first, so the benchmark measures steady standing.
-    for _ in 0..500 {
-        let tau = controller.torques(&model, plant.configuration(), plant.velocity());
-        plant.set_joint_torques(tau).expect("finite torques");
-        plant.step();
+fn backends() -> Vec<PlantBackend> {
+    let mut all = vec![PlantBackend::Rapier];
+    if cfg!(feature = "mujoco") {
+        all.push(PlantBackend::Mujoco);
     }
+    all
+}
+
+fn bench_plant(c: &mut Criterion) {
     let mut group = c.benchmark_group("plant");
     group.sample_size(30);
-    group.bench_function("step_with_hold_torques", |b| {
-        b.iter(|| {
-            let tau = controller.torques(&model, plant.configuration(), plant.velocity());
-            plant.set_joint_torques(tau).expect("finite torques");
-            plant.step();
-            black_box(plant.configuration()[2])
-        })
-    });
+    for backend in backends() {
+        for with_door in [false, true] {
+            let (model, mut controller, mut plant) = standing_robot(backend, with_door);
+            // Settle into contact first, so the benchmark measures steady standing.
+            for _ in 0..500 {
+                let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+                plant.set_joint_torques(tau).expect("finite torques");
+                plant.step();
+            }
+            let name = match with_door {
+                false => format!("{backend}/step_with_hold_torques"),
+                true => format!("{backend}/step_with_hold_torques_door_scene"),
+            };
+            group.bench_function(name, |b| {
+                b.iter(|| {
+                    let tau = controller.torques(&model, plant.configuration(), plant.velocity());
+                    plant.set_joint_torques(tau).expect("finite torques");
+                    plant.step();
+                    black_box(plant.configuration()[2])
+                })
+            });
+        }
+    }
+    let (model, mut controller, plant) = standing_robot(PlantBackend::Rapier, false);
     group.bench_function("hold_torques", |b| {
         b.iter(|| black_box(controller.torques(&model, plant.configuration(), plant.velocity())[0]))
     });

@@ -32,6 +32,7 @@ use teleassist::promp::{
     PhaseAlignment, PoseProMP, ProMP, PrompError, RecognitionOptions, ValueLayout, ViaPoint,
 };
 use teleassist::record;
+use teleassist::sim::PlantBackend;
 use teleassist::study::assisted_door::{
     AssistedDoorSetup, AssistedRunError, AssistedRunOptions, render_sweep, sweep,
 };
@@ -238,7 +239,7 @@ enum Command {
         #[arg(long, default_value = "results/models")]
         models: PathBuf,
     },
-    /// Run a scripted trial of the control chain (IK → whole-body QP → rapier plant) on nadia
+    /// Run a scripted trial of the control chain (IK → whole-body QP → plant) on nadia
     /// and print its tracking and balance figures: `--script NAME`, or a door opening along
     /// the affordance template placed with the ground-truth door, `--scenario FILE --start
     /// NAME`.
@@ -288,6 +289,9 @@ enum Command {
         /// its channels and message counts.
         #[arg(long, requires = "operator", value_name = "DIR")]
         record: Option<PathBuf>,
+        /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
+        #[arg(long, default_value = "rapier", value_parser = parse_plant)]
+        plant: PlantBackend,
     },
     /// Print the schemas, channels, message counts and time range of an MCAP file.
     McapInfo { file: PathBuf },
@@ -463,8 +467,9 @@ fn main() -> ExitCode {
             method,
             history,
             record,
+            plant,
         } => match (script, scenario, start) {
-            (Some(script), _, _) => trial(script, duration),
+            (Some(script), _, _) => trial(script, duration, plant),
             (None, Some(scenario), Some(start)) if operator.is_some() => operator_trial(
                 &scenario,
                 &start,
@@ -474,11 +479,12 @@ fn main() -> ExitCode {
                 duration,
                 history.as_deref(),
                 record.as_deref(),
+                plant,
             ),
             (None, Some(scenario), Some(start)) if assisted => {
-                assisted_trial(&scenario, &start, task.into(), seed, duration)
+                assisted_trial(&scenario, &start, task.into(), seed, duration, plant)
             }
-            (None, Some(scenario), Some(start)) => door_trial(&scenario, &start, duration),
+            (None, Some(scenario), Some(start)) => door_trial(&scenario, &start, duration, plant),
             _ => Err(argument_error(
                 "--script",
                 "",
@@ -495,18 +501,25 @@ fn main() -> ExitCode {
     }
 }
 
-fn trial(script: Script, duration: Option<f64>) -> Result<(), CliError> {
-    let options = TrialOptions {
+fn trial(script: Script, duration: Option<f64>, plant: PlantBackend) -> Result<(), CliError> {
+    let mut options = TrialOptions {
         duration,
         ..TrialOptions::default()
     };
+    options.plant.backend = plant;
     let figures = run_script(script, &nadia_urdf_path(), &options)?;
     print!("{}", figures.render());
     Ok(())
 }
 
-fn door_trial(scenario: &Path, start: &str, duration: Option<f64>) -> Result<(), CliError> {
+fn door_trial(
+    scenario: &Path,
+    start: &str,
+    duration: Option<f64>,
+    plant: PlantBackend,
+) -> Result<(), CliError> {
     let mut options = DoorRunOptions::default();
+    options.plant.backend = plant;
     if let Some(limit) = duration {
         options.time_limit_s = limit;
     }
@@ -521,8 +534,9 @@ fn assisted_trial(
     task: DoorTask,
     seed: u64,
     duration: Option<f64>,
+    plant: PlantBackend,
 ) -> Result<(), CliError> {
-    let mut options = AssistedRunOptions::default();
+    let mut options = assisted_options(plant);
     if let Some(limit) = duration {
         options.time_limit_s = limit;
     }
@@ -542,9 +556,10 @@ fn operator_trial(
     duration: Option<f64>,
     history: Option<&Path>,
     record: Option<&Path>,
+    plant: PlantBackend,
 ) -> Result<(), CliError> {
     let profile = load_profile(profile)?;
-    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let setup = AssistedDoorSetup::new(scenario, assisted_options(plant))?;
     let spec = TrialSpec {
         time_limit_s: duration,
         record_history: history.is_some(),
@@ -584,6 +599,13 @@ fn operator_trial(
         );
     }
     Ok(())
+}
+
+/// The assisted-run options with the plant on `backend`.
+fn assisted_options(backend: PlantBackend) -> AssistedRunOptions {
+    let mut options = AssistedRunOptions::default();
+    options.plant.backend = backend;
+    options
 }
 
 fn mcap_info(file: &Path) -> Result<(), CliError> {
@@ -712,6 +734,14 @@ struct StudyArgs {
     /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
+    #[arg(long, default_value = "rapier", value_parser = parse_plant)]
+    plant: PlantBackend,
+}
+
+/// `--plant`: a backend name.
+fn parse_plant(name: &str) -> Result<PlantBackend, String> {
+    PlantBackend::from_name(name).ok_or_else(|| "expected rapier or mujoco".to_string())
 }
 
 /// `study`: the feasibility study (whole, or one shard).
@@ -770,7 +800,7 @@ fn run_study(scenario: &Path, args: &StudyArgs) -> Result<(), CliError> {
         teleassist::plot::ensure_font()?;
     }
     let started = std::time::Instant::now();
-    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let setup = AssistedDoorSetup::new(scenario, assisted_options(args.plant))?;
     let plan = StudyPlan {
         scenario: scenario.display().to_string(),
         profiles: profile_paths
@@ -788,6 +818,7 @@ fn run_study(scenario: &Path, args: &StudyArgs) -> Result<(), CliError> {
             .map(|s| s.name.clone())
             .collect(),
         time_limit_s: time_limit.unwrap_or(setup.scenario().time.limit_s),
+        plant: args.plant,
     };
     let slice = shard.unwrap_or(Shard::WHOLE);
     let progress = ProgressBar::new(plan.shard_keys(slice).len() as u64);

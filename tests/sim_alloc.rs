@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use teleassist::robot::Model;
-use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant, Side};
+use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantConfig, RapierPlant, Side};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -18,7 +18,7 @@ fn hold_controller_and_plant_read_outs_allocate_nothing() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
     let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
     let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
-    let config = RapierConfig::default();
+    let config = PlantConfig::default();
     let mut q = model.neutral_configuration();
     q[2] = 1.001;
     let gains = JointHoldGains::from_effort_limits(&model, &q, config.armature, 0.1, 1.0)

@@ -16,7 +16,7 @@ use nalgebra::{Point3, Vector3};
 use teleassist::robot::{Force, Model};
 use teleassist::scenario::{Door, Opening, Scenario};
 use teleassist::sim::{
-    DoorGeometry, DoorId, DoorState, JointHold, ObjectBody, Plant, RapierConfig, RapierPlant,
+    DoorGeometry, DoorId, DoorState, JointHold, ObjectBody, Plant, PlantConfig, RapierPlant,
 };
 
 struct Bench {
@@ -41,7 +41,7 @@ impl Bench {
             .find(|s| s.name == "centre")
             .expect("a centre start pose");
         let q = support::standing_configuration(&model, start.position_m, start.approach_yaw_rad);
-        let (model, mut plant, hold) = support::standing_plant(&q, RapierConfig::default());
+        let (model, mut plant, hold) = support::standing_plant(&q, PlantConfig::default());
         let id = plant.add_door(&door).expect("the door builds");
         let geometry = plant.door_geometry(id).expect("the door exists").clone();
         Bench {
@@ -466,7 +466,7 @@ fn doors_the_physics_cannot_use_are_refused_with_their_field() {
     let base = support::door_of(&support::scenario("scenarios/door-feasibility.toml"));
     let (model, text) = support::urdf();
     let q = support::standing_configuration(&model, [0.9, 0.0], 0.0);
-    let mut plant = RapierPlant::new(model, &text, RapierConfig::default(), &q).expect("builds");
+    let mut plant = RapierPlant::new(model, &text, PlantConfig::default(), &q).expect("builds");
     let cases: [(&str, Spoil); 4] = [
         ("door.width_m", |d| d.width_m = -0.9),
         ("door.unlatch_angle_rad", |d| {
@@ -501,7 +501,7 @@ fn fly_into_door(unlatch: bool) -> (DoorState, f64) {
     let (model, text) = support::urdf();
     let mut q = model.neutral_configuration();
     q[2] = 3.0;
-    let mut plant = RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q)
+    let mut plant = RapierPlant::new(model.clone(), &text, PlantConfig::default(), &q)
         .expect("the plant builds");
     let id = plant.add_door(&door).expect("the door builds");
     let axis_in_handle = plant.door_geometry(id).expect("door").handle_axis;

@@ -12,7 +12,7 @@ mod support;
 use teleassist::robot::Force;
 use teleassist::scenario::WorldObject;
 use teleassist::sim::{
-    DoorId, GripperCommand, ObjectBody, Plant, RapierConfig, RapierPlant, Side, WorldBox,
+    DoorId, GripperCommand, ObjectBody, Plant, PlantConfig, RapierPlant, Side, WorldBox,
     WorldObjectId,
 };
 
@@ -32,8 +32,8 @@ fn step_allocations(plant: &mut RapierPlant) -> usize {
 fn world_object_read_outs_allocate_nothing() {
     let (model, _) = support::urdf();
     let q = support::standing_configuration(&model, [0.9, 0.0], 0.0);
-    let (_, mut bare, _) = support::standing_plant(&q, RapierConfig::default());
-    let (_, mut plant, _) = support::standing_plant(&q, RapierConfig::default());
+    let (_, mut bare, _) = support::standing_plant(&q, PlantConfig::default());
+    let (_, mut plant, _) = support::standing_plant(&q, PlantConfig::default());
     let mut objects = support::scenario("scenarios/door-feasibility.toml").objects;
     objects.extend(
         support::scenario("scenarios/punch-rms.toml")

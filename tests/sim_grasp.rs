@@ -14,7 +14,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use teleassist::robot::{Force, Model};
 use teleassist::scenario::Door;
 use teleassist::sim::{
-    DoorGeometry, DoorId, GraspOutcome, GripperCommand, JointHold, ObjectBody, Plant, RapierConfig,
+    DoorGeometry, DoorId, GraspOutcome, GripperCommand, JointHold, ObjectBody, Plant, PlantConfig,
     RapierPlant, Side,
 };
 
@@ -29,7 +29,7 @@ impl Bench {
     fn new() -> Bench {
         let (model, _) = support::urdf();
         let q = support::standing_configuration(&model, [0.0, 0.0], 0.0);
-        let (model, plant, hold) = support::standing_plant(&q, RapierConfig::default());
+        let (model, plant, hold) = support::standing_plant(&q, PlantConfig::default());
         let mut b = Bench { model, plant, hold };
         b.run(0.3);
         b

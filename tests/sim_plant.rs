@@ -11,7 +11,9 @@ use teleassist::robot::{
     Data, Force, Model, ReferenceFrame, compute_joint_jacobians, crba, frame_jacobian,
     frames_forward_kinematics, nonlinear_effects,
 };
-use teleassist::sim::{GripperCommand, Plant, PlantError, RapierConfig, RapierPlant, Side};
+use teleassist::sim::{
+    GripperCommand, Plant, PlantBackend, PlantConfig, PlantError, RapierPlant, Side, build_plant,
+};
 
 fn urdf_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf")
@@ -50,13 +52,31 @@ fn random_vector(n: usize, scale: f64, rng: &mut ChaCha8Rng) -> DVector<f64> {
     DVector::from_fn(n, |_, _| rng.random_range(-scale..scale))
 }
 
+/// The default settings on `backend`.
+fn on(backend: PlantBackend) -> PlantConfig {
+    PlantConfig {
+        backend,
+        ..PlantConfig::default()
+    }
+}
+
 #[test]
 fn plant_state_and_link_poses_match_model_forward_kinematics() {
+    state_and_link_poses_match_model_forward_kinematics(PlantBackend::Rapier);
+}
+
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_state_and_link_poses_match_model_forward_kinematics() {
+    state_and_link_poses_match_model_forward_kinematics(PlantBackend::Mujoco);
+}
+
+fn state_and_link_poses_match_model_forward_kinematics(backend: PlantBackend) {
     let (model, text) = load();
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let q0 = random_configuration(&model, &mut rng, 3.0);
-    let mut plant = RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q0)
-        .expect("the plant builds");
+    let (mut plant, _) =
+        build_plant(model.clone(), &text, on(backend), &q0, &[]).expect("the plant builds");
     let mut data = Data::new(&model);
     let mut worst_position = 0.0_f64;
     let mut worst_angle = 0.0_f64;
@@ -104,14 +124,25 @@ fn plant_state_and_link_poses_match_model_forward_kinematics() {
     );
 }
 
-/// One step from rest in the air: rapier's velocity change must be the model's
+/// One step from rest in the air: the plant's velocity change must be the model's
 /// `Δv = dt (M + A + dt D)⁻¹ (τ_gen − h)`, where A is the armature and D the joint damping
-/// (rapier integrates damping implicitly). At rest `h` is gravity alone, so this checks the
-/// torque pairs, the external wrench, every mass, centre of mass, inertia and joint axis.
+/// (rapier, and MuJoCo's implicitfast integrator, integrate damping implicitly). At rest `h`
+/// is gravity alone, so this checks the torques, the external wrench, every mass, centre of
+/// mass, inertia and joint axis of the plant's model (rapier's bodies, MuJoCo's MJCF).
 #[test]
 fn one_step_velocity_change_matches_model_dynamics() {
+    one_step_velocity_change_matches_model_dynamics_on(PlantBackend::Rapier);
+}
+
+#[cfg(feature = "mujoco")]
+#[test]
+fn mujoco_one_step_velocity_change_matches_model_dynamics() {
+    one_step_velocity_change_matches_model_dynamics_on(PlantBackend::Mujoco);
+}
+
+fn one_step_velocity_change_matches_model_dynamics_on(backend: PlantBackend) {
     let (model, text) = load();
-    let config = RapierConfig::default();
+    let config = on(backend);
     let dt = config.dt;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let n = model.n_joints();
@@ -125,8 +156,8 @@ fn one_step_velocity_change_matches_model_dynamics() {
     let mut largest = 0.0_f64;
     for case in 0..5 {
         let q = random_configuration(&model, &mut rng, 5.0);
-        let mut plant =
-            RapierPlant::new(model.clone(), &text, config.clone(), &q).expect("the plant builds");
+        let (mut plant, _) =
+            build_plant(model.clone(), &text, config.clone(), &q, &[]).expect("the plant builds");
         let tau = DVector::from_fn(n, |i, _| {
             let limit = model.joints()[i].effort_limit;
             rng.random_range(-0.2 * limit..0.2 * limit)
@@ -174,19 +205,28 @@ fn one_step_velocity_change_matches_model_dynamics() {
             .solve(&(generalized * dt))
             .expect("M is positive definite");
         // Base linear rows: the plant reports the origin velocity in the base frame *after* the
-        // step (new orientation), the model the one at the old orientation. Both give the
-        // same world velocity of the base's centre of mass, which is what is compared.
+        // step (new orientation), the model the one at the old orientation. What an engine
+        // integrates is one world velocity of the base — rapier its centre of mass's, MuJoCo
+        // its frame origin's — and the other one then differs at second order in dt (through
+        // the turn of the base during the step); each is compared where it is the state.
         let c = model.body_inertia(0).com;
-        let com_velocity = |v: &DVector<f64>, rotation: &UnitQuaternion<f64>| {
-            let linear = Vector3::new(v[0], v[1], v[2]);
-            let angular = Vector3::new(v[3], v[4], v[5]);
-            rotation * (linear + angular.cross(&c))
+        let world_velocity =
+            |v: &DVector<f64>, rotation: &UnitQuaternion<f64>, point: &Vector3<f64>| {
+                let linear = Vector3::new(v[0], v[1], v[2]);
+                let angular = Vector3::new(v[3], v[4], v[5]);
+                rotation * (linear + angular.cross(point))
+            };
+        let integrated_point = match backend {
+            PlantBackend::Rapier => c,
+            PlantBackend::Mujoco => Vector3::zeros(),
         };
         let old =
             UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
         let new = plant.body_pose(0).rotation;
         let measured = plant.velocity();
-        let base_error = (com_velocity(measured, &new) - com_velocity(&expected, &old)).amax();
+        let base_error = (world_velocity(measured, &new, &integrated_point)
+            - world_velocity(&expected, &old, &integrated_point))
+        .amax();
         let rest_error =
             (measured.rows(3, model.nv() - 3) - expected.rows(3, model.nv() - 3)).amax();
         let error = base_error.max(rest_error);
@@ -204,7 +244,7 @@ fn commands_are_validated_and_saturated() {
     let (model, text) = load();
     let q = model.neutral_configuration();
     let mut plant =
-        RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+        RapierPlant::new(model.clone(), &text, PlantConfig::default(), &q).expect("builds");
     let n = model.n_joints();
     assert!(matches!(
         plant.set_joint_torques(&DVector::zeros(n - 1)),
@@ -228,9 +268,9 @@ fn commands_are_validated_and_saturated() {
     plant.set_gripper(Side::Right, GripperCommand::Closed);
     assert_eq!(plant.gripper(Side::Right), GripperCommand::Closed);
     assert_eq!(plant.gripper(Side::Left), GripperCommand::Open);
-    let bad = RapierConfig {
+    let bad = PlantConfig {
         dt: 0.0,
-        ..RapierConfig::default()
+        ..PlantConfig::default()
     };
     assert!(matches!(
         RapierPlant::new(model, &text, bad, &q),
@@ -245,7 +285,7 @@ fn same_inputs_give_bit_identical_trajectories() {
     q[2] = 1.03;
     let run = || {
         let mut plant =
-            RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+            RapierPlant::new(model.clone(), &text, PlantConfig::default(), &q).expect("builds");
         let tau = DVector::from_fn(model.n_joints(), |i, _| 0.5 * (i as f64).sin());
         plant.set_joint_torques(&tau).expect("valid torques");
         for _ in 0..200 {
@@ -280,7 +320,7 @@ fn joint_limits_stop_a_joint_driven_at_full_effort() {
     q[2] = 5.0;
     q[7 + elbow] = joint.lower_limit + 0.5;
     let mut plant =
-        RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+        RapierPlant::new(model.clone(), &text, PlantConfig::default(), &q).expect("builds");
     let mut tau = DVector::zeros(model.n_joints());
     tau[elbow] = joint.effort_limit;
     plant.set_joint_torques(&tau).expect("valid torques");
@@ -328,16 +368,16 @@ fn unusable_collisions_and_missing_feet_are_reported() {
         &text[..geometry],
         &text[end..]
     );
-    match RapierPlant::new(model.clone(), &mesh, RapierConfig::default(), &q) {
+    match RapierPlant::new(model.clone(), &mesh, PlantConfig::default(), &q) {
         Err(PlantError::UnsupportedCollision { link, reason }) => {
             assert_eq!(link, "LEFT_FOOT");
             assert!(reason.contains("foot.stl"), "{reason}");
         }
         other => panic!("expected UnsupportedCollision, got {:?}", other.err()),
     }
-    let config = RapierConfig {
+    let config = PlantConfig {
         foot_links: ["LEFT_HOOF".into(), "RIGHT_FOOT".into()],
-        ..RapierConfig::default()
+        ..PlantConfig::default()
     };
     match RapierPlant::new(model, &text, config, &q) {
         Err(PlantError::NoSuchLink { name, .. }) => assert_eq!(name, "LEFT_HOOF"),
@@ -353,7 +393,7 @@ fn unusable_collisions_and_missing_feet_are_reported() {
 fn hold_controller_settles_a_perturbed_posture_in_flight() {
     use teleassist::sim::{JointHold, JointHoldGains};
     let (model, text) = load();
-    let config = RapierConfig::default();
+    let config = PlantConfig::default();
     let mut q_ref = model.neutral_configuration();
     q_ref[2] = 6.0;
     let gains = JointHoldGains::from_effort_limits(&model, &q_ref, config.armature, 0.1, 1.0)
@@ -399,4 +439,20 @@ fn hold_controller_settles_a_perturbed_posture_in_flight() {
         "joint rates still reach {late_rate} rad/s after 0.5 s"
     );
     assert!(error < 0.005, "posture error {error} rad after 0.6 s");
+}
+
+/// Without the `mujoco` feature, asking for the MuJoCo plant is refused with what to do.
+#[cfg(not(feature = "mujoco"))]
+#[test]
+fn the_mujoco_plant_needs_the_feature_and_says_how() {
+    let (model, text) = load();
+    let q = model.neutral_configuration();
+    let error = match build_plant(model, &text, on(PlantBackend::Mujoco), &q, &[]) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("a build without the feature made a MuJoCo plant"),
+    };
+    assert!(
+        error.contains("--features mujoco") && error.contains("scripts/fetch-mujoco.sh"),
+        "{error}"
+    );
 }

@@ -13,7 +13,7 @@ mod support;
 use nalgebra::{DVector, Point3, Vector3};
 use teleassist::robot::FrameKind;
 use teleassist::scenario::{PunchTarget, WorldObject};
-use teleassist::sim::{Plant, RapierConfig, RapierPlant, TargetId};
+use teleassist::sim::{Plant, PlantConfig, RapierPlant, TargetId};
 
 /// Gap between the hand's front face and the target, m.
 const GAP: f64 = 0.011;
@@ -38,7 +38,7 @@ fn flight() -> Flight {
     let mut q = model.neutral_configuration();
     q[2] = 3.0;
     let mut plant =
-        RapierPlant::new(model.clone(), &text, RapierConfig::default(), &q).expect("builds");
+        RapierPlant::new(model.clone(), &text, PlantConfig::default(), &q).expect("builds");
     let hand_frame = model
         .frame_index_of_kind("LEFT_HAND", FrameKind::Link)
         .expect("nadia has a LEFT_HAND link");

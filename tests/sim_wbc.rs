@@ -12,125 +12,37 @@ use teleassist::control::{
     IkTargets, QpStatus, WbcCommand, WbcReferences, WbcSettings, WholeBodyController,
 };
 use teleassist::robot::Model;
+use teleassist::sim::PlantBackend;
 use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
-use teleassist::study::{Script, TrialFigures, TrialOptions, run_script};
+use teleassist::study::{Script, TrialOptions, run_script};
 
-/// Slack on the joint position limits: rapier solves its limit constraints, it does not
-/// project onto them (tests/sim_stand.rs).
-const POSITION_LIMIT_SLACK: f64 = 1e-3;
-/// Slack on the torque ratio for the interior-point tolerance of the torque rows.
-const TORQUE_RATIO_SLACK: f64 = 1e-6;
-/// Issue 4 thresholds.
-const STAND_COM_DRIFT: f64 = 5e-3;
-const STAND_PELVIS_HEIGHT: f64 = 1e-2;
-const MAX_SLIP: f64 = 2e-3;
-const MAX_LIFT: f64 = 1e-3;
-const PALM_POSITION: f64 = 5e-3;
-const PALM_ORIENTATION: f64 = 0.05;
-const CHEST_ORIENTATION: f64 = 0.05;
-
-fn run(script: Script) -> TrialFigures {
-    let figures = run_script(script, &nadia_urdf_path(), &TrialOptions::default())
-        .expect("the scripted run starts");
-    println!("{}", figures.render());
-    figures
-}
-
-/// Limits at every tick, no QP failure, no fall.
-fn assert_limits_and_solves(f: &TrialFigures) {
-    assert!(
-        f.max_position_limit_violation <= POSITION_LIMIT_SLACK,
-        "joint position limit exceeded by {} rad",
-        f.max_position_limit_violation
-    );
-    assert!(
-        f.max_velocity_ratio <= 1.0,
-        "joint velocity at {} of its limit",
-        f.max_velocity_ratio
-    );
-    assert!(
-        f.max_effort_ratio <= 1.0 + TORQUE_RATIO_SLACK,
-        "torque at {} of its limit",
-        f.max_effort_ratio
-    );
-    assert_eq!(f.wbc_failures, 0, "WBC QP failures");
-    assert_eq!(f.ik_failures, 0, "IK QP failures");
-    assert!(!f.fell);
-}
-
-fn assert_feet_planted(f: &TrialFigures) {
-    assert!(f.foot_slip <= MAX_SLIP, "foot slip {} m", f.foot_slip);
-    assert!(f.foot_lift < MAX_LIFT, "foot lift {} m", f.foot_lift);
-}
-
-fn assert_balanced(f: &TrialFigures) {
-    assert!(
-        f.min_com_margin > 0.0,
-        "CoM left the support polygon by {} m",
-        -f.min_com_margin
-    );
-    assert_feet_planted(f);
-}
-
-fn assert_palms_settled(f: &TrialFigures) {
-    let position = f.palm_position_error_max.expect("palms are tracked");
-    let orientation = f.palm_orientation_error_max.expect("palms are tracked");
-    assert!(
-        position < PALM_POSITION,
-        "palm position error {position} m from 2 s on"
-    );
-    assert!(
-        orientation < PALM_ORIENTATION,
-        "palm orientation error {orientation} rad from 2 s on"
-    );
-}
+#[path = "support/wbc_checks.rs"]
+mod wbc_checks;
+use wbc_checks::*;
 
 #[test]
 fn stands_ten_seconds_without_drift_slip_or_lift() {
-    let f = run(Script::Stand);
-    assert_eq!(f.simulated_seconds, 10.0);
-    assert_limits_and_solves(&f);
-    assert!(f.com_drift < STAND_COM_DRIFT, "CoM drift {} m", f.com_drift);
-    assert!(
-        f.pelvis_height_change < STAND_PELVIS_HEIGHT,
-        "pelvis height change {} m",
-        f.pelvis_height_change
-    );
-    assert_feet_planted(&f);
+    stands_ten_seconds(PlantBackend::Rapier);
 }
 
 #[test]
 fn right_palm_reaches_its_goal_and_stays_balanced() {
-    let f = run(Script::Reach);
-    assert_limits_and_solves(&f);
-    assert_palms_settled(&f);
-    assert_balanced(&f);
+    reaches_with_the_right_palm(PlantBackend::Rapier);
 }
 
 #[test]
 fn both_palms_reach_their_goals_and_stay_balanced() {
-    let f = run(Script::ReachBoth);
-    assert_limits_and_solves(&f);
-    assert_palms_settled(&f);
-    assert_balanced(&f);
+    reaches_with_both_palms(PlantBackend::Rapier);
 }
 
 #[test]
 fn a_40_newton_push_on_the_palm_keeps_the_com_inside_without_slip() {
-    let f = run(Script::Push);
-    assert_limits_and_solves(&f);
-    assert_balanced(&f);
+    withstands_a_push(PlantBackend::Rapier);
 }
 
 #[test]
 fn punch_keeps_balance_and_reaches_the_chest_orientation() {
-    let f = run(Script::Punch);
-    assert_limits_and_solves(&f);
-    let chest = f.chest_orientation_error_end.expect("the chest is tracked");
-    assert!(
-        chest < CHEST_ORIENTATION,
-        "chest orientation error {chest} rad at the end"
-    );
+    punches(PlantBackend::Rapier);
 }
 
 /// Contradictory constraints: every friction-pyramid force ≥ 1000 N (ρ_min) demands ≥ 27 kN of

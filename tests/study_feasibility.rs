@@ -41,6 +41,7 @@ fn thread_count_and_shards_do_not_change_a_byte() {
         seed: 5,
         starts: vec!["right".into()],
         time_limit_s: 3.0,
+        plant: teleassist::sim::PlantBackend::Rapier,
     };
     let run = |threads: usize, shard: Shard| {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -130,7 +130,7 @@ pub struct WbcSettings {
     pub velocity_limit_fraction: f64,
     /// Fraction of each joint's effort limit the torque rows allow. Default 1.
     pub torque_limit_fraction: f64,
-    /// Reflected rotor inertia per joint, kg·m² (the plant's, [`crate::sim::RapierConfig`]).
+    /// Reflected rotor inertia per joint, kg·m² (the plant's, [`crate::sim::PlantConfig`]).
     /// Default 0.02.
     pub armature: f64,
     /// Viscous joint damping of the plant, N·m·s/rad, added to the torques. Default 0.1.

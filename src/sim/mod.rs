@@ -31,16 +31,22 @@
 //! A [`Plant::reset`] starts a new trial: doors shut, latched and at rest, grasps released,
 //! touches forgotten.
 
+mod config;
 pub mod door;
 pub mod grasp;
 mod hold;
+#[cfg(feature = "mujoco")]
+mod mujoco;
 mod rapier;
 pub mod target;
 
+pub use config::{PlantBackend, PlantConfig, build_plant};
 pub use door::{DoorConfig, DoorGeometry, DoorId, DoorState, WorldBox, WorldBoxKind};
 pub use grasp::{GraspAttempt, GraspConfig, GraspOffset, GraspOutcome, grasp_offset};
 pub use hold::{JointHold, JointHoldGains};
-pub use rapier::{RapierConfig, RapierPlant};
+#[cfg(feature = "mujoco")]
+pub use mujoco::MujocoPlant;
+pub use rapier::RapierPlant;
 pub use target::{TargetId, TargetTouch};
 
 use nalgebra::{DVector, Isometry3};
@@ -133,6 +139,13 @@ pub enum PlantError {
     UnsupportedCollision { link: String, reason: String },
     #[error("cannot read the URDF collisions: {message}")]
     Urdf { message: String },
+    #[error("the {backend} plant is not in this build: {fix}")]
+    BackendUnavailable {
+        backend: &'static str,
+        fix: &'static str,
+    },
+    #[error("MuJoCo: {message}")]
+    Mujoco { message: String },
     #[error("invalid plant setting `{field}` = {value}: expected {expected}")]
     InvalidConfig {
         field: &'static str,
@@ -212,6 +225,12 @@ pub trait Plant {
 
     /// A door's state after the last step (`None` for an unknown door).
     fn door_state(&self, door: DoorId) -> Option<DoorState> {
+        let _ = door;
+        None
+    }
+
+    /// The geometry of a door (frames of its parts in the door frame).
+    fn door_geometry(&self, door: DoorId) -> Option<&DoorGeometry> {
         let _ = door;
         None
     }

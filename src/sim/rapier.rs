@@ -43,108 +43,14 @@ use rapier3d_f64::utils::OrthonormalBasis;
 
 use super::door::DoorBodies;
 use super::grasp::grasp_offset;
-use super::target::{RobotCollider, TargetBody};
+use super::target::{RobotShape, TargetBody};
 use super::{
-    DoorConfig, DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspConfig,
-    GraspOffset, GraspOutcome, GripperCommand, ObjectBody, Plant, PlantError, Side, TargetId,
-    TargetTouch, WorldBox, WorldBoxKind, WorldObjectId, check_force, check_vector,
+    DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspOffset, GraspOutcome,
+    GripperCommand, ObjectBody, Plant, PlantConfig, PlantError, Side, TargetId, TargetTouch,
+    WorldBox, WorldBoxKind, WorldObjectId, check_force, check_vector,
 };
 use crate::robot::{Force, FrameKind, Model, Se3};
 use crate::scenario::schema::{Door, PunchTarget, WorldObject};
-
-/// Settings of the rapier plant. Defaults follow DESIGN §6.3.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RapierConfig {
-    /// Fixed step, s (1 ms).
-    pub dt: f64,
-    /// Reflected rotor inertia per joint, kg·m² (0.02, geared actuators): what keeps explicit
-    /// PD torques stable on light links (DESIGN §6.3).
-    pub armature: f64,
-    /// Viscous joint damping, N·m·s/rad, integrated implicitly by rapier (0.1, rapier's own
-    /// default for angular DoFs).
-    pub joint_damping: f64,
-    /// Dry joint friction, N·m (0).
-    pub joint_friction: f64,
-    /// Friction coefficient of the ground and of the robot's colliders (combined by rapier's
-    /// default rule, the average): 0.8, rubber sole on a floor.
-    pub friction: f64,
-    /// Solver iterations per step (1; each extra costs about as much as a step).
-    pub solver_iterations: usize,
-    /// Internal PGS iterations per solver iteration (4; motors and contacts fight with fewer).
-    pub pgs_iterations: usize,
-    /// The links whose contacts are reported as the left and right foot.
-    pub foot_links: [String; 2],
-    /// The frames about whose origins the foot contact wrenches are expressed.
-    pub sole_frames: [String; 2],
-    /// Grasp tolerances and palm frames.
-    pub grasp: GraspConfig,
-    /// The door parameters a scenario file does not give.
-    pub door: DoorConfig,
-}
-
-impl Default for RapierConfig {
-    fn default() -> Self {
-        Self {
-            dt: 1e-3,
-            armature: 0.02,
-            joint_damping: 0.1,
-            joint_friction: 0.0,
-            friction: 0.8,
-            solver_iterations: 1,
-            pgs_iterations: 4,
-            foot_links: ["LEFT_FOOT".into(), "RIGHT_FOOT".into()],
-            sole_frames: ["LEFT_SOLE".into(), "RIGHT_SOLE".into()],
-            grasp: GraspConfig::default(),
-            door: DoorConfig::default(),
-        }
-    }
-}
-
-impl RapierConfig {
-    fn validate(&self) -> Result<(), PlantError> {
-        let invalid = |field, value: f64, expected| PlantError::InvalidConfig {
-            field,
-            value: value.to_string(),
-            expected,
-        };
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(invalid("dt", self.dt, "a positive step in seconds"));
-        }
-        for (field, value) in [
-            ("armature", self.armature),
-            ("joint_damping", self.joint_damping),
-            ("joint_friction", self.joint_friction),
-            ("friction", self.friction),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(invalid(field, value, "a finite value ≥ 0"));
-            }
-        }
-        if self.solver_iterations == 0 {
-            return Err(invalid("solver_iterations", 0.0, "at least 1"));
-        }
-        if self.pgs_iterations == 0 {
-            return Err(invalid("pgs_iterations", 0.0, "at least 1"));
-        }
-        let grasp = &self.grasp;
-        for (field, value) in [
-            ("grasp.position_tolerance_m", grasp.position_tolerance_m),
-            (
-                "grasp.orientation_tolerance_rad",
-                grasp.orientation_tolerance_rad,
-            ),
-        ] {
-            if !(value.is_finite() && value >= 0.0) {
-                return Err(invalid(field, value, "a finite value ≥ 0"));
-            }
-        }
-        let axis = grasp.grasp_axis_in_palm.norm();
-        if !(axis.is_finite() && (axis - 1.0).abs() < 1e-9) {
-            return Err(invalid("grasp.grasp_axis_in_palm", axis, "a unit vector"));
-        }
-        Ok(())
-    }
-}
 
 /// Robot colliders: members of group 1, colliding with group 2 (the environment) only.
 const ROBOT_GROUPS: InteractionGroups =
@@ -174,10 +80,20 @@ struct FootSetup {
     sole_in_body: Se3,
 }
 
+/// A robot collider and its owner, for the target overlap tests.
+#[derive(Debug, Clone, Copy)]
+struct RobotCollider {
+    collider: ColliderHandle,
+    /// Model body.
+    body: usize,
+    /// Model frame of the URDF link.
+    link: crate::robot::FrameIndex,
+}
+
 /// The humanoid on a rapier multibody over a flat ground (see the module documentation).
 pub struct RapierPlant {
     model: Model,
-    config: RapierConfig,
+    config: PlantConfig,
     world: PhysicsWorld,
     /// Rigid body of each model body.
     bodies: Vec<RigidBodyHandle>,
@@ -251,7 +167,7 @@ fn x_to_axis(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
 }
 
 /// One collider shape and its pose in the link frame from a URDF `<collision>`.
-fn collision_shape(
+pub(super) fn collision_shape(
     link: &str,
     collision: &urdf_rs::Collision,
 ) -> Result<(SharedShape, Isometry3<f64>), PlantError> {
@@ -316,7 +232,7 @@ impl RapierPlant {
     pub fn new(
         model: Model,
         urdf: &str,
-        config: RapierConfig,
+        config: PlantConfig,
         q: &DVector<f64>,
     ) -> Result<RapierPlant, PlantError> {
         config.validate()?;
@@ -600,7 +516,7 @@ impl RapierPlant {
     /// Reads the model and the collisions from one URDF file.
     pub fn from_urdf_file(
         path: impl AsRef<std::path::Path>,
-        config: RapierConfig,
+        config: PlantConfig,
         q: Option<&DVector<f64>>,
     ) -> Result<RapierPlant, PlantError> {
         let path = path.as_ref();
@@ -615,7 +531,7 @@ impl RapierPlant {
     }
 
     /// The settings the plant was built with.
-    pub fn config(&self) -> &RapierConfig {
+    pub fn config(&self) -> &PlantConfig {
         &self.config
     }
 
@@ -652,11 +568,6 @@ impl RapierPlant {
                     .map(WorldObjectId::PunchTarget),
             })
             .collect()
-    }
-
-    /// The geometry of a door (frames of its parts in the door frame).
-    pub fn door_geometry(&self, door: DoorId) -> Option<&DoorGeometry> {
-        self.doors.get(door.0).map(|d| &d.geometry)
     }
 
     /// World pose of a hand's palm frame (the grasp frame).
@@ -974,9 +885,23 @@ impl Plant for RapierPlant {
             door.update_latch(&mut self.world);
         }
         for (i, target) in self.targets.iter_mut().enumerate() {
+            let world = &self.world;
+            let shapes = self.robot_colliders.iter().map(|rc| {
+                let c = &world.colliders[rc.collider];
+                RobotShape {
+                    shape: c.shape(),
+                    pose: *c.position(),
+                    body: rc.body,
+                    link: rc.link,
+                }
+            });
+            let bodies = &self.bodies;
+            let velocity_at = |body: usize, p: &nalgebra::Point3<f64>| {
+                na(world.bodies[bodies[body]].velocity_at_point(glam(&p.coords)))
+            };
             target.detect(
-                &self.world,
-                &self.robot_colliders,
+                shapes,
+                velocity_at,
                 TargetId(i),
                 self.tick,
                 &mut self.touches,
@@ -990,6 +915,10 @@ impl Plant for RapierPlant {
 
     fn door_state(&self, door: DoorId) -> Option<DoorState> {
         self.doors.get(door.0).map(|d| d.state(&self.world))
+    }
+
+    fn door_geometry(&self, door: DoorId) -> Option<&DoorGeometry> {
+        self.doors.get(door.0).map(|d| &d.geometry)
     }
 
     fn held_door(&self, hand: Side) -> Option<DoorId> {

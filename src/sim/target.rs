@@ -17,12 +17,10 @@
 //! before it can touch it again.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rapier3d_f64::geometry::ColliderHandle;
 use rapier3d_f64::math::Pose;
 use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
 use rapier3d_f64::parry::query;
-use rapier3d_f64::parry::shape::Cuboid;
-use rapier3d_f64::pipeline::PhysicsWorld;
+use rapier3d_f64::parry::shape::{Cuboid, Shape};
 
 use super::PlantError;
 use super::rapier::{glam, na, pose};
@@ -60,10 +58,10 @@ pub struct TargetTouch {
     pub is_hit: bool,
 }
 
-/// A robot collider and its owner, for the overlap tests.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct RobotCollider {
-    pub collider: ColliderHandle,
+/// One robot collision shape at its pose after a step, for the overlap tests.
+pub(super) struct RobotShape<'a> {
+    pub shape: &'a dyn Shape,
+    pub pose: Pose,
     /// Model body.
     pub body: usize,
     /// Model frame of the URDF link.
@@ -133,12 +131,13 @@ impl TargetBody {
         })
     }
 
-    /// Records the touches of this step into `touches` (robot colliders in the given order,
-    /// bodies in model order).
-    pub fn detect(
+    /// Records the touches of this step into `touches`. `shapes` are the robot's collision
+    /// shapes at their poses after the step (bodies in model order, a stable order within a
+    /// body); `velocity_at(body, point)` is the world velocity of a body's material point.
+    pub fn detect<'a>(
         &mut self,
-        world: &PhysicsWorld,
-        robot: &[RobotCollider],
+        shapes: impl Iterator<Item = RobotShape<'a>>,
+        velocity_at: impl Fn(usize, &Point3<f64>) -> Vector3<f64>,
         id: TargetId,
         tick: u64,
         touches: &mut Vec<TargetTouch>,
@@ -146,37 +145,33 @@ impl TargetBody {
         for slot in &mut self.overlapping {
             *slot = false;
         }
-        for rc in robot {
-            let c = &world.colliders[rc.collider];
-            if !c.compute_aabb().intersects(&self.aabb) {
+        for rs in shapes {
+            if !rs.shape.compute_aabb(&rs.pose).intersects(&self.aabb) {
                 continue;
             }
             let Ok(Some(contact)) =
-                query::contact(&self.shape_pose, &self.shape, c.position(), c.shape(), 0.0)
+                query::contact(&self.shape_pose, &self.shape, &rs.pose, rs.shape, 0.0)
             else {
                 continue;
             };
             if contact.dist >= 0.0 {
                 continue;
             }
-            let first_this_step = !self.overlapping[rc.body];
-            self.overlapping[rc.body] = true;
-            if self.inside[rc.body] || !first_this_step {
+            let first_this_step = !self.overlapping[rs.body];
+            self.overlapping[rs.body] = true;
+            if self.inside[rs.body] || !first_this_step {
                 continue;
             }
             // normal1 points out of the target; inward is its opposite.
             let normal = -na(contact.normal1);
-            let velocity = c
-                .parent()
-                .map(|rb| na(world.bodies[rb].velocity_at_point(contact.point2)))
-                .unwrap_or_else(Vector3::zeros);
-            let speed = velocity.dot(&normal);
+            let point = Point3::from(na(contact.point2));
+            let speed = velocity_at(rs.body, &point).dot(&normal);
             touches.push(TargetTouch {
                 target: id,
                 tick,
-                body: rc.body,
-                link: rc.link,
-                point: Point3::from(na(contact.point2)),
+                body: rs.body,
+                link: rs.link,
+                point,
                 normal,
                 impact_speed_m_per_s: speed,
                 is_hit: speed >= self.threshold,

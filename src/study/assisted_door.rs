@@ -5,7 +5,7 @@
 //! the door's own boxes) sees the marker on the leaf; every IK tick the [`ScriptedOperator`]
 //! reads the assistance panel (its state) and acts, the [`Autonomy`] turns its input, the
 //! object estimate and the robot's own palm into a palm target and gripper commands, the
-//! [`ControlChain`] tracks the target on the [`RapierPlant`]. Ground truth enters only the plant,
+//! [`ControlChain`] tracks the target on the plant (rapier or MuJoCo, [`PlantConfig::backend`]). Ground truth enters only the plant,
 //! the camera model (where the marker really is) and the figures.
 //!
 //! The scripted operator stands for the synthetic operators of issue 7: when the panel shows
@@ -40,8 +40,8 @@ use crate::random::{derive_seed, uniform};
 use crate::robot::{FrameIndex, Model};
 use crate::scenario::{Door, Scenario, StartPose, WorldObject, load_scenario, urdf_path};
 use crate::sim::{
-    DoorGeometry, DoorId, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side,
-    WorldBox, WorldObjectId,
+    DoorGeometry, DoorId, GraspAttempt, GripperCommand, Plant, PlantConfig, Side, WorldBox,
+    WorldObjectId, build_plant,
 };
 use nalgebra::Vector3;
 
@@ -152,7 +152,7 @@ pub struct AssistedRunOptions {
     pub time_limit_s: f64,
     pub ik: IkSettings,
     pub wbc: WbcSettings,
-    pub plant: RapierConfig,
+    pub plant: PlantConfig,
     pub templates: PathBuf,
     pub autonomy: AutonomySettings,
     pub demonstrations: DemonstrationSpec,
@@ -165,7 +165,7 @@ impl Default for AssistedRunOptions {
             time_limit_s: ASSISTED_TIME_LIMIT_S,
             ik: IkSettings::default(),
             wbc: WbcSettings::default(),
-            plant: RapierConfig::default(),
+            plant: PlantConfig::default(),
             templates: super::door_opening::affordance_dir(),
             autonomy: AutonomySettings::default(),
             demonstrations: DemonstrationSpec::default(),
@@ -523,7 +523,7 @@ impl AssistedDoorSetup {
         let mut ticks_run = 0;
         for tick in 0..steps {
             let t = tick as f64 * plant_dt;
-            camera.observe(tick, &plant, &leaf_pose, &mut perception_rng);
+            camera.observe(tick, &*plant, &leaf_pose, &mut perception_rng);
             if chain.is_ik_tick(tick) {
                 let input = operator.input(t, autonomy.state());
                 let object = camera.estimate();
@@ -549,7 +549,7 @@ impl AssistedDoorSetup {
             }
             chain.control(
                 model,
-                &mut plant,
+                &mut *plant,
                 tick,
                 t,
                 &targets,
@@ -559,7 +559,7 @@ impl AssistedDoorSetup {
             )?;
             plant.step();
             ticks_run = tick + 1;
-            balance.record(model, &plant, &chain.polygon, &mut figures.trial);
+            balance.record(model, &*plant, &chain.polygon, &mut figures.trial);
             let t = ticks_run as f64 * plant_dt;
             if let Some(state) = plant.door_state(door_id) {
                 leaf_pose = state.leaf_pose;
@@ -632,7 +632,7 @@ pub(super) struct RunBench<'a> {
     pub start: &'a StartPose,
     pub palm: FrameIndex,
     pub fingers: Vector3<f64>,
-    pub plant: RapierPlant,
+    pub plant: Box<dyn Plant>,
     pub door_id: DoorId,
     pub camera: DoorCamera,
     pub chain: ControlChain,
@@ -655,7 +655,7 @@ impl DoorCamera {
     pub fn observe(
         &mut self,
         tick: u64,
-        plant: &RapierPlant,
+        plant: &dyn Plant,
         leaf_pose: &Pose,
         rng: &mut ChaCha8Rng,
     ) {
@@ -708,12 +708,14 @@ impl AssistedDoorSetup {
             &self.geometry.marker_in_leaf,
         );
         let q0 = standing_and_looking(model, start, &gaze)?;
-        let mut plant =
-            RapierPlant::new(model.clone(), &self.urdf_text, options.plant.clone(), &q0)
-                .map_err(TrialError::from)?;
-        let ids = plant
-            .add_scenario_objects(&self.scenario.objects)
-            .map_err(TrialError::from)?;
+        let (plant, ids) = build_plant(
+            model.clone(),
+            &self.urdf_text,
+            options.plant.clone(),
+            &q0,
+            &self.scenario.objects,
+        )
+        .map_err(TrialError::from)?;
         let door_id = match ids.get(self.door_index) {
             Some(WorldObjectId::Door(id)) => *id,
             _ => {
@@ -759,7 +761,7 @@ impl AssistedDoorSetup {
         // hand: when the IK lags a fast, rotating reach (up to 0.15 m here), a palm task pulling
         // ahead of the posture backbone tipped the robot backward from the centre pose.
         chain.palms_from_ghost = Some(super::scripted::GhostPalms::new(model)?);
-        let balance = BalanceMonitor::new(model, &plant)?;
+        let balance = BalanceMonitor::new(model, &*plant)?;
         Ok(RunBench {
             start_index,
             start,

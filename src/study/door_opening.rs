@@ -6,7 +6,7 @@
 //! handle's side ([`hand_for_handle`]) follows minimum-jerk segments between consecutive world
 //! waypoints, from its standing pose to the first, each gripper command applied on arrival.
 //! The chain is that of the scripted runs ([`super::scripted`]): IK at 200 Hz, WBC at 500 Hz,
-//! [`RapierPlant`] at 1 kHz. The run stops when the leaf passes the scenario's success angle,
+//! plant at 1 kHz (rapier or MuJoCo, [`PlantConfig::backend`]). The run stops when the leaf passes the scenario's success angle,
 //! when the robot falls, or at the time limit; [`DoorRunFigures`] holds what happened.
 
 use crate::assist::palm_targets;
@@ -30,8 +30,8 @@ use crate::scenario::{
     Door, FileError, Opening, Scenario, StartPose, WorldObject, load_scenario, urdf_path,
 };
 use crate::sim::{
-    DoorGeometry, DoorId, GraspAttempt, GripperCommand, Plant, RapierConfig, RapierPlant, Side,
-    WorldObjectId,
+    DoorGeometry, DoorId, GraspAttempt, GripperCommand, PlantConfig, Side, WorldObjectId,
+    build_plant,
 };
 
 /// The acceptance limit of issue 5: the door open within 30 s of simulated time.
@@ -50,7 +50,7 @@ pub struct DoorRunOptions {
     pub time_limit_s: f64,
     pub ik: IkSettings,
     pub wbc: WbcSettings,
-    pub plant: RapierConfig,
+    pub plant: PlantConfig,
     /// Directory of the affordance templates; the one for the door's swing is used.
     pub templates: PathBuf,
 }
@@ -61,7 +61,7 @@ impl Default for DoorRunOptions {
             time_limit_s: DOOR_TIME_LIMIT_S,
             ik: IkSettings::default(),
             wbc: WbcSettings::default(),
-            plant: RapierConfig::default(),
+            plant: PlantConfig::default(),
             templates: affordance_dir(),
         }
     }
@@ -350,11 +350,14 @@ pub fn run_door_opening(
 
     let (model, text) = load_model(&urdf_path(&scenario, scenario_path))?;
     let q0 = standing_configuration(&model, start);
-    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0)
-        .map_err(TrialError::from)?;
-    let ids = plant
-        .add_scenario_objects(&scenario.objects)
-        .map_err(TrialError::from)?;
+    let (mut plant, ids) = build_plant(
+        model.clone(),
+        &text,
+        options.plant.clone(),
+        &q0,
+        &scenario.objects,
+    )
+    .map_err(TrialError::from)?;
     let (door, door_id) =
         first_door(&scenario, &ids).ok_or(DoorRunError::NoDoor { path: path() })?;
     let geometry = plant
@@ -388,7 +391,7 @@ pub fn run_door_opening(
         &q0,
         plant_dt,
     )?;
-    let mut balance = BalanceMonitor::new(&model, &plant)?;
+    let mut balance = BalanceMonitor::new(&model, &*plant)?;
     let steps = (options.time_limit_s / plant_dt).round() as u64;
     let mut figures = DoorRunFigures {
         start_pose: start.name.clone(),
@@ -420,7 +423,7 @@ pub fn run_door_opening(
         }
         chain.control(
             &model,
-            &mut plant,
+            &mut *plant,
             tick,
             t,
             &targets,
@@ -444,7 +447,7 @@ pub fn run_door_opening(
             }
             next_arrival += 1;
         }
-        balance.record(&model, &plant, &chain.polygon, &mut figures.trial);
+        balance.record(&model, &*plant, &chain.polygon, &mut figures.trial);
         let reference = script.segment(t);
         let reference = reference.1.sample(t - reference.0).pose;
         let palm_now = plant.frame_pose(palm);

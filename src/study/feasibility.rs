@@ -39,6 +39,7 @@ use super::trial::{FailureKind, TrialOutcome, TrialSpec};
 use crate::operator::{Method, OperatorProfile};
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb};
 use crate::random::derive_seed;
+use crate::sim::PlantBackend;
 
 /// The paper's Table II: (population, method, completion % mean and SD, time on task s mean and
 /// SD, failed attempts mean and SD).
@@ -79,6 +80,8 @@ pub struct StudyPlan {
     /// Start pose names, in the scenario's order.
     pub starts: Vec<String>,
     pub time_limit_s: f64,
+    /// The physics engine the trials ran on.
+    pub plant: PlantBackend,
 }
 
 /// A slice `index` (1-based) of `count` of a study.
@@ -287,6 +290,7 @@ pub fn trials_csv(plan: &StudyPlan, shard: Shard, records: &[TrialRecord]) -> St
     let _ = writeln!(s, "# seed = {}", plan.seed);
     let _ = writeln!(s, "# starts = {}", plan.starts.join(" "));
     let _ = writeln!(s, "# time_limit_s = {}", plan.time_limit_s);
+    let _ = writeln!(s, "# plant = {}", plan.plant);
     let _ = writeln!(s, "# shard = {shard}");
     let _ = writeln!(s, "{CSV_COLUMNS}");
     let flag = |b: bool| if b { "yes" } else { "no" };
@@ -373,6 +377,9 @@ pub fn parse_trials_csv(
     let time_limit_s: f64 = v
         .parse()
         .map_err(|e| error(n, format!("time_limit_s {v:?}: {e}")))?;
+    let (n, v) = header("plant")?;
+    let plant = PlantBackend::from_name(&v)
+        .ok_or_else(|| error(n, format!("plant {v:?}: expected rapier or mujoco")))?;
     let (n, v) = header("shard")?;
     let shard = Shard::parse(&v).map_err(|e| error(n, format!("shard {v:?}: {e}")))?;
     if populations.is_empty() || populations.len() != profiles.len() {
@@ -404,6 +411,7 @@ pub fn parse_trials_csv(
         seed,
         starts,
         time_limit_s,
+        plant,
     };
     let (n, columns) = next("the column names")?;
     if columns != CSV_COLUMNS {
@@ -763,11 +771,12 @@ impl StudyReport {
     pub fn command(&self) -> String {
         let p = &self.plan;
         format!(
-            "teleassist study {} --profiles {} --operators {} --seed {}",
+            "teleassist study {} --profiles {} --operators {} --seed {} --plant {}",
             p.scenario,
             p.profiles.join(" "),
             p.operators,
-            p.seed
+            p.seed,
+            p.plant
         )
     }
 
@@ -816,8 +825,8 @@ impl StudyReport {
              by direct control (DC) and with the assistive autonomy (DC-AA) from each start pose \
              ({}), {} s limit: {} trials. Operators are seeded draws of their population's \
              profile; they see the scene only through their awareness model and act by the \
-             policy of src/operator/policy.rs; the trial runner measures from the plant's ground \
-             truth (src/study/trial.rs). Mean (SD) are over operators of each operator's own \
+             policy of src/operator/policy.rs; the trial runner measures from the ground truth of \
+             the {} plant (src/study/trial.rs). Mean (SD) are over operators of each operator's own \
              means, as in the paper (time on task over completed trials). **Nothing is fitted to \
              the paper:** every operator parameter comes from the literature or is a stated \
              choice (operators/*.toml).\n\n",
@@ -827,7 +836,8 @@ impl StudyReport {
             p.scenario,
             p.starts.join(", "),
             p.time_limit_s,
-            self.records.len()
+            self.records.len(),
+            p.plant
         );
         s += &self.table();
         s += "\nPaper: Penco et al. 2024, Table II (4 experts, 4 novices, 3 trials each by each method).\n\n";
@@ -1056,6 +1066,7 @@ mod tests {
             seed: 7,
             starts: vec!["left".into(), "right".into()],
             time_limit_s: 120.0,
+            plant: PlantBackend::Rapier,
         }
     }
 
@@ -1158,14 +1169,21 @@ mod tests {
         let edit = |from: &str, to: &str| good.replacen(from, to, 1);
         let e = parse_trials_csv("t.csv", &edit(",yes,", ",maybe,")).expect_err("flag");
         assert!(
-            e.to_string().starts_with("t.csv:12: completed \"maybe\""),
+            e.to_string().starts_with("t.csv:13: completed \"maybe\""),
             "{e}"
         );
         let e = parse_trials_csv("t.csv", &edit("expert,1,", "expert,9,")).expect_err("operator");
         assert!(e.to_string().contains("an operator 1..=2"), "{e}");
         let e = parse_trials_csv("t.csv", &edit("# seed = 7", "# seed = x")).expect_err("seed");
         assert!(e.to_string().starts_with("t.csv:6: seed"), "{e}");
-        let truncated: String = good.lines().take(12).map(|l| format!("{l}\n")).collect();
+        let e = parse_trials_csv("t.csv", &edit("# plant = rapier", "# plant = bullet"))
+            .expect_err("plant");
+        assert!(
+            e.to_string()
+                .starts_with("t.csv:9: plant \"bullet\": expected rapier or mujoco"),
+            "{e}"
+        );
+        let truncated: String = good.lines().take(13).map(|l| format!("{l}\n")).collect();
         let e = parse_trials_csv("t.csv", &truncated).expect_err("truncated");
         assert!(e.to_string().contains("incomplete or edited"), "{e}");
         assert!(parse_trials_csv("t.csv", "").is_err());

@@ -1,6 +1,6 @@
 //! Scripted developer runs of the whole control chain on the rapier plant (issue 4): the IK
 //! QP streams the ghost robot at 200 Hz, the whole-body QP turns it into torques at 500 Hz,
-//! [`RapierPlant`] steps at 1 kHz. Each [`Script`] sets the targets over time (and a push);
+//! plant ([`crate::sim::RapierPlant`] by default, [`PlantConfig::backend`]) steps at 1 kHz. Each [`Script`] sets the targets over time (and a push);
 //! [`run_script`] returns the tracking and balance [`TrialFigures`], measured on the plant at
 //! every tick.
 //!
@@ -22,7 +22,7 @@ use crate::pose::geodesic_angle;
 use crate::robot::{
     Data, Force, FrameIndex, Model, UrdfError, center_of_mass, frames_forward_kinematics, integrate,
 };
-use crate::sim::{Plant, PlantError, RapierConfig, RapierPlant};
+use crate::sim::{Plant, PlantConfig, PlantError, build_plant};
 
 /// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
 pub const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;
@@ -119,7 +119,7 @@ pub struct TrialOptions {
     pub duration: Option<f64>,
     pub ik: IkSettings,
     pub wbc: WbcSettings,
-    pub plant: RapierConfig,
+    pub plant: PlantConfig,
     /// Whether the WBC is told about the push (a feed-forward); default false: the push is an
     /// unknown disturbance left to the feedback.
     pub push_known: bool,
@@ -562,7 +562,7 @@ impl ControlChain {
     pub(crate) fn control(
         &mut self,
         model: &Model,
-        plant: &mut RapierPlant,
+        plant: &mut dyn Plant,
         tick: u64,
         t: f64,
         targets: &IkTargets,
@@ -642,7 +642,7 @@ pub(crate) struct BalanceMonitor {
 
 impl BalanceMonitor {
     /// Starts measuring from the plant's current state.
-    pub(crate) fn new(model: &Model, plant: &RapierPlant) -> Result<BalanceMonitor, TrialError> {
+    pub(crate) fn new(model: &Model, plant: &dyn Plant) -> Result<BalanceMonitor, TrialError> {
         let mut corners = [0; 8];
         for (slot, name) in corners.iter_mut().zip(SOLE_CORNERS) {
             *slot = model
@@ -667,7 +667,7 @@ impl BalanceMonitor {
     pub(crate) fn record(
         &mut self,
         model: &Model,
-        plant: &RapierPlant,
+        plant: &dyn Plant,
         polygon: &[Vector2<f64>],
         figures: &mut TrialFigures,
     ) {
@@ -728,7 +728,7 @@ pub fn run_script(
     }
     let (model, text) = load_model(urdf_path)?;
     let q0 = nominal_configuration(&model);
-    let mut plant = RapierPlant::new(model.clone(), &text, options.plant.clone(), &q0)?;
+    let (mut plant, _) = build_plant(model.clone(), &text, options.plant.clone(), &q0, &[])?;
     let plant_dt = plant.dt();
     let mut chain = ControlChain::new(
         &model,
@@ -744,14 +744,14 @@ pub fn run_script(
     };
     let palms = [find(LEFT_PALM)?, find(RIGHT_PALM)?];
     let chest = find(CHEST)?;
-    let mut balance = BalanceMonitor::new(&model, &plant)?;
+    let mut balance = BalanceMonitor::new(&model, &*plant)?;
 
-    let pose = |plant: &RapierPlant, frame| plant.frame_pose(frame);
+    let pose = |plant: &dyn Plant, frame| plant.frame_pose(frame);
     let plan = Plan::new(
         script,
-        pose(&plant, palms[0]),
-        pose(&plant, palms[1]),
-        pose(&plant, chest).rotation,
+        pose(&*plant, palms[0]),
+        pose(&*plant, palms[1]),
+        pose(&*plant, chest).rotation,
     );
     let (tracked_palms, tracked_chest) = plan.tracked();
 
@@ -790,7 +790,7 @@ pub fn run_script(
         });
         chain.control(
             &model,
-            &mut plant,
+            &mut *plant,
             tick,
             t,
             &setpoint.targets,
@@ -801,7 +801,7 @@ pub fn run_script(
         match setpoint.push {
             Some(force) => {
                 // Force at the palm: moment about the palm body's origin.
-                let palm = pose(&plant, palms[1]).translation.vector;
+                let palm = pose(&*plant, palms[1]).translation.vector;
                 let body = plant.body_pose(right_palm_body).translation.vector;
                 let moment = (palm - body).cross(&force);
                 plant.set_external_wrench(
@@ -818,14 +818,14 @@ pub fn run_script(
 
         // Figures on the measured state after the step.
         let t = (tick + 1) as f64 * plant_dt;
-        balance.record(&model, &plant, &chain.polygon, &mut figures);
+        balance.record(&model, &*plant, &chain.polygon, &mut figures);
         if t >= SETTLED_FROM - 1e-9 {
             for side in 0..2 {
                 if !tracked_palms[side] {
                     continue;
                 }
                 let goal = plan.goal(side);
-                let palm = pose(&plant, palms[side]);
+                let palm = pose(&*plant, palms[side]);
                 let position = (palm.translation.vector - goal.translation.vector).norm();
                 let orientation = geodesic_angle(&palm.rotation, &goal.rotation);
                 position_max = position_max.max(position);
@@ -847,7 +847,7 @@ pub fn run_script(
         figures.palm_orientation_error_rms = Some((orientation_sq / n).sqrt());
     }
     if tracked_chest {
-        let chest_now = pose(&plant, chest).rotation;
+        let chest_now = pose(&*plant, chest).rotation;
         figures.chest_orientation_error_end = Some(geodesic_angle(&chest_now, &plan.chest));
         let mut data = Data::new(&model);
         frames_forward_kinematics(&model, &mut data, chain.ghost_configuration());

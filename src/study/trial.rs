@@ -37,7 +37,7 @@ use crate::operator::{
 };
 use crate::pose::Pose;
 use crate::random::derive_seed;
-use crate::sim::{DoorState, GraspAttempt, GraspOutcome, GripperCommand, Plant};
+use crate::sim::{DoorState, GraspAttempt, GraspOutcome, GripperCommand};
 
 /// History samples are kept every this many base ticks (50 Hz at 1 ms).
 pub const HISTORY_EVERY_TICKS: u64 = 20;
@@ -447,7 +447,7 @@ impl AssistedDoorSetup {
         let mut ticks_run = 0;
         for tick in 0..steps {
             let t = tick as f64 * plant_dt;
-            camera.observe(tick, &plant, &door.get().leaf_pose, &mut perception_rng);
+            camera.observe(tick, &*plant, &door.get().leaf_pose, &mut perception_rng);
             if chain.is_ik_tick(tick) {
                 let palm_now = plant.frame_pose(palm);
                 // The ghost's path as displayed (a copy: the autonomy steps below).
@@ -542,7 +542,7 @@ impl AssistedDoorSetup {
             let started = Instant::now();
             chain.control(
                 model,
-                &mut plant,
+                &mut *plant,
                 tick,
                 t,
                 &targets,
@@ -555,7 +555,7 @@ impl AssistedDoorSetup {
             wall.plant_s += controlled.elapsed().as_secs_f64();
             wall.control_s += (controlled - started).as_secs_f64();
             ticks_run = tick + 1;
-            balance.record(model, &plant, &chain.polygon, &mut figures);
+            balance.record(model, &*plant, &chain.polygon, &mut figures);
             if let Some(state) = plant.door_state(door_id) {
                 door.set(state);
             }

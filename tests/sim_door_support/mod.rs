@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use nalgebra::{DVector, UnitQuaternion};
 use teleassist::robot::Model;
 use teleassist::scenario::{Door, Scenario, WorldObject, load_scenario};
-use teleassist::sim::{JointHold, JointHoldGains, Plant, RapierConfig, RapierPlant};
+use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantConfig, RapierPlant};
 
 /// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
 pub const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;
@@ -55,7 +55,7 @@ pub fn standing_configuration(model: &Model, xy: [f64; 2], yaw: f64) -> DVector<
 }
 
 /// A plant with nadia standing at `q` and the hold that keeps it there.
-pub fn standing_plant(q: &DVector<f64>, config: RapierConfig) -> (Model, RapierPlant, JointHold) {
+pub fn standing_plant(q: &DVector<f64>, config: PlantConfig) -> (Model, RapierPlant, JointHold) {
     let (model, text) = urdf();
     let gains = JointHoldGains::from_effort_limits(&model, q, config.armature, 0.1, 1.0)
         .expect("valid gain rule");
