@@ -1,6 +1,11 @@
-//! Build set-up of the optional `mujoco` feature (DESIGN §6.3): checks that the MuJoCo 3.17.0
-//! library that `.cargo/config.toml` points mujoco-rs at is there and is that version, and
-//! gives every binary and test an rpath to it. Without the feature it does nothing.
+//! Build set-up of the optional `mujoco` feature (DESIGN §6.3): checks that MuJoCo 3.17.0 is
+//! where scripts/fetch-mujoco.sh puts it (`third_party/mujoco-3.17.0`, or the directory named
+//! by `TELEASSIST_MUJOCO_DIR`, with `lib/` and `include/`), adds its `lib/` to the link search
+//! path and gives every binary and test an rpath to it. Without the feature it does nothing.
+//!
+//! mujoco-rs itself links `-lmujoco` from `.cargo/mujoco-link`, a linker script naming the
+//! versioned library, so that its own build script never fails first: a build without the
+//! library stops here, with the script to run.
 
 use std::path::{Path, PathBuf};
 
@@ -23,17 +28,15 @@ fn header_version(header: &Path) -> Option<String> {
 }
 
 fn main() {
-    println!("cargo::rerun-if-env-changed=MUJOCO_DYNAMIC_LINK_DIR");
+    println!("cargo::rerun-if-env-changed=TELEASSIST_MUJOCO_DIR");
     if std::env::var_os("CARGO_FEATURE_MUJOCO").is_none() {
         return;
     }
-    let Some(dir) = std::env::var_os("MUJOCO_DYNAMIC_LINK_DIR") else {
-        fail(
-            "the `mujoco` feature needs MUJOCO_DYNAMIC_LINK_DIR (.cargo/config.toml sets it)"
-                .into(),
-        )
-    };
-    let lib_dir = PathBuf::from(dir);
+    let manifest = PathBuf::from(std::env::var_os("CARGO_MANIFEST_DIR").unwrap_or_default());
+    let dir = std::env::var_os("TELEASSIST_MUJOCO_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| manifest.join(format!("third_party/mujoco-{VERSION}")));
+    let lib_dir = dir.join("lib");
     let lib = lib_dir.join(format!("libmujoco.so.{VERSION}"));
     if !lib.is_file() {
         fail(format!(
@@ -41,7 +44,7 @@ fn main() {
             lib.display()
         ));
     }
-    let header = lib_dir.join("../include/mujoco/mujoco.h");
+    let header = dir.join("include/mujoco/mujoco.h");
     match header_version(&header) {
         Some(v) if v == HEADER_VERSION => {}
         Some(v) => fail(format!(
@@ -55,5 +58,6 @@ fn main() {
     }
     println!("cargo::rerun-if-changed={}", lib.display());
     println!("cargo::rerun-if-changed={}", header.display());
+    println!("cargo::rustc-link-search=native={}", lib_dir.display());
     println!("cargo::rustc-link-arg=-Wl,-rpath,{}", lib_dir.display());
 }

@@ -4,7 +4,8 @@
 # MuJoCo's PyPI wheel carries the same `libmujoco.so.3.17.0` and headers as the release
 # archive; pip is on every machine this project runs on, so the wheel is the one download.
 # The library and headers go to third_party/mujoco-3.17.0/{lib,include} (ignored by git);
-# .cargo/config.toml points mujoco-rs there and build.rs adds an rpath, so after this script
+# build.rs checks them, adds them to the link path and an rpath (mujoco-rs is pointed at a
+# linker script in .cargo/mujoco-link that names the library), so after this script
 #   cargo test --features mujoco
 # builds and runs with nothing else set.
 set -euo pipefail
@@ -53,7 +54,6 @@ if [ "$header_version" != "3017000" ]; then
 fi
 
 echo "MuJoCo $version is in $dest"
-echo "cargo finds it through .cargo/config.toml; to point another build at it, set"
-echo "  export MUJOCO_DYNAMIC_LINK_DIR=$dest/lib"
-echo "  export LD_LIBRARY_PATH=$dest/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}"
-echo "then: cargo test --features mujoco"
+echo "cargo finds it there (.cargo/config.toml, build.rs); another location can be named with"
+echo "  export TELEASSIST_MUJOCO_DIR=/path/with/lib/and/include"
+echo "next: cargo test --features mujoco --test mujoco_plant"
