@@ -509,11 +509,20 @@ fn a_fast_hand_registers_a_hit_with_its_normal_speed() {
         })
         .expect("the punch scenario has a target");
     pad.size_m = [EDGE; 3];
-    pad.pose.position_m = [centre.x + HAND_HALF_X + GAP + 0.5 * EDGE, centre.y, centre.z];
+    pad.pose.position_m = [
+        centre.x + HAND_HALF_X + GAP + 0.5 * EDGE,
+        centre.y,
+        centre.z,
+    ];
     pad.pose.orientation_xyzw = [0.0, 0.0, 0.0, 1.0];
-    let (mut plant, _) =
-        MujocoPlant::new(model.clone(), &text, config, &q, &[WorldObject::PunchTarget(pad)])
-            .expect("builds");
+    let (mut plant, _) = MujocoPlant::new(
+        model.clone(),
+        &text,
+        config,
+        &q,
+        &[WorldObject::PunchTarget(pad)],
+    )
+    .expect("builds");
     let speed = 3.0;
     let mut v = DVector::zeros(model.nv());
     v[0] = speed;

@@ -38,6 +38,7 @@ mod hold;
 #[cfg(feature = "mujoco")]
 mod mujoco;
 mod rapier;
+mod shared;
 pub mod target;
 
 pub use config::{PlantBackend, PlantConfig, build_plant};

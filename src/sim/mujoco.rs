@@ -42,8 +42,8 @@ use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
 use nalgebra::{DVector, Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::geometry::SharedShape;
 
-use super::grasp::grasp_offset;
 use super::rapier::{collision_shape, pose};
+use super::shared::{Commands, GripperChange, foot_frames, nearest_lever, palm_frames};
 use super::target::{RobotShape, TargetBody};
 use super::{
     DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspOffset, GraspOutcome,
@@ -170,10 +170,8 @@ pub struct MujocoPlant {
     tick: u64,
     q: DVector<f64>,
     v: DVector<f64>,
-    tau: DVector<f64>,
-    external: Vec<Option<Force>>,
+    commands: Commands,
     contacts: [FootContact; 2],
-    grippers: [GripperCommand; 2],
     /// Per hand: the model body carrying the palm frame and the palm in that body.
     palms: [(usize, Isometry3<f64>); 2],
     doors: Vec<MjDoor>,
@@ -483,17 +481,7 @@ impl MujocoPlant {
         config.validate()?;
         check_vector("q", q, model.nq())?;
 
-        let mut palms = [(0, Isometry3::identity()); 2];
-        for (palm, name) in palms.iter_mut().zip(&config.grasp.palm_frames) {
-            let frame = model
-                .frame_index(name)
-                .map(|f| &model.frames()[f])
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: name.clone(),
-                    purpose: "palm frame of a gripper",
-                })?;
-            *palm = (frame.body, frame.placement.to_isometry());
-        }
+        let palms = palm_frames(&model, &config)?;
         let scene = write_scene(&model, urdf, &config, [palms[0].0, palms[1].0], objects)?;
         let mj_model = MjModel::from_xml_string(&scene.xml)
             .map_err(|e| mujoco_error(format!("the generated scene does not compile: {e}")))?;
@@ -516,27 +504,12 @@ impl MujocoPlant {
         let ground_geom = id(MjtObjBase::mjOBJ_GEOM, "ground")?;
 
         let mut feet = Vec::with_capacity(2);
-        for (link, sole) in config.foot_links.iter().zip(&config.sole_frames) {
-            let body = model
-                .frame_index_of_kind(link, FrameKind::Link)
-                .map(|f| model.frames()[f].body)
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: link.clone(),
-                    purpose: "foot link",
-                })?;
-            let sole_frame = model
-                .frame_index(sole)
-                .map(|f| &model.frames()[f])
-                .filter(|f| f.body == body)
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: sole.clone(),
-                    purpose: "sole frame on the foot's body",
-                })?;
+        for (foot, link) in foot_frames(&model, &config)?.iter().zip(&config.foot_links) {
             let geoms: Vec<usize> = mj_model
                 .geom_bodyid()
                 .iter()
                 .enumerate()
-                .filter(|&(_, &b)| b as usize == bodies[body])
+                .filter(|&(_, &b)| b as usize == bodies[foot.body])
                 .map(|(g, _)| g)
                 .collect();
             if geoms.is_empty() {
@@ -547,8 +520,8 @@ impl MujocoPlant {
             }
             feet.push(MjFoot {
                 geoms,
-                body,
-                sole_in_body: sole_frame.placement,
+                body: foot.body,
+                sole_in_body: foot.sole_in_body,
             });
         }
         let feet: [MjFoot; 2] = feet.try_into().map_err(|_| PlantError::InvalidConfig {
@@ -581,13 +554,10 @@ impl MujocoPlant {
             });
         }
 
-        let n = model.n_joints();
-        let nb = model.n_bodies();
         let mut plant = MujocoPlant {
             q: q.clone(),
             v: DVector::zeros(model.nv()),
-            tau: DVector::zeros(n),
-            external: vec![None; nb],
+            commands: Commands::new(&model),
             model,
             config,
             mjcf: scene.xml,
@@ -599,7 +569,6 @@ impl MujocoPlant {
             feet,
             tick: 0,
             contacts: [FootContact::default(); 2],
-            grippers: [GripperCommand::Open; 2],
             palms,
             doors,
             targets: scene.targets,
@@ -637,17 +606,12 @@ impl MujocoPlant {
     /// The closest lever to a hand's palm and its offset (`None` without doors); ties go to
     /// the lower door index.
     pub fn nearest_lever(&self, hand: Side) -> Option<(DoorId, GraspOffset)> {
-        let palm = self.palm_pose(hand);
-        let axis = self.config.grasp.grasp_axis_in_palm;
-        let mut best: Option<(DoorId, GraspOffset)> = None;
-        for i in 0..self.doors.len() {
-            let state = self.state_of(i);
-            let offset = grasp_offset(&palm, &axis, &state.grip_start, &state.grip_end);
-            if best.is_none_or(|(_, b)| offset.distance_m < b.distance_m) {
-                best = Some((DoorId(i), offset));
-            }
-        }
-        best
+        let states = (0..self.doors.len()).map(|i| self.state_of(i));
+        nearest_lever(
+            &self.palm_pose(hand),
+            &self.config.grasp.grasp_axis_in_palm,
+            states,
+        )
     }
 
     fn close_gripper(&mut self, hand: Side) {
@@ -791,11 +755,11 @@ impl MujocoPlant {
     fn apply_forces(&mut self) {
         let qfrc = self.data.qfrc_applied_mut();
         qfrc.fill(0.0);
-        for (&dof, &t) in self.joint_dof.iter().zip(self.tau.iter()) {
+        for (&dof, &t) in self.joint_dof.iter().zip(self.commands.tau.iter()) {
             qfrc[dof] = t;
         }
         for k in 0..self.bodies.len() {
-            let wrench = self.external[k];
+            let wrench = self.commands.external[k];
             let id = self.bodies[k];
             self.write_wrench(id, wrench.as_ref());
         }
@@ -933,44 +897,31 @@ impl Plant for MujocoPlant {
     }
 
     fn set_joint_torques(&mut self, tau: &DVector<f64>) -> Result<(), PlantError> {
-        check_vector("joint torques", tau, self.model.n_joints())?;
-        for ((out, &t), joint) in self.tau.iter_mut().zip(tau.iter()).zip(self.model.joints()) {
-            *out = t.clamp(-joint.effort_limit, joint.effort_limit);
-        }
-        Ok(())
+        self.commands.set_joint_torques(&self.model, tau)
     }
 
     fn joint_torques(&self) -> &DVector<f64> {
-        &self.tau
+        &self.commands.tau
     }
 
     fn set_gripper(&mut self, hand: Side, command: GripperCommand) {
-        let previous = std::mem::replace(&mut self.grippers[hand.index()], command);
-        match (previous, command) {
-            (GripperCommand::Open, GripperCommand::Closed) => self.close_gripper(hand),
-            (GripperCommand::Closed, GripperCommand::Open) => self.release(hand),
-            _ => {}
+        match self.commands.set_gripper(hand, command) {
+            GripperChange::Close => self.close_gripper(hand),
+            GripperChange::Release => self.release(hand),
+            GripperChange::Unchanged => {}
         }
     }
 
     fn gripper(&self, hand: Side) -> GripperCommand {
-        self.grippers[hand.index()]
+        self.commands.grippers[hand.index()]
     }
 
     fn set_external_wrench(&mut self, body: usize, wrench: Force) -> Result<(), PlantError> {
-        let n_bodies = self.model.n_bodies();
-        if body >= n_bodies {
-            return Err(PlantError::NoSuchBody { body, n_bodies });
-        }
-        check_force("external wrench", &wrench)?;
-        self.external[body] = Some(wrench);
-        Ok(())
+        self.commands.set_external_wrench(body, wrench)
     }
 
     fn clear_external_wrenches(&mut self) {
-        for w in &mut self.external {
-            *w = None;
-        }
+        self.commands.clear_external_wrenches();
         for door in &mut self.doors {
             door.leaf_wrench = None;
             door.handle_wrench = None;

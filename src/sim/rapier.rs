@@ -42,7 +42,7 @@ use rapier3d_f64::pipeline::PhysicsWorld;
 use rapier3d_f64::utils::OrthonormalBasis;
 
 use super::door::DoorBodies;
-use super::grasp::grasp_offset;
+use super::shared::{Commands, GripperChange, foot_frames, nearest_lever, palm_frames};
 use super::target::{RobotShape, TargetBody};
 use super::{
     DoorGeometry, DoorId, DoorState, FootContact, GraspAttempt, GraspOffset, GraspOutcome,
@@ -112,13 +112,10 @@ pub struct RapierPlant {
     tick: u64,
     q: DVector<f64>,
     v: DVector<f64>,
-    tau: DVector<f64>,
-    /// External wrenches per body (world axes, about the body origin); `None` when absent.
-    external: Vec<Option<Force>>,
+    commands: Commands,
     /// Per-body torque accumulator for the joint torque pairs (reused every step).
     torque_pairs: Vec<Vector3<f64>>,
     contacts: [FootContact; 2],
-    grippers: [GripperCommand; 2],
     /// Per hand: the model body carrying the palm frame and the palm in that rigid body.
     palms: [(usize, Isometry3<f64>); 2],
     doors: Vec<DoorBodies>,
@@ -429,32 +426,17 @@ impl RapierPlant {
         }
 
         let mut feet = Vec::with_capacity(2);
-        for (link, sole) in config.foot_links.iter().zip(&config.sole_frames) {
-            let body = model
-                .frame_index_of_kind(link, FrameKind::Link)
-                .map(|f| model.frames()[f].body)
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: link.clone(),
-                    purpose: "foot link",
-                })?;
-            let sole_frame = model
-                .frame_index(sole)
-                .map(|f| &model.frames()[f])
-                .filter(|f| f.body == body)
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: sole.clone(),
-                    purpose: "sole frame on the foot's body",
-                })?;
-            if body_colliders[body].is_empty() {
+        for (foot, link) in foot_frames(&model, &config)?.iter().zip(&config.foot_links) {
+            if body_colliders[foot.body].is_empty() {
                 return Err(PlantError::NoSuchLink {
                     name: link.clone(),
                     purpose: "foot link with a <collision>",
                 });
             }
             feet.push(FootSetup {
-                colliders: body_colliders[body].clone(),
-                body,
-                sole_in_body: sole_frame.placement,
+                colliders: body_colliders[foot.body].clone(),
+                body: foot.body,
+                sole_in_body: foot.sole_in_body,
             });
         }
         let feet: [FootSetup; 2] = feet.try_into().map_err(|_| PlantError::InvalidConfig {
@@ -463,28 +445,15 @@ impl RapierPlant {
             expected: "two feet",
         })?;
 
-        let mut palms = [(0, Isometry3::identity()); 2];
-        for (palm, name) in palms.iter_mut().zip(&config.grasp.palm_frames) {
-            let frame = model
-                .frame_index(name)
-                .map(|f| &model.frames()[f])
-                .ok_or_else(|| PlantError::NoSuchLink {
-                    name: name.clone(),
-                    purpose: "palm frame of a gripper",
-                })?;
-            *palm = (
-                frame.body,
-                offsets[frame.body].inverse() * frame.placement.to_isometry(),
-            );
-        }
+        // The palms in their rigid bodies' frames (the root's is at its centre of mass).
+        let palms = palm_frames(&model, &config)?
+            .map(|(body, palm)| (body, offsets[body].inverse() * palm));
 
-        let n = model.n_joints();
         let nb = model.n_bodies();
         let mut plant = RapierPlant {
             q: q.clone(),
             v: DVector::zeros(model.nv()),
-            tau: DVector::zeros(n),
-            external: vec![None; nb],
+            commands: Commands::new(&model),
             torque_pairs: vec![Vector3::zeros(); nb],
             model,
             config,
@@ -499,7 +468,6 @@ impl RapierPlant {
             feet,
             tick: 0,
             contacts: [FootContact::default(); 2],
-            grippers: [GripperCommand::Open; 2],
             palms,
             doors: Vec::new(),
             targets: Vec::new(),
@@ -579,17 +547,12 @@ impl RapierPlant {
     /// The closest lever to a hand's palm and its offset (`None` without doors); ties go to
     /// the lower door index.
     pub fn nearest_lever(&self, hand: Side) -> Option<(DoorId, GraspOffset)> {
-        let palm = self.palm_pose(hand);
-        let axis = self.config.grasp.grasp_axis_in_palm;
-        let mut best: Option<(DoorId, GraspOffset)> = None;
-        for (i, door) in self.doors.iter().enumerate() {
-            let state = door.state(&self.world);
-            let offset = grasp_offset(&palm, &axis, &state.grip_start, &state.grip_end);
-            if best.is_none_or(|(_, b)| offset.distance_m < b.distance_m) {
-                best = Some((DoorId(i), offset));
-            }
-        }
-        best
+        let states = self.doors.iter().map(|d| d.state(&self.world));
+        nearest_lever(
+            &self.palm_pose(hand),
+            &self.config.grasp.grasp_axis_in_palm,
+            states,
+        )
     }
 
     /// Closes a hand: attaches it to the nearest lever when within tolerance.
@@ -715,7 +678,7 @@ impl RapierPlant {
             let child = j + 1;
             let rotation = self.world.bodies[self.bodies[child]].position().rotation;
             let axis = na(rotation * glam(&joint.axis));
-            let torque = axis * self.tau[j];
+            let torque = axis * self.commands.tau[j];
             self.torque_pairs[child] += torque;
             self.torque_pairs[joint.parent_body] -= torque;
         }
@@ -726,7 +689,7 @@ impl RapierPlant {
             rb.reset_forces(false);
             rb.reset_torques(false);
             let mut torque = self.torque_pairs[k];
-            if let Some(wrench) = &self.external[k] {
+            if let Some(wrench) = &self.commands.external[k] {
                 // Moment about the body origin → about the centre of mass, where rapier
                 // applies the force.
                 let com = body_pose * nalgebra::Point3::from(self.model.body_inertia(k).com);
@@ -831,44 +794,31 @@ impl Plant for RapierPlant {
     }
 
     fn set_joint_torques(&mut self, tau: &DVector<f64>) -> Result<(), PlantError> {
-        check_vector("joint torques", tau, self.model.n_joints())?;
-        for ((out, &t), joint) in self.tau.iter_mut().zip(tau.iter()).zip(self.model.joints()) {
-            *out = t.clamp(-joint.effort_limit, joint.effort_limit);
-        }
-        Ok(())
+        self.commands.set_joint_torques(&self.model, tau)
     }
 
     fn joint_torques(&self) -> &DVector<f64> {
-        &self.tau
+        &self.commands.tau
     }
 
     fn set_gripper(&mut self, hand: Side, command: GripperCommand) {
-        let previous = std::mem::replace(&mut self.grippers[hand.index()], command);
-        match (previous, command) {
-            (GripperCommand::Open, GripperCommand::Closed) => self.close_gripper(hand),
-            (GripperCommand::Closed, GripperCommand::Open) => self.release(hand),
-            _ => {}
+        match self.commands.set_gripper(hand, command) {
+            GripperChange::Close => self.close_gripper(hand),
+            GripperChange::Release => self.release(hand),
+            GripperChange::Unchanged => {}
         }
     }
 
     fn gripper(&self, hand: Side) -> GripperCommand {
-        self.grippers[hand.index()]
+        self.commands.grippers[hand.index()]
     }
 
     fn set_external_wrench(&mut self, body: usize, wrench: Force) -> Result<(), PlantError> {
-        let n_bodies = self.model.n_bodies();
-        if body >= n_bodies {
-            return Err(PlantError::NoSuchBody { body, n_bodies });
-        }
-        check_force("external wrench", &wrench)?;
-        self.external[body] = Some(wrench);
-        Ok(())
+        self.commands.set_external_wrench(body, wrench)
     }
 
     fn clear_external_wrenches(&mut self) {
-        for w in &mut self.external {
-            *w = None;
-        }
+        self.commands.clear_external_wrenches();
         for door in &mut self.doors {
             door.leaf_wrench = None;
             door.handle_wrench = None;
