@@ -363,6 +363,36 @@ impl DoorGeometry {
     }
 }
 
+/// The lever's mass properties, the same on every backend: a bar from the spindle along the
+/// lever with its centre of mass on the spindle ([`DoorConfig::handle_mass_kg`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LeverInertia {
+    pub mass: f64,
+    /// Principal inertias about the spindle, handle frame axes.
+    pub diagonal: Vector3<f64>,
+    /// Viscous damping of the return spring at [`DoorConfig::handle_damping_ratio`].
+    pub spring_damping: f64,
+}
+
+impl LeverInertia {
+    pub fn of(door: &Door, config: &DoorConfig, geometry: &DoorGeometry) -> LeverInertia {
+        let m = config.handle_mass_kg;
+        let l = door.lever_length_m;
+        let r = config.handle_radius_m;
+        let across = m * l * l / 3.0;
+        let along = 0.5 * m * r * r;
+        let d = geometry.lever_direction.abs();
+        let inertia = |axis: f64| across + (along - across) * axis;
+        let k = door.handle_spring_stiffness_n_m_per_rad;
+        LeverInertia {
+            mass: m,
+            diagonal: Vector3::new(inertia(d.x), inertia(d.y), inertia(d.z)),
+            // The lever turns about an axis across the bar.
+            spring_damping: 2.0 * config.handle_damping_ratio * (k * across).sqrt(),
+        }
+    }
+}
+
 /// What the plant reports about a door after each step. All poses are in the world.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DoorState {
@@ -473,27 +503,14 @@ impl DoorBodies {
             &mut world.bodies,
         );
 
-        // The lever: a bar from the spindle along the lever direction, centre of mass on the
-        // spindle (DoorConfig::handle_mass_kg), inertia of the bar about the spindle.
-        let m = config.handle_mass_kg;
-        let l = door.lever_length_m;
-        let r = config.handle_radius_m;
-        let across = m * l * l / 3.0;
-        let along = 0.5 * m * r * r;
-        let d = geometry.lever_direction.abs();
-        let inertia = |axis: f64| across + (along - across) * axis;
-        let handle_inertia = [inertia(d.x), inertia(d.y), inertia(d.z)];
+        let lever = LeverInertia::of(door, config, &geometry);
         let handle = world.bodies.insert(
             RigidBodyBuilder::dynamic()
                 .pose(pose(&(t_world_door * geometry.handle_in_leaf)))
                 .additional_mass_properties(MassProperties::with_inertia_matrix(
                     GlamVector::ZERO,
-                    m,
-                    GlamMatrix::from_diagonal(GlamVector::new(
-                        handle_inertia[0],
-                        handle_inertia[1],
-                        handle_inertia[2],
-                    )),
+                    lever.mass,
+                    GlamMatrix::from_diagonal(glam(&lever.diagonal)),
                 ))
                 .can_sleep(false),
         );
@@ -529,7 +546,6 @@ impl DoorBodies {
         }
 
         let k = door.handle_spring_stiffness_n_m_per_rad;
-        let turn_inertia = across;
         let spindle_in_handle =
             Isometry3::from_parts(Translation3::identity(), x_onto(&geometry.handle_axis));
         let lever_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
@@ -537,12 +553,7 @@ impl DoorBodies {
             .local_frame2(pose(&spindle_in_handle))
             .limits(JointAxis::AngX, [0.0, door.handle_range_rad])
             .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-            .motor_position(
-                JointAxis::AngX,
-                0.0,
-                k,
-                2.0 * config.handle_damping_ratio * (k * turn_inertia).sqrt(),
-            )
+            .motor_position(JointAxis::AngX, 0.0, k, lever.spring_damping)
             .contacts_enabled(false);
         world
             .impulse_joints

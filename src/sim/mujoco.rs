@@ -42,6 +42,7 @@ use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
 use nalgebra::{DVector, Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::geometry::SharedShape;
 
+use super::door::LeverInertia;
 use super::rapier::{collision_shape, pose};
 use super::shared::{Commands, GripperChange, foot_frames, nearest_lever, palm_frames};
 use super::target::{RobotShape, TargetBody};
@@ -435,14 +436,7 @@ fn write_door(
         half.z,
         vector_attribute(&half)
     );
-    // The lever: centre of mass on the spindle, inertia of a bar about it (as on rapier).
-    let hm = c.handle_mass_kg;
-    let l = door.lever_length_m;
-    let r = c.handle_radius_m;
-    let across = hm * l * l / 3.0;
-    let along = 0.5 * hm * r * r;
-    let dir = geometry.lever_direction.abs();
-    let inertia = |axis: f64| across + (along - across) * axis;
+    let lever = LeverInertia::of(door, c, &geometry);
     let k = door.handle_spring_stiffness_n_m_per_rad;
     let _ = writeln!(
         xml,
@@ -454,14 +448,13 @@ fn write_door(
         r#"<joint name="door{d}_lever" type="hinge" axis="{}" range="0 {}" stiffness="{k}" springref="0" damping="{}"/>"#,
         vector_attribute(&geometry.handle_axis),
         door.handle_range_rad,
-        2.0 * c.handle_damping_ratio * (k * across).sqrt()
+        lever.spring_damping
     );
     let _ = writeln!(
         xml,
-        r#"<inertial pos="0 0 0" mass="{hm}" diaginertia="{} {} {}"/>"#,
-        inertia(dir.x),
-        inertia(dir.y),
-        inertia(dir.z)
+        r#"<inertial pos="0 0 0" mass="{}" diaginertia="{}"/>"#,
+        lever.mass,
+        vector_attribute(&lever.diagonal)
     );
     let _ = writeln!(xml, "</body>\n</body>");
     Ok(geometry)
