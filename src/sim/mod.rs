@@ -3,7 +3,9 @@
 //! [`Plant`] is what any physics backend offers the controllers and the metrics: the measured
 //! state in the conventions of [`crate::robot`], link poses, per-foot contact wrenches, joint
 //! torque and gripper commands, external wrenches, and a fixed-step [`Plant::step`]. The
-//! default backend is [`RapierPlant`] (rapier's reduced-coordinate multibody).
+//! default backend is [`RapierPlant`] (rapier's reduced-coordinate multibody); with the cargo
+//! feature `mujoco`, `MujocoPlant` runs the same scene in MuJoCo 3.17.0. [`build_plant`] makes
+//! either from a [`PlantConfig`], with a scenario's objects.
 //!
 //! # Conventions
 //!
@@ -24,7 +26,7 @@
 //! Besides the robot and the floor a plant may hold the objects of a scenario file: doors
 //! ([`door`]: leaf on a damped, rubbing hinge, sprung lever, latch), punch targets
 //! ([`target`]: boxes that register hits with their impact speed), and the grasps of the
-//! grippers on door levers ([`grasp`]). [`RapierPlant::add_scenario_objects`] builds them; the
+//! grippers on door levers ([`grasp`]). [`build_plant`] builds them; the
 //! [`Plant`] read-outs ([`Plant::door_state`], [`Plant::held_door`],
 //! [`Plant::last_grasp_attempt`], [`Plant::target_touches`], [`Plant::world_boxes_into`]) are
 //! the ground truth for the metrics and for perception's occluders, never for the assistance.
