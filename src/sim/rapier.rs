@@ -503,7 +503,7 @@ impl RapierPlant {
         &self.config
     }
 
-    /// Adds a door (shut, latched, lever at rest) with the plant's [`DoorConfig`].
+    /// Adds a door (shut, latched, lever at rest) with the plant's [`super::DoorConfig`].
     pub fn add_door(&mut self, door: &Door) -> Result<DoorId, PlantError> {
         let bodies = DoorBodies::build(
             &mut self.world,
