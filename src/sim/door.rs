@@ -355,6 +355,30 @@ impl DoorGeometry {
         self.handle_in_leaf * self.grasp_in_handle
     }
 
+    /// The [`DoorState`] of a leaf and lever at these world poses, from the joint read-out
+    /// `[opening angle, its rate, lever angle, its rate]` (rad, rad/s) and the latch.
+    pub(crate) fn state_at(
+        &self,
+        leaf: Isometry3<f64>,
+        handle: Isometry3<f64>,
+        [opening, opening_rate, turn, turn_rate]: [f64; 4],
+        latched: bool,
+    ) -> DoorState {
+        DoorState {
+            opening_angle_rad: opening,
+            opening_rate_rad_per_s: opening_rate,
+            handle_angle_rad: turn,
+            handle_rate_rad_per_s: turn_rate,
+            latched,
+            leaf_pose: leaf,
+            handle_pose: handle,
+            grip_start: handle * self.grip_start,
+            grip_end: handle * self.grip_end,
+            grasp_pose: handle * self.grasp_in_handle,
+            marker_pose: leaf * self.marker_in_leaf,
+        }
+    }
+
     /// The leaf frame in the door frame at opening angle `angle` (rotation about the hinge).
     pub fn leaf_in_door(&self, angle: f64) -> Isometry3<f64> {
         let rotation = UnitQuaternion::from_scaled_axis(self.hinge_axis * angle);
@@ -658,20 +682,14 @@ impl DoorBodies {
         let handle_rb = &world.bodies[self.handle];
         let leaf_omega = na(leaf_rb.angvel());
         let handle_omega = na(handle_rb.angvel());
-        DoorState {
-            opening_angle_rad: opening,
-            opening_rate_rad_per_s: leaf_omega.dot(&(g.door_pose.rotation * g.hinge_axis)),
-            handle_angle_rad: turn,
-            handle_rate_rad_per_s: (handle_omega - leaf_omega)
-                .dot(&(leaf.rotation * g.handle_axis)),
-            latched: self.latched,
-            leaf_pose: leaf,
-            handle_pose: handle,
-            grip_start: handle * g.grip_start,
-            grip_end: handle * g.grip_end,
-            grasp_pose: handle * g.grasp_in_handle,
-            marker_pose: leaf * g.marker_in_leaf,
-        }
+        let opening_rate = leaf_omega.dot(&(g.door_pose.rotation * g.hinge_axis));
+        let turn_rate = (handle_omega - leaf_omega).dot(&(leaf.rotation * g.handle_axis));
+        g.state_at(
+            leaf,
+            handle,
+            [opening, opening_rate, turn, turn_rate],
+            self.latched,
+        )
     }
 
     /// The leaf and frame boxes in the world.

@@ -646,24 +646,17 @@ impl MujocoPlant {
 
     fn state_of(&self, i: usize) -> DoorState {
         let door = &self.doors[i];
-        let g = &door.geometry;
         let qpos = self.data.qpos();
         let qvel = self.data.qvel();
         let leaf = self.mj_body_pose(door.leaf_body);
         let handle = self.mj_body_pose(door.handle_body);
-        DoorState {
-            opening_angle_rad: qpos[door.hinge_qpos],
-            opening_rate_rad_per_s: qvel[door.hinge_dof],
-            handle_angle_rad: qpos[door.lever_qpos],
-            handle_rate_rad_per_s: qvel[door.lever_dof],
-            latched: door.latched,
-            leaf_pose: leaf,
-            handle_pose: handle,
-            grip_start: handle * g.grip_start,
-            grip_end: handle * g.grip_end,
-            grasp_pose: handle * g.grasp_in_handle,
-            marker_pose: leaf * g.marker_in_leaf,
-        }
+        let joints = [
+            qpos[door.hinge_qpos],
+            qvel[door.hinge_dof],
+            qpos[door.lever_qpos],
+            qvel[door.lever_dof],
+        ];
+        door.geometry.state_at(leaf, handle, joints, door.latched)
     }
 
     /// The latch after a step (the rule of [`super::door`]).
