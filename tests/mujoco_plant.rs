@@ -442,6 +442,7 @@ fn a_step_and_the_read_outs_allocate_nothing() {
         panic!("the first object is the door");
     };
     assert!(ids.len() > 1, "the punch targets are in the scene");
+    assert!(plant.mjcf().contains("name=\"target0\""));
     let tau = DVector::from_element(model.n_joints(), 1.0);
     let mut boxes = Vec::with_capacity(16);
     for _ in 0..10 {

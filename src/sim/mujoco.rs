@@ -19,8 +19,9 @@
 //! - A grasp is a weld equality between the palm's body and the lever, one per hand and door,
 //!   inactive until the gripper closes within tolerance; its relative pose is written into
 //!   the model at that moment, so the weld holds the pose it was closed at.
-//! - Punch targets are sensor volumes tested with parry against the robot's collision
-//!   primitives after each step, exactly as on rapier ([`super::target`]).
+//! - Punch targets are contact-free boxes in the scene (`target{i}`), and sensor volumes
+//!   tested with parry against the robot's collision primitives after each step, exactly as
+//!   on rapier ([`super::target`]).
 //!
 //! # State after a step
 //!
@@ -366,8 +367,18 @@ fn write_scene(
                 ids.push(WorldObjectId::Door(DoorId(d)));
             }
             WorldObject::PunchTarget(target) => {
-                targets.push(TargetBody::build(target, model.n_bodies())?);
-                ids.push(WorldObjectId::PunchTarget(TargetId(targets.len() - 1)));
+                let body = TargetBody::build(target, model.n_bodies())?;
+                // In the scene for MuJoCo's own tools, but without contacts: a target is a
+                // sensor volume, tested with parry after each step (module documentation).
+                let t = targets.len();
+                let _ = writeln!(
+                    xml,
+                    r#"<geom name="target{t}" type="box" size="{}" {} contype="0" conaffinity="0"/>"#,
+                    vector_attribute(&body.half_extents),
+                    pose_attributes(&body.pose)
+                );
+                targets.push(body);
+                ids.push(WorldObjectId::PunchTarget(TargetId(t)));
             }
         }
     }
