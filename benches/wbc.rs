@@ -6,7 +6,7 @@
 //!   measured state = ghost state, arm moving), with the default lazy constraint rows and
 //!   with the full QP every tick, and the Clarabel solve alone on that tick's full QP.
 //! - criterion reports no percentiles, so the p50/p99 of the tick come from the wall time of
-//!   every WBC tick of a real reach run on the plant (`TrialOptions::record_wbc_tick_times`),
+//!   every WBC tick of a real reach run on the plant (`ScriptOptions::record_wbc_tick_times`),
 //!   printed with the run's real-time factor.
 
 use std::hint::black_box;
@@ -20,9 +20,10 @@ use teleassist::control::{
     ActiveSetQp, ActiveSetSettings, ClarabelQp, FrameTarget, IkSettings, IkSolver, IkTargets,
     MinimumJerkPose, QpSolution, QpSolver, WbcReferences, WbcSettings, WholeBodyController,
 };
+use teleassist::operator::Script;
 use teleassist::robot::{Data, Model, frames_forward_kinematics};
-use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
-use teleassist::study::{Script, TrialOptions, run_script};
+use teleassist::robot::{nadia_urdf_path, nominal_configuration};
+use teleassist::studies::scripted::{ScriptOptions, run_script};
 
 /// The ghost 0.5 s into the reach of `study::scripted` and the targets of that tick.
 fn mid_reach_state(model: &Model) -> (DVector<f64>, DVector<f64>, IkTargets) {
@@ -139,9 +140,9 @@ fn bench_wbc(c: &mut Criterion) {
 
 /// p50/p99 of the WBC tick over a real reach run on the plant, and the run's real-time factor.
 fn reach_run_percentiles() {
-    let options = TrialOptions {
+    let options = ScriptOptions {
         record_wbc_tick_times: true,
-        ..TrialOptions::default()
+        ..ScriptOptions::default()
     };
     let figures =
         run_script(Script::Reach, &nadia_urdf_path(), &options).expect("the reach run starts");

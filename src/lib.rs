@@ -22,6 +22,7 @@
 
 pub mod assist;
 pub mod control;
+pub mod files;
 pub mod operator;
 pub mod perception;
 pub mod plot;
@@ -30,6 +31,8 @@ pub mod promp;
 pub mod random;
 pub mod record;
 pub mod robot;
+pub mod runtime;
 pub mod scenario;
 pub mod sim;
-pub mod study;
+pub mod studies;
+pub mod training;

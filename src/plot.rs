@@ -16,8 +16,7 @@ use std::sync::OnceLock;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::promp::DataError;
-use crate::promp::io::write_atomically;
+use crate::files::{WriteError, write_atomically};
 
 /// The font family name figures use (registered with plotters under this name).
 const FAMILY: &str = "sans-serif";
@@ -42,7 +41,7 @@ pub enum PlotError {
     #[error("drawing {what}: {reason}")]
     Draw { what: String, reason: String },
     #[error(transparent)]
-    Write(#[from] DataError),
+    Write(#[from] WriteError),
 }
 
 /// An RGB colour.

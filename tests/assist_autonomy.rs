@@ -12,14 +12,16 @@ use teleassist::assist::{
     AssistState, Autonomy, AutonomySettings, CommandSource, OperatorInput, RobotView,
     is_allowed_transition, load_templates_in,
 };
+use teleassist::operator::{DemonstrationSpec, HumanReach};
 use teleassist::pose::Pose;
+use teleassist::robot::fingers_in_palm;
 use teleassist::robot::{Data, Model, forward_kinematics, update_frame_placement};
+use teleassist::runtime::{TrialSettings, TrialSetup};
 use teleassist::scenario::{WorldObject, load_scenario};
 use teleassist::sim::{DoorConfig, DoorGeometry, Side};
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
-use teleassist::study::door_opening::{affordance_dir, door_kinematics, fingers_in_palm};
-use teleassist::study::door_tasks::{
-    DemonstrationSpec, DoorTask, HumanReach, door_gaze_point, door_task_goal, learn_door_tasks,
+use teleassist::studies::assist_sweep::{AssistedRunOptions, assisted_run};
+use teleassist::training::{
+    DoorTask, affordance_dir, door_gaze_point, door_kinematics, door_task_goal, learn_door_tasks,
     palm_frame, standing_and_looking,
 };
 
@@ -54,7 +56,7 @@ fn bench_with(start_name: &str, settings: AutonomySettings) -> Bench {
             _ => None,
         })
         .expect("a door");
-    let urdf = std::fs::read_to_string(teleassist::study::scripted::nadia_urdf_path()).unwrap();
+    let urdf = std::fs::read_to_string(teleassist::robot::nadia_urdf_path()).unwrap();
     let model = Model::from_urdf_str(&urdf).unwrap();
     let geometry = DoorGeometry::new(&door, &DoorConfig::default()).unwrap();
     let kinematics = door_kinematics(&door, &geometry);
@@ -411,9 +413,10 @@ fn exit_returns_to_direct_control_and_reject_waits_for_a_new_motion() {
 /// `teleassist assist-sweep`'s, checked by .ci/run).
 #[test]
 fn the_assisted_robot_opens_the_feasibility_door_from_every_start() {
-    let setup = AssistedDoorSetup::new(&feasibility(), AssistedRunOptions::default()).unwrap();
+    let setup = TrialSetup::door_assistance(&feasibility(), TrialSettings::default()).unwrap();
+    let options = AssistedRunOptions::default();
     for start in ["left", "centre", "right"] {
-        let figures = setup.run(start, DoorTask::OpenLever, 1).unwrap();
+        let figures = assisted_run(&setup, &options, start, DoorTask::OpenLever, 1, false).unwrap();
         println!("{}", figures.render());
         assert!(
             figures.opened(),

@@ -120,7 +120,8 @@ fn door_plant() -> (Model, MujocoPlant, DoorId) {
     let scenario =
         load_scenario(&root().join("scenarios/door-feasibility.toml")).expect("scenario");
     let start = &scenario.robot.start_poses[1];
-    let q = teleassist::study::door_opening::standing_configuration(&model, start);
+    let q =
+        teleassist::robot::standing_configuration(&model, start.position_m, start.approach_yaw_rad);
     let (plant, ids) = MujocoPlant::new(
         model.clone(),
         &text,
@@ -242,7 +243,7 @@ fn the_latch_holds_until_the_lever_turns() {
 fn door_at_left_palm(shift: Vector3<f64>) -> (Model, MujocoPlant, DoorId, JointHold) {
     let text = std::fs::read_to_string(root().join("robots/nadia/nadia.urdf")).expect("urdf");
     let model = Model::from_urdf_str(&text).expect("model");
-    let q0 = teleassist::study::scripted::nominal_configuration(&model);
+    let q0 = teleassist::robot::nominal_configuration(&model);
     let config = PlantConfig {
         backend: MUJOCO,
         ..PlantConfig::default()
@@ -421,7 +422,7 @@ fn runs_are_bit_identical_and_reset_repeats_them() {
 fn a_step_and_the_read_outs_allocate_nothing() {
     let text = std::fs::read_to_string(root().join("robots/nadia/nadia.urdf")).expect("urdf");
     let model = Model::from_urdf_str(&text).expect("model");
-    let q = teleassist::study::scripted::nominal_configuration(&model);
+    let q = teleassist::robot::nominal_configuration(&model);
     let mut objects = load_scenario(&root().join("scenarios/door-feasibility.toml"))
         .expect("scenario")
         .objects;

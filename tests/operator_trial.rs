@@ -5,9 +5,9 @@
 
 use teleassist::assist::{AssistState, LogEntry};
 use teleassist::operator::{Method, OperatorAction, OperatorProfile, load_profile};
-use teleassist::study::operator_sweep::operator_trial_spec;
-use teleassist::study::trial::{TrialOutcome, TrialSpec};
-use teleassist::study::truth::sealed_calls;
+use teleassist::runtime::truth::sealed_calls;
+use teleassist::studies::operator_trial::operator_trial_spec;
+use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, run_operator_trial};
 
 #[path = "support/feasibility_setup.rs"]
 mod feasibility_setup;
@@ -18,8 +18,8 @@ fn expert() -> OperatorProfile {
 }
 
 /// A trial with its time history, short enough for a debug test.
-fn spec(operator: u64, start: &str, method: Method, limit_s: f64) -> TrialSpec {
-    TrialSpec {
+fn spec(operator: u64, start: &str, method: Method, limit_s: f64) -> OperatorTrialSpec {
+    OperatorTrialSpec {
         time_limit_s: Some(limit_s),
         record_history: true,
         ..operator_trial_spec(&expert(), operator, start, method)
@@ -27,14 +27,14 @@ fn spec(operator: u64, start: &str, method: Method, limit_s: f64) -> TrialSpec {
 }
 
 /// Everything of an outcome that is simulated (not the wall-clock figures).
-fn simulated(o: &TrialOutcome) -> String {
+fn simulated(trial: &OperatorTrial) -> String {
+    let o = &trial.outcome;
     format!(
-        "{}{:?}{:?}{:?}{:?}{}{}",
+        "{}{:?}{:?}{:?}{}{}",
         o.history_csv(),
         o.attempts,
-        o.operator_log,
-        o.assistance_events,
-        o.assistance_log,
+        trial.operator_log,
+        o.assistance,
         o.time_on_task_s,
         o.completed
     )
@@ -42,29 +42,29 @@ fn simulated(o: &TrialOutcome) -> String {
 
 #[test]
 fn same_seed_same_trial_byte_for_byte_and_other_operators_differ() {
-    let a = setup()
-        .run_trial(&spec(1, "right", Method::Direct, 6.0))
-        .expect("trial");
-    let b = setup()
-        .run_trial(&spec(1, "right", Method::Direct, 6.0))
-        .expect("trial");
-    assert!(!a.history.is_empty());
+    let a = run_operator_trial(setup(), &spec(1, "right", Method::Direct, 6.0)).expect("trial");
+    let b = run_operator_trial(setup(), &spec(1, "right", Method::Direct, 6.0)).expect("trial");
+    assert!(!a.outcome.history.is_empty());
     assert_eq!(simulated(&a), simulated(&b));
-    let c = setup()
-        .run_trial(&spec(2, "right", Method::Direct, 6.0))
-        .expect("trial");
-    assert_ne!(a.history_csv(), c.history_csv());
+    let c = run_operator_trial(setup(), &spec(2, "right", Method::Direct, 6.0)).expect("trial");
+    assert_ne!(a.outcome.history_csv(), c.outcome.history_csv());
     // The history is the full 50 Hz record of the trial.
-    assert_eq!(a.history.len(), 300);
-    assert!(a.history.windows(2).all(|w| w[1].time_s > w[0].time_s));
+    assert_eq!(a.outcome.history.len(), 300);
+    assert!(
+        a.outcome
+            .history
+            .windows(2)
+            .all(|w| w[1].time_s > w[0].time_s)
+    );
 }
 
 #[test]
 fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
     let seals_before = sealed_calls();
-    let o = setup()
-        .run_trial(&spec(1, "right", Method::Assisted, 25.0))
-        .expect("trial");
+    let trial =
+        run_operator_trial(setup(), &spec(1, "right", Method::Assisted, 25.0)).expect("trial");
+    let o = &trial.outcome;
+    let assistance = o.assistance.as_ref().expect("the assistance ran");
     // Every control tick ran the operator and the assistance sealed (a read of the door's
     // ground truth inside would have panicked): 200 Hz over the trial.
     let ticks = (o.figures.simulated_seconds * 200.0).floor() as u64;
@@ -73,10 +73,10 @@ fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
         "{} seals for {ticks} ticks",
         sealed_calls() - seals_before
     );
-    assert!(o.completed, "{}", o.render());
-    assert!(!o.fell_back_to_dc, "{}", o.render());
+    assert!(o.completed, "{}", trial.render());
+    assert!(!trial.fell_back_to_dc, "{}", trial.render());
     // The interface went Available → Armed → Generating → Previewing → Executing → Affordance.
-    let states: Vec<AssistState> = o.assistance_events.iter().map(|e| e.to).collect();
+    let states: Vec<AssistState> = assistance.events.iter().map(|e| e.to).collect();
     for state in [
         AssistState::Available,
         AssistState::Armed,
@@ -88,8 +88,8 @@ fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
         assert!(states.contains(&state), "{state:?} missing: {states:?}");
     }
     // Recognized the lever task (index 0 of the door's library) from the operator's motion...
-    let recognized = o
-        .assistance_log
+    let recognized = assistance
+        .log
         .iter()
         .find_map(|e| match e {
             LogEntry::Recognized(r) => Some(r.clone()),
@@ -100,14 +100,16 @@ fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
     assert!(recognized.observed_samples >= 2);
     // ...the operator judged the preview and accepted it, then drove the joystick...
     assert!(
-        o.operator_log
+        trial
+            .operator_log
             .iter()
             .any(|e| matches!(e.action, OperatorAction::AcceptPreview { .. }))
     );
     assert!(o.history.iter().any(|h| h.state == AssistState::Executing));
     // ...and the template closed the hand on the lever, which opened the door.
     assert!(
-        o.assistance_log
+        assistance
+            .log
             .iter()
             .any(|e| matches!(e, LogEntry::Gripper { .. }))
     );

@@ -12,11 +12,12 @@ use teleassist::assist::{AssistState, OperatorInput};
 use teleassist::operator::{Method, load_profile};
 use teleassist::record::read::McapReadErrorKind;
 use teleassist::record::{
-    RecordSummary, SceneModel, SceneTrack, inspect_mcap, trial_file_name, trial_mcap_bytes,
-    write_trial_mcap,
+    RecordSummary, SceneModel, inspect_mcap, trial_file_name, trial_mcap_bytes, write_trial_mcap,
 };
-use teleassist::study::operator_sweep::operator_trial_spec;
-use teleassist::study::trial::{TrialOutcome, TrialSpec};
+use teleassist::runtime::{SceneTrack, TrialOutcome};
+use teleassist::studies::operator_trial::{
+    OperatorTrial, OperatorTrialSpec, operator_trial_spec, run_operator_trial,
+};
 
 /// Counts this thread's allocations and their largest size.
 struct MeasuringAllocator;
@@ -60,9 +61,9 @@ fn measure<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
 mod feasibility_setup;
 use feasibility_setup::{root, setup};
 
-fn spec(method: Method, limit_s: f64) -> TrialSpec {
+fn spec(method: Method, limit_s: f64) -> OperatorTrialSpec {
     let profile = load_profile(&root().join("operators/expert.toml")).expect("expert profile");
-    TrialSpec {
+    OperatorTrialSpec {
         time_limit_s: Some(limit_s),
         record_scene: true,
         ..operator_trial_spec(&profile, 1, "right", method)
@@ -70,15 +71,14 @@ fn spec(method: Method, limit_s: f64) -> TrialSpec {
 }
 
 /// An 8 s DC-AA trial from the right (long enough for the preview) and its file.
-fn recorded() -> &'static (TrialOutcome, Vec<u8>, RecordSummary) {
-    static RECORDED: OnceLock<(TrialOutcome, Vec<u8>, RecordSummary)> = OnceLock::new();
+fn recorded() -> &'static (OperatorTrial, Vec<u8>, RecordSummary) {
+    static RECORDED: OnceLock<(OperatorTrial, Vec<u8>, RecordSummary)> = OnceLock::new();
     RECORDED.get_or_init(|| {
-        let outcome = setup()
-            .run_trial(&spec(Method::Assisted, 8.0))
-            .expect("trial");
+        let trial = run_operator_trial(setup(), &spec(Method::Assisted, 8.0)).expect("trial");
         let scene = SceneModel::of(setup()).expect("scene model");
-        let (bytes, summary) = trial_mcap_bytes(&scene, &outcome).expect("recording");
-        (outcome, bytes, summary)
+        let (bytes, summary) =
+            trial_mcap_bytes(&scene, &trial.outcome, trial.method).expect("recording");
+        (trial, bytes, summary)
     })
 }
 
@@ -129,12 +129,13 @@ fn schema_of(topic: &str) -> &'static str {
 
 #[test]
 fn recorded_trial_reads_back_with_the_channels_schemas_and_counts_of_the_trial() {
-    let (outcome, bytes, summary) = recorded();
+    let (trial, bytes, summary) = recorded();
+    let outcome = &trial.outcome;
     let scene = outcome.scene.as_ref().expect("scene kept");
     assert_eq!(scene.len(), outcome.history.len());
     assert_eq!(outcome.history.len(), 400, "8 s at 50 Hz");
     // The trial got as far as a preview, so the gray ghost and the splines are exercised.
-    assert!(scene.plan_count() >= 1, "{}", outcome.render());
+    assert!(scene.plan_count() >= 1, "{}", trial.render());
     let expected = expected_counts(outcome);
     assert!(expected["/ghost/gray"] >= 1);
 
@@ -156,7 +157,7 @@ fn recorded_trial_reads_back_with_the_channels_schemas_and_counts_of_the_trial()
             tf_times.push(m.log_time);
             let n = json["transforms"].as_array().expect("transforms").len();
             // Robot and yellow ghost bodies, leaf and handle (and gray ghost bodies).
-            let bodies = setup().model().n_bodies();
+            let bodies = setup().model.n_bodies();
             assert!(n == 2 * bodies + 2 || n == 3 * bodies + 2, "{n} transforms");
         }
         if topic == "/operator/input" {
@@ -208,28 +209,33 @@ fn recorded_trial_reads_back_with_the_channels_schemas_and_counts_of_the_trial()
 fn the_same_trial_recorded_twice_gives_identical_bytes_and_a_file() {
     let scene = SceneModel::of(setup()).expect("scene model");
     let record = || {
-        let o = setup()
-            .run_trial(&spec(Method::Direct, 2.0))
-            .expect("trial");
-        (trial_mcap_bytes(&scene, &o).expect("recording").0, o)
+        let o = run_operator_trial(setup(), &spec(Method::Direct, 2.0)).expect("trial");
+        (
+            trial_mcap_bytes(&scene, &o.outcome, o.method)
+                .expect("recording")
+                .0,
+            o,
+        )
     };
     let (a, o) = record();
     let (b, _) = record();
     assert!(a == b, "two recordings of one trial differ");
     let dir = tempfile::tempdir().expect("temporary directory");
-    let path = dir.path().join(trial_file_name("expert", 1, &o));
+    let path = dir
+        .path()
+        .join(trial_file_name("expert", 1, o.method, &o.outcome));
     assert_eq!(
         path.file_name().and_then(|n| n.to_str()),
         Some("expert-001-right-dc.mcap")
     );
-    let summary = write_trial_mcap(&path, setup(), &o).expect("written");
+    let summary = write_trial_mcap(&path, setup(), &o.outcome, o.method).expect("written");
     assert_eq!(std::fs::read(&path).expect("file"), a);
     assert_eq!(summary.bytes, a.len() as u64);
     // No scene kept: a clear error, nothing written.
-    let mut bare = o.clone();
+    let mut bare = o.outcome.clone();
     bare.scene = None;
     let other = dir.path().join("bare.mcap");
-    assert!(write_trial_mcap(&other, setup(), &bare).is_err());
+    assert!(write_trial_mcap(&other, setup(), &bare, o.method).is_err());
     assert!(!other.exists());
 }
 
@@ -300,7 +306,7 @@ fn a_compressed_chunk_is_named_as_unsupported() {
 
 #[test]
 fn sampling_the_scene_allocates_nothing() {
-    let model = setup().model();
+    let model = &setup().model;
     let nq = model.nq();
     let q = vec![0.0; nq];
     let mut track = SceneTrack::with_capacity(nq, 100);

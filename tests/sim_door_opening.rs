@@ -11,13 +11,13 @@
 use std::path::PathBuf;
 
 use teleassist::sim::PlantBackend;
-use teleassist::study::{DoorRunOptions, run_door_opening};
+use teleassist::studies::door_opening::{DoorRunOptions, run_door_opening};
 
 #[path = "support/door_checks.rs"]
 mod door_checks;
 use door_checks::*;
 
-fn open(scenario: &str, start: &str) -> teleassist::study::DoorRunFigures {
+fn open(scenario: &str, start: &str) -> teleassist::studies::door_opening::DoorRunFigures {
     open_on(scenario, start, PlantBackend::Rapier)
 }
 
@@ -68,7 +68,7 @@ fn the_hand_on_the_handle_side_is_chosen_from_geometry() {
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     use teleassist::scenario::StartPose;
     use teleassist::sim::Side;
-    use teleassist::study::door_opening::hand_for_handle;
+    use teleassist::training::hand_for_handle;
     let at = |x: f64, y: f64, yaw: f64| StartPose {
         name: "p".into(),
         position_m: [x, y],

@@ -11,10 +11,11 @@ use nalgebra::DVector;
 use teleassist::control::{
     IkTargets, QpStatus, WbcCommand, WbcReferences, WbcSettings, WholeBodyController,
 };
+use teleassist::operator::Script;
 use teleassist::robot::Model;
+use teleassist::robot::{nadia_urdf_path, nominal_configuration};
 use teleassist::sim::PlantBackend;
-use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
-use teleassist::study::{Script, TrialOptions, run_script};
+use teleassist::studies::scripted::{ScriptOptions, run_script};
 
 #[path = "support/wbc_checks.rs"]
 mod wbc_checks;
@@ -52,13 +53,13 @@ fn punch_keeps_balance_and_reaches_the_chest_orientation() {
 /// standing, and nothing panics.
 #[test]
 fn contradictory_constraints_report_infeasible_and_hold() {
-    let options = TrialOptions {
+    let options = ScriptOptions {
         duration: Some(1.0),
         wbc: WbcSettings {
             rho_min: 1000.0,
             ..WbcSettings::default()
         },
-        ..TrialOptions::default()
+        ..ScriptOptions::default()
     };
     let f = run_script(Script::Stand, &nadia_urdf_path(), &options).expect("the run starts");
     println!("{}", f.render());
@@ -116,9 +117,9 @@ fn failed_solve_after_solved_ticks_holds_the_last_torques() {
 /// Same inputs, bit-identical outputs (DESIGN §4): two runs of a short reach.
 #[test]
 fn scripted_runs_are_deterministic() {
-    let options = TrialOptions {
+    let options = ScriptOptions {
         duration: Some(0.3),
-        ..TrialOptions::default()
+        ..ScriptOptions::default()
     };
     let run = || {
         let mut f = run_script(Script::Reach, &nadia_urdf_path(), &options).expect("runs");

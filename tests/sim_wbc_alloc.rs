@@ -11,7 +11,7 @@ use teleassist::control::{
     WbcSettings, WholeBodyController,
 };
 use teleassist::robot::Model;
-use teleassist::study::scripted::{nadia_urdf_path, nominal_configuration};
+use teleassist::robot::{nadia_urdf_path, nominal_configuration};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;

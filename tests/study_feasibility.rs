@@ -1,4 +1,4 @@
-//! The feasibility study's harness on a small study (issue 8; src/study/feasibility.rs): one
+//! The feasibility study's harness on a small study (src/studies/feasibility): one
 //! thread and two threads write the same bytes, and two shards merged equal one run. The study
 //! is small so that it runs in a debug test: one operator per population, one start pose,
 //! trials cut at 3 simulated seconds (the paper's protocol is the README's main command).
@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use teleassist::operator::load_profile;
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunError, AssistedRunOptions};
-use teleassist::study::feasibility::{
+use teleassist::runtime::{RunError, TrialSettings, TrialSetup};
+use teleassist::studies::feasibility::{
     Shard, StudyPlan, StudyReport, merge_shards, run_study, trials_csv,
 };
 
@@ -27,7 +27,7 @@ fn report_files(report: &StudyReport) -> [String; 3] {
 #[test]
 fn thread_count_and_shards_do_not_change_a_byte() {
     let scenario = root().join("scenarios/door-feasibility.toml");
-    let setup = AssistedDoorSetup::new(&scenario, AssistedRunOptions::default()).expect("setup");
+    let setup = TrialSetup::door_assistance(&scenario, TrialSettings::default()).expect("setup");
     let profile_files = ["operators/expert.toml", "operators/novice.toml"];
     let profiles: Vec<_> = profile_files
         .iter()
@@ -49,7 +49,7 @@ fn thread_count_and_shards_do_not_change_a_byte() {
             .build()
             .expect("pool");
         pool.install(|| {
-            run_study::<AssistedRunError>(&setup, &plan, &profiles, shard, false, &|_, _| Ok(()))
+            run_study::<RunError>(&setup, &plan, &profiles, shard, false, &|_, _| Ok(()))
         })
         .expect("study runs")
         .into_iter()

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use teleassist::plot::PlotError;
-use teleassist::study::figures::{fig4, load_or_train_door};
+use teleassist::studies::figures::{fig4, load_or_train_door};
 
 #[test]
 fn fig4_has_the_learned_column_and_one_update_per_start_pose() {

@@ -4,10 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use teleassist::plot::PlotError;
-use teleassist::study::punch::{
+use teleassist::studies::punch::{
     PAPER_TABLE_I, PARTS, PunchData, PunchStudyError, PunchStudyOptions, cached_punch_files,
-    load_or_train_punches, mean_sd, run_punch, run_punch_study,
+    load_or_train_punches, run_punch, run_punch_study,
 };
+use teleassist::studies::statistics::mean_sd;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -58,7 +59,7 @@ fn conditioning_on_the_first_third_beats_the_prior() {
     }
     // The hand's position: lower on average (a third of a punch does not always tell where
     // it goes; tests.csv has the tests where it does not).
-    let mean = |f: fn(&teleassist::study::punch::PartResult) -> f64| {
+    let mean = |f: fn(&teleassist::studies::punch::PartResult) -> f64| {
         mean_sd(
             &results
                 .iter()

@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use teleassist::study::statistics::{
+use teleassist::studies::statistics::{
     EXACT_SIGN_FLIP_MAX_PAIRS, bootstrap_mean_ci, mean_sd, paired_sign_flip_p,
 };
 

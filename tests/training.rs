@@ -1,4 +1,4 @@
-//! The training phase (issue 7): the demonstrator's punches and the cached task models of
+//! The training phase: the demonstrator's punches and the cached task models of
 //! `teleassist train-tasks`.
 
 use std::path::{Path, PathBuf};
@@ -11,8 +11,8 @@ use teleassist::pose::{geodesic_angle, quaternion_to_xyzw};
 use teleassist::promp::io::{DemoLayout, load_body_part_set, load_model};
 use teleassist::promp::model::{linspace_phases, resample_linear};
 use teleassist::promp::{PoseProMP, ValueLayout};
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
-use teleassist::study::training::{
+use teleassist::runtime::{TrialSettings, TrialSetup};
+use teleassist::training::{
     CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PunchDemonstration, PunchLibrary, PunchSplit,
     PunchTechnique, TrainOptions, TrainingError, train_tasks,
 };
@@ -318,8 +318,9 @@ fn training_twice_writes_identical_bytes_and_door_models_are_the_assisted_runs()
     assert!(fa == fb, "two runs differ");
 
     // The cached door models are the library the assisted runs learn.
-    let setup = AssistedDoorSetup::new(&scenario, AssistedRunOptions::default()).expect("setup");
-    for task in &setup.library().tasks {
+    let setup = TrialSetup::door_assistance(&scenario, TrialSettings::default()).expect("setup");
+    let assistance = setup.assistance.as_ref().expect("assistance");
+    for task in &assistance.library.tasks {
         let saved = load_model(
             &a.path()
                 .join("door-feasibility")

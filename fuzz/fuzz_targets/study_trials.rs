@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use teleassist::study::feasibility::{StudyReport, parse_trials_csv};
+use teleassist::studies::feasibility::{StudyReport, parse_trials_csv};
 
 fuzz_target!(|bytes: &[u8]| {
     let Ok(text) = std::str::from_utf8(bytes) else {

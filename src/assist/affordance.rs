@@ -41,8 +41,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::files::write_atomically;
 use crate::pose::{Pose, quaternion_from_xyzw, quaternion_to_xyzw};
-use crate::promp::io::write_atomically;
 use crate::scenario::Opening;
 use crate::scenario::load::{FileError, Validator, toml_problem};
 

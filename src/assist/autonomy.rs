@@ -705,7 +705,7 @@ impl Autonomy {
     }
 
     fn targets_for(&self, target: FrameTarget) -> IkTargets {
-        palm_targets(self.hand, target)
+        IkTargets::palm(self.hand, target)
     }
 
     /// The palm command of this tick.
@@ -802,16 +802,6 @@ impl Autonomy {
         }
         due
     }
-}
-
-/// IK targets with only `hand`'s palm set.
-pub fn palm_targets(hand: Side, target: FrameTarget) -> IkTargets {
-    let mut targets = IkTargets::default();
-    match hand {
-        Side::Left => targets.left_palm = Some(target),
-        Side::Right => targets.right_palm = Some(target),
-    }
-    targets
 }
 
 fn log_likelihood_gap(recognition: &crate::promp::Recognition) -> f64 {

@@ -15,7 +15,7 @@ pub use affordance::{
 };
 pub use autonomy::{
     Autonomy, AutonomyCommand, AutonomyError, AutonomySettings, CommandSource, LinkedTask,
-    LogEntry, OperatorInput, Preview, Recognized, RobotView, palm_targets,
+    LogEntry, OperatorInput, Preview, Recognized, RobotView,
 };
 pub use blend::{
     BlendError, BlendProfile, Normalization, PaperCondition, Sigmoid, blend_pose, find_b,

@@ -37,6 +37,7 @@ use crate::robot::{
     Data, FrameIndex, Model, ReferenceFrame, Se3, compute_joint_jacobians, crba, difference,
     frame_jacobian, integrate, jacobian_center_of_mass, update_frame_placement,
 };
+use crate::sim::Side;
 
 /// Frames the IK reads (names in `robots/nadia/nadia.urdf`).
 pub const LEFT_PALM: &str = "LEFT_PALM";
@@ -189,6 +190,39 @@ pub struct IkTargets {
     pub left_forearm: Option<FrameTarget>,
     pub right_forearm: Option<FrameTarget>,
     pub chest: Option<FrameTarget>,
+}
+
+impl IkTargets {
+    /// Targets with only `side`'s palm set.
+    pub fn palm(side: Side, target: FrameTarget) -> IkTargets {
+        let mut targets = IkTargets::default();
+        *targets.palm_mut(side) = Some(target);
+        targets
+    }
+
+    /// The target slot of `side`'s palm.
+    pub fn palm_mut(&mut self, side: Side) -> &mut Option<FrameTarget> {
+        match side {
+            Side::Left => &mut self.left_palm,
+            Side::Right => &mut self.right_palm,
+        }
+    }
+
+    /// The target of `side`'s palm.
+    pub fn palm_of(&self, side: Side) -> Option<&FrameTarget> {
+        match side {
+            Side::Left => self.left_palm.as_ref(),
+            Side::Right => self.right_palm.as_ref(),
+        }
+    }
+}
+
+/// The palm frame of a hand (`LEFT_PALM` or `RIGHT_PALM`).
+pub fn palm_frame_name(side: Side) -> &'static str {
+    match side {
+        Side::Left => LEFT_PALM,
+        Side::Right => RIGHT_PALM,
+    }
 }
 
 /// The result of one tick.

@@ -4,6 +4,7 @@
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 
+use super::ik::FrameTarget;
 use crate::pose::so3_log;
 
 /// A minimum-jerk move from `start` to `end` (world poses) over `duration` seconds.
@@ -44,6 +45,18 @@ impl MinimumJerkPose {
             pose: Isometry3::from_parts(Translation3::from(position), rotation),
             linear_velocity: displacement * ds,
             angular_velocity: phi * ds,
+        }
+    }
+}
+
+impl PoseSample {
+    /// The sample as a pose target with its velocity feed-forward.
+    pub fn to_target(&self) -> FrameTarget {
+        FrameTarget {
+            position: Some(self.pose.translation.vector),
+            orientation: Some(self.pose.rotation),
+            linear_velocity: self.linear_velocity,
+            angular_velocity: self.angular_velocity,
         }
     }
 }

@@ -33,6 +33,7 @@ use rand_chacha::ChaCha8Rng;
 use super::awareness::Awareness;
 use super::motor::{MotorModel, TrackedReach};
 use super::profile::OperatorParams;
+use super::{Command, DisplayedScene, Method, Operator};
 use crate::assist::{
     AffordanceTemplate, AssistState, DoorKinematics, GripperAction, OperatorInput,
     fingers_down_grip,
@@ -74,56 +75,6 @@ pub const PREVIEW_WAIT_S: f64 = 2.0;
 const APPROACH_WIDTH_M: f64 = 0.1;
 const TURN_WIDTH_M: f64 = 0.05;
 const PUSH_WIDTH_M: f64 = 0.1;
-
-/// The two ways of driving the robot (paper §IV-C).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Method {
-    /// Direct control: the robot's hand follows the operator's.
-    Direct,
-    /// Direct control with the assistive autonomy.
-    Assisted,
-}
-
-impl Method {
-    pub const ALL: [Method; 2] = [Method::Direct, Method::Assisted];
-
-    /// The paper's name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Direct => "DC",
-            Method::Assisted => "DC-AA",
-        }
-    }
-
-    /// From `dc` or `dc-aa` (any case).
-    pub fn parse(text: &str) -> Option<Method> {
-        match text.to_ascii_lowercase().as_str() {
-            "dc" => Some(Method::Direct),
-            "dc-aa" => Some(Method::Assisted),
-            _ => None,
-        }
-    }
-}
-
-/// What the VR display shows the operator at one control tick.
-#[derive(Debug, Clone, Copy)]
-pub struct DisplayedScene<'a> {
-    pub time_s: f64,
-    /// The robot's head camera, the operator's viewpoint (world).
-    pub eye: Vector3<f64>,
-    /// The robot's hand as drawn.
-    pub palm: Pose,
-    /// Whether the robot's hand is closed.
-    pub gripper_closed: bool,
-    /// The door as drawn: its frame, the lever's turn and the leaf's opening.
-    pub door: Pose,
-    pub lever_angle_rad: f64,
-    pub leaf_angle_rad: f64,
-    /// The assistance panel.
-    pub panel: AssistState,
-    /// The ghost's palm path while a preview shows.
-    pub preview: Option<&'a [Pose]>,
-}
 
 /// The door as the operator knows it: how its lever and leaf move (the object model), the
 /// template's pre-grasp and grip offsets in the grasp frame. Its unlatch angle is unknown.
@@ -340,15 +291,16 @@ pub struct SyntheticOperator {
 }
 
 impl SyntheticOperator {
-    /// An operator with `params` whose hand rests at `hand` (world; the robot's palm), doing
-    /// the task by `method`; `seed` sets its misjudgement, its motor noise and its times.
+    /// An operator with `params` doing the task by `method`; `seed` sets its misjudgement, its
+    /// motor noise and its times. Its hand rests where the robot's palm stands when the trial
+    /// begins ([`Operator::begin`]).
     pub fn new(
         params: OperatorParams,
         door: OperatorDoorModel,
         method: Method,
-        hand: Pose,
         seed: u64,
     ) -> SyntheticOperator {
+        let hand = Pose::identity();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let awareness = Awareness::new(params.awareness, &mut rng);
         let mode = match method {
@@ -404,8 +356,16 @@ impl SyntheticOperator {
         matches!(self.mode, Mode::Direct(_))
     }
 
+    /// Puts the operator's hand at rest at `hand` (world; the robot's palm).
+    fn rest_hand_at(&mut self, hand: Pose) {
+        self.hand.rest = hand;
+        self.palm_goal = hand.translation.vector;
+        self.home = hand;
+        self.pending = OperatorInput::hand_only(hand);
+    }
+
     /// The operator's input at this tick, having seen `scene`.
-    pub fn act(&mut self, scene: &DisplayedScene<'_>) -> OperatorInput {
+    pub fn input(&mut self, scene: &DisplayedScene<'_>) -> OperatorInput {
         let t = scene.time_s;
         self.pending = OperatorInput::hand_only(self.hand.pose(t));
         match self.mode {
@@ -823,5 +783,15 @@ impl SyntheticOperator {
         }
         let u = uniform(&mut self.rng, f64::EPSILON, 1.0);
         -u.ln() / rate
+    }
+}
+
+impl Operator for SyntheticOperator {
+    fn begin(&mut self, scene: &DisplayedScene<'_>) {
+        self.rest_hand_at(scene.palm);
+    }
+
+    fn act(&mut self, scene: &DisplayedScene<'_>) -> Command {
+        Command::Controllers(self.input(scene))
     }
 }

@@ -49,6 +49,9 @@ pub enum PrompError {
 /// A problem with a file the user wrote or asked to be written. Every variant names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum DataError {
+    /// A file that could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::files::WriteError),
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,

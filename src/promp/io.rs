@@ -14,6 +14,7 @@ use super::basis::Basis;
 use super::error::{DataError, PrompError};
 use super::model::ProMP;
 use super::pose::{BodyPartSet, PoseProMP, ValueLayout};
+use crate::files::write_atomically;
 use crate::pose::{quaternion_from_xyzw, quaternion_to_xyzw};
 
 /// Column layout of a demonstration file.
@@ -432,29 +433,6 @@ fn rows_of(matrix: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Writes `contents` to `path` through a temporary sibling and a rename.
-pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), DataError> {
-    let io_error = |source| DataError::Io {
-        path: path.to_owned(),
-        source,
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io_error(std::io::Error::other("not a file path")))?;
-    let mut temporary_name = std::ffi::OsString::from(".");
-    temporary_name.push(file_name);
-    temporary_name.push(format!(".tmp{}", std::process::id()));
-    let temporary = path.with_file_name(temporary_name);
-    if let Err(e) = std::fs::write(&temporary, contents) {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(io_error(e));
-    }
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        io_error(e)
-    })
-}
-
 /// Saves a model as JSON.
 pub fn save_model(path: &Path, saved: &SavedModel) -> Result<(), DataError> {
     let json = serde_json::to_string_pretty(&ModelFile::from_model(saved)).map_err(|source| {
@@ -463,7 +441,7 @@ pub fn save_model(path: &Path, saved: &SavedModel) -> Result<(), DataError> {
             source,
         }
     })?;
-    write_atomically(path, json.as_bytes())
+    Ok(write_atomically(path, json.as_bytes())?)
 }
 
 /// Loads and validates a model file.
@@ -516,7 +494,7 @@ pub fn save_body_part_set(
         path: path.to_owned(),
         source,
     })?;
-    write_atomically(path, json.as_bytes())
+    Ok(write_atomically(path, json.as_bytes())?)
 }
 
 /// Loads and validates a body-part set file.
@@ -606,13 +584,5 @@ mod tests {
             read_demonstration_csv(&with, DemoLayout::Plain).unwrap(),
             read_demonstration_csv(&without, DemoLayout::Plain).unwrap()
         );
-    }
-
-    #[test]
-    fn failed_write_leaves_no_temporary_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let missing = dir.path().join("no-such-dir").join("out.csv");
-        assert!(write_atomically(&missing, b"x").is_err());
-        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
     }
 }

@@ -31,11 +31,11 @@ use super::foxglove::{
     SceneUpdate, SpherePrimitive, Time,
 };
 use crate::assist::AssistState;
+use crate::operator::Method;
 use crate::pose::Pose;
 use crate::robot::{FrameKind, Model};
+use crate::runtime::{TrialOutcome, TrialSetup};
 use crate::sim::DoorGeometry;
-use crate::study::assisted_door::AssistedDoorSetup;
-use crate::study::trial::TrialOutcome;
 
 /// Seconds over which the gray ghost replays its preview once.
 pub const PREVIEW_LOOP_S: f64 = 2.0;
@@ -119,8 +119,10 @@ const REFERENCE_COLOR: Color = Color {
 /// Why a trial could not be recorded.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("the trial kept no scene: run it with `TrialSpec::record_scene`")]
+    #[error("the trial kept no scene: run it with `Recording::scene`")]
     NoScene,
+    #[error("the trial's world has no door to draw")]
+    NoDoor,
     #[error("the trial's scene has {scene} samples but its history {history}")]
     SampleMismatch { scene: usize, history: usize },
     #[error("the trial's configurations have {scene} coordinates, the robot {model}")]
@@ -261,8 +263,9 @@ impl<'a> SceneModel<'a> {
     }
 
     /// The scene of a set-up's robot and door.
-    pub fn of(setup: &'a AssistedDoorSetup) -> Result<SceneModel<'a>, RecordError> {
-        SceneModel::new(setup.model(), setup.urdf_text(), setup.door_geometry())
+    pub fn of(setup: &'a TrialSetup) -> Result<SceneModel<'a>, RecordError> {
+        let door = setup.door.as_ref().ok_or(RecordError::NoDoor)?;
+        SceneModel::new(&setup.model, &setup.urdf_text, &door.geometry)
     }
 
     /// One entity per body with shapes, in `<prefix>/<body>`.
@@ -341,7 +344,12 @@ impl<'a> SceneModel<'a> {
 /// A deterministic file name for operator `operator` of population `population` in a trial:
 /// `<population>-<operator, 3 digits>-<start pose>-<dc|dc-aa>.mcap` (characters other than
 /// ASCII letters, digits and `-` become `_`).
-pub fn trial_file_name(population: &str, operator: u64, outcome: &TrialOutcome) -> String {
+pub fn trial_file_name(
+    population: &str,
+    operator: u64,
+    method: Method,
+    outcome: &TrialOutcome,
+) -> String {
     let clean = |s: &str| -> String {
         s.chars()
             .map(|c| {
@@ -353,9 +361,9 @@ pub fn trial_file_name(population: &str, operator: u64, outcome: &TrialOutcome) 
             })
             .collect()
     };
-    let method = match outcome.method {
-        crate::operator::Method::Direct => "dc",
-        crate::operator::Method::Assisted => "dc-aa",
+    let method = match method {
+        Method::Direct => "dc",
+        Method::Assisted => "dc-aa",
     };
     format!(
         "{}-{operator:03}-{}-{method}.mcap",
@@ -364,14 +372,15 @@ pub fn trial_file_name(population: &str, operator: u64, outcome: &TrialOutcome) 
     )
 }
 
-/// Writes the trial as MCAP to `path` (temporary file, then rename).
+/// Writes the trial (driven by `method`) as MCAP to `path` (temporary file, then rename).
 pub fn write_trial_mcap(
     path: &Path,
-    setup: &AssistedDoorSetup,
+    setup: &TrialSetup,
     outcome: &TrialOutcome,
+    method: Method,
 ) -> Result<RecordSummary, RecordError> {
-    let (bytes, summary) = trial_mcap_bytes(&SceneModel::of(setup)?, outcome)?;
-    crate::promp::io::write_atomically(path, &bytes).map_err(|e| RecordError::Write {
+    let (bytes, summary) = trial_mcap_bytes(&SceneModel::of(setup)?, outcome, method)?;
+    crate::files::write_atomically(path, &bytes).map_err(|e| RecordError::Write {
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
@@ -413,10 +422,12 @@ impl Channels {
     }
 }
 
-/// The MCAP bytes of a trial recorded with `TrialSpec::record_scene`, and what they hold.
+/// The MCAP bytes of a trial (driven by `method`) recorded with
+/// [`Recording::scene`](crate::runtime::Recording::scene), and what they hold.
 pub fn trial_mcap_bytes(
     scene_model: &SceneModel,
     outcome: &TrialOutcome,
+    method: Method,
 ) -> Result<(Vec<u8>, RecordSummary), RecordError> {
     let scene = outcome.scene.as_ref().ok_or(RecordError::NoScene)?;
     let history = &outcome.history;
@@ -456,7 +467,7 @@ pub fn trial_mcap_bytes(
         name: "trial".into(),
         metadata: BTreeMap::from([
             ("start_pose".into(), outcome.start_pose.clone()),
-            ("method".into(), outcome.method.name().to_string()),
+            ("method".into(), method.name().to_string()),
             ("seed".into(), outcome.seed.to_string()),
             ("completed".into(), outcome.completed.to_string()),
             (

@@ -63,11 +63,13 @@ mod com;
 mod crba;
 mod data;
 mod energy;
+mod file;
 mod frame_acceleration;
 mod jacobian;
 mod joint_configuration;
 mod kinematics;
 mod model;
+mod nominal;
 mod rnea;
 pub mod spatial;
 mod urdf;
@@ -77,6 +79,7 @@ pub use com::{center_of_mass, center_of_mass_with_velocity, jacobian_center_of_m
 pub use crba::crba;
 pub use data::Data;
 pub use energy::kinetic_energy;
+pub use file::{RobotFileError, load_robot};
 pub use frame_acceleration::{compute_acceleration_drift, frame_acceleration_drift};
 pub use jacobian::{
     ReferenceFrame, compute_frame_jacobian, compute_joint_jacobians, frame_jacobian,
@@ -87,6 +90,10 @@ pub use kinematics::{
     update_frame_placement, update_frame_placements,
 };
 pub use model::{ArmatureError, Frame, FrameIndex, FrameKind, GRAVITY, Joint, JointKind, Model};
+pub use nominal::{
+    HEAD_CAMERA, MissingFrame, NOMINAL_PELVIS_HEIGHT, fingers_in_palm, gaze_at, nadia_urdf_path,
+    nominal_configuration, standing_configuration,
+};
 pub use rnea::{compute_generalized_gravity, nonlinear_effects, rnea};
 pub use spatial::{Force, Inertia, Motion, Se3};
 pub use urdf::{LoadOptions, UrdfError, UrdfErrorKind};

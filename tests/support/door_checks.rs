@@ -7,8 +7,8 @@
 use std::path::PathBuf;
 
 use teleassist::sim::PlantBackend;
-use teleassist::study::door_opening::DOOR_TIME_LIMIT_S;
-use teleassist::study::{DoorRunFigures, DoorRunOptions, run_door_opening};
+use teleassist::studies::door_opening::DOOR_TIME_LIMIT_S;
+use teleassist::studies::door_opening::{DoorRunFigures, DoorRunOptions, run_door_opening};
 
 /// Issue 5 balance thresholds: no fall (pelvis height change < 5 cm), no foot slip > 2 cm.
 pub const MAX_PELVIS_HEIGHT_CHANGE: f64 = 0.05;
@@ -21,7 +21,7 @@ pub const POSITION_LIMIT_SLACK: f64 = 1e-3;
 pub fn open_on(scenario: &str, start: &str, backend: PlantBackend) -> DoorRunFigures {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(scenario);
     let mut options = DoorRunOptions::default();
-    options.plant.backend = backend;
+    options.settings.plant.backend = backend;
     let f = run_door_opening(&path, start, &options)
         .unwrap_or_else(|e| panic!("{scenario} `{start}` on {backend}: {e}"));
     println!("{scenario} `{start}` on {backend}:\n{}", f.render());

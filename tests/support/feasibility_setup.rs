@@ -4,18 +4,18 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use teleassist::study::assisted_door::{AssistedDoorSetup, AssistedRunOptions};
+use teleassist::runtime::{TrialSettings, TrialSetup};
 
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-pub fn setup() -> &'static AssistedDoorSetup {
-    static SETUP: OnceLock<AssistedDoorSetup> = OnceLock::new();
+pub fn setup() -> &'static TrialSetup {
+    static SETUP: OnceLock<TrialSetup> = OnceLock::new();
     SETUP.get_or_init(|| {
-        AssistedDoorSetup::new(
+        TrialSetup::door_assistance(
             &root().join("scenarios/door-feasibility.toml"),
-            AssistedRunOptions::default(),
+            TrialSettings::default(),
         )
         .expect("feasibility setup")
     })

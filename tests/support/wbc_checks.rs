@@ -4,9 +4,11 @@
 
 #![allow(dead_code)]
 
+use teleassist::operator::Script;
+use teleassist::robot::nadia_urdf_path;
+use teleassist::runtime::TrialFigures;
 use teleassist::sim::PlantBackend;
-use teleassist::study::scripted::nadia_urdf_path;
-use teleassist::study::{Script, TrialFigures, TrialOptions, run_script};
+use teleassist::studies::scripted::{ScriptOptions, run_script};
 
 /// Slack on the joint position limits: rapier solves its limit constraints, it does not
 /// project onto them (tests/sim_stand.rs).
@@ -24,7 +26,7 @@ pub const CHEST_ORIENTATION: f64 = 0.05;
 
 /// Runs a script on nadia with default settings on `backend`, printing its figures.
 pub fn run_on(script: Script, backend: PlantBackend) -> TrialFigures {
-    let mut options = TrialOptions::default();
+    let mut options = ScriptOptions::default();
     options.plant.backend = backend;
     let figures =
         run_script(script, &nadia_urdf_path(), &options).expect("the scripted run starts");

@@ -1,4 +1,4 @@
-//! Paper Figs. 4 and 5 for a door scenario (issue 8): `teleassist figures SCENARIO`.
+//! Paper Figs. 4 and 5 for a door scenario: `teleassist figures SCENARIO`.
 //!
 //! **Fig. 4** (`fig4-door-promp`): the `open-lever` reach, x/y/z of the palm in the door frame
 //! over time. Left column: the 20 cached demonstrations (thin, coloured by start pose) with the
@@ -21,14 +21,10 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::DMatrix;
 
-use super::assisted_door::{AssistedDoorSetup, AssistedRunError, AssistedRunOptions};
-use super::cache::{CacheError, read_labelled_csv};
-use super::door_tasks::DOOR_SAMPLE_PERIOD;
-use super::operator_sweep::operator_trial_spec;
+use super::operator_trial::{OperatorTrialSpec, operator_trial_spec, run_operator_trial};
 use super::punch::{condition_on_prefix, learned_band, prefix_speed, trajectory_line};
-use super::training::{TrainOptions, TrainingError, train_tasks};
-use super::trial::TrialOutcome;
 use crate::assist::AssistState;
+use crate::files::{LabelledCsvError, WriteError, read_labelled_csv, write_atomically};
 use crate::operator::{Method, ProfileError, load_profile};
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb, Span, palette};
 use crate::promp::io::load_model;
@@ -36,9 +32,10 @@ use crate::promp::phase::{
     DEFAULT_OBSERVATION_FRACTION, SpeedSearch, observation_count, phases_at_times,
 };
 use crate::promp::{DataError, LearnOptions, PoseProMP, PrompError, ValueLayout};
-
-/// Header of `door-demonstrations.csv` ([`super::training::door_csv`]).
-const DOOR_CSV_HEADER: &str = "task,demo,start,sample,time_s,px,py,pz,qx,qy,qz,qw";
+use crate::runtime::{RunError, TrialOutcome, TrialSettings, TrialSetup};
+use crate::training::{
+    DOOR_CSV_HEADER, DOOR_SAMPLE_PERIOD, TrainOptions, TrainingError, train_tasks,
+};
 
 /// The task Fig. 4 shows (the paper's: reaching the door handle).
 pub const FIG4_TASK: &str = "open-lever";
@@ -49,7 +46,9 @@ pub enum FiguresError {
     #[error(transparent)]
     Training(#[from] TrainingError),
     #[error(transparent)]
-    Cache(#[from] CacheError),
+    Cache(#[from] LabelledCsvError),
+    #[error(transparent)]
+    Write(#[from] WriteError),
     #[error(transparent)]
     Data(#[from] DataError),
     #[error("{}: no `{FIG4_TASK}` demonstrations (at least 3 are needed)", path.display())]
@@ -59,7 +58,7 @@ pub enum FiguresError {
     #[error("Fig. 4: {0}")]
     Promp(#[from] PrompError),
     #[error(transparent)]
-    Assisted(#[from] AssistedRunError),
+    Run(#[from] RunError),
     #[error(transparent)]
     Profile(#[from] ProfileError),
     #[error("{}: the scenario has no start pose", path.display())]
@@ -382,11 +381,9 @@ pub fn run_figures(
 ) -> Result<FiguresOutcome, FiguresError> {
     let (model, records) = load_or_train_door(scenario, models_root)?;
     let figure4 = fig4(&model, &records)?;
-    let setup = AssistedDoorSetup::new(scenario, AssistedRunOptions::default())?;
+    let setup = TrialSetup::door_assistance(scenario, TrialSettings::default())?;
     let start = setup
-        .scenario()
-        .robot
-        .start_poses
+        .starts
         .last()
         .ok_or_else(|| FiguresError::NoStartPose {
             path: scenario.to_path_buf(),
@@ -394,12 +391,16 @@ pub fn run_figures(
         .name
         .clone();
     let profile = load_profile(&expert_profile_path())?;
-    let spec = super::trial::TrialSpec {
+    let spec = OperatorTrialSpec {
         record_history: true,
         ..operator_trial_spec(&profile, 1, &start, Method::Assisted)
     };
-    let outcome = setup.run_trial(&spec)?;
-    let figure5 = fig5(&outcome, &setup.geometry.door_pose)?;
+    let outcome = run_operator_trial(&setup, &spec)?.outcome;
+    let t_world_door = setup
+        .door
+        .as_ref()
+        .map_or_else(crate::pose::Pose::identity, |d| d.geometry.door_pose);
+    let figure5 = fig5(&outcome, &t_world_door)?;
     // Everything rendered before anything is written.
     let rendered = [
         ("fig4-door-promp", figure4.png()?, figure4.svg()?),
@@ -413,8 +414,8 @@ pub fn run_figures(
     for (stem, png, svg) in &rendered {
         let png_path = out_dir.join(format!("{stem}.png"));
         let svg_path = out_dir.join(format!("{stem}.svg"));
-        crate::promp::io::write_atomically(&png_path, png)?;
-        crate::promp::io::write_atomically(&svg_path, svg.as_bytes())?;
+        write_atomically(&png_path, png)?;
+        write_atomically(&svg_path, svg.as_bytes())?;
         files.extend([png_path, svg_path]);
     }
     Ok(FiguresOutcome {

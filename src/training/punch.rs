@@ -1,12 +1,4 @@
-//! The training phase (paper §IV-A; issue 7): the demonstrator records its demonstrations in
-//! simulation and the task models are learned from them, then cached as files
-//! (`teleassist train-tasks SCENARIO`).
-//!
-//! What a scenario trains depends on its objects: a door gets its task library
-//! ([`super::door_tasks`], 20 reaches per task, learned exactly as the assisted runs learn it);
-//! a punch target gets the punch models below; a scenario with both gets both.
-//!
-//! **Punches.** Paper §IV-A: one ProMP per body part covers every technique (left hand pose,
+//! The punch models of paper §IV-A: one ProMP per body part covers every technique (left hand pose,
 //! left forearm orientation, chest orientation), learned from 27 demonstrations, 9 jabs,
 //! 9 hooks and 9 uppercuts, in the target frame; Table I tests it on 10 further punches. The
 //! demonstrator is one seeded draw of `operators/demonstrator.toml`; its hand moves by the
@@ -21,43 +13,32 @@
 //! it); the forearm follows whatever the IK gives the arm. The paper's demonstrator wore
 //! trackers on the forearms and chest; ours streams only the hand through the motor model,
 //! the chest's turn is planned without tracker noise. The robot follows through
-//! the kinematic IK ghost at 200 Hz (as the door demonstrations do); the palm pose, forearm
+//! the kinematic IK ghost at 200 Hz ([`Ghost`], as the door demonstrations do); the palm pose, forearm
 //! and chest orientations are recorded in the target frame, trimmed at motion start by the
 //! 4 cm rule ([`MotionStartDetector`]) and sampled every [`PUNCH_SAMPLE_PERIOD`].
-//!
-//! Files, under `OUT/<scenario file stem>/`: `open-lever.json`, `push-leaf.json` (one
-//! [`SavedModel`] per door task) and `door-demonstrations.csv`; `punch.json` (a body-part set
-//! with parts `left_hand`, `left_forearm`, `chest`) and `punch-demonstrations.csv` (training
-//! and test punches). Everything is computed before anything is written; each file is written
-//! atomically. Same scenario and options ⇒ byte-identical files.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use nalgebra::{DMatrix, DVector, Rotation3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::assisted_door::{AssistedRunError, AssistedRunOptions, learn_door_library};
-use super::door_opening::standing_configuration;
-use super::door_tasks::{DOOR_SAMPLE_PERIOD, DoorTaskLibrary, gaze_at};
-use super::scripted::{TrialError, load_model};
+use super::ghost::{Ghost, GhostError};
 use crate::assist::predict::pose_rows;
 use crate::control::ik::{CHEST, LEFT_FOREARM, LEFT_PALM};
-use crate::control::{ActiveSetQp, FrameTarget, IkSettings, IkSolver, IkTargets, MinimumJerkPose};
+use crate::control::{FrameTarget, IkSettings, IkTargets, MinimumJerkPose};
 use crate::operator::{
-    MotorModel, ProfileError, ReachError, TRACKER_RATE_HZ, TrackedReach, load_profile,
+    MotorModel, ProfileError, ReachError, Submovements, TimedStream, load_profile,
 };
-use crate::pose::{Pose, pose_from_parts, quaternion_to_xyzw, so3_log};
-use crate::promp::io::{DemoLayout, SavedModel, save_body_part_set, save_model, write_atomically};
-use crate::promp::{
-    BodyPartSet, DataError, LearnOptions, MotionStartDetector, PrompError, ValueLayout,
-};
+use crate::pose::{Pose, pose_from_parts, quaternion_to_xyzw};
+use crate::promp::{BodyPartSet, LearnOptions, MotionStartDetector, PrompError, ValueLayout};
 use crate::random::{derive_seed, uniform};
-use crate::robot::{Data, FrameIndex, Model, forward_kinematics, update_frame_placement};
-use crate::scenario::{PunchTarget, ScenarioError, StartPose, WorldObject, load_scenario};
-use crate::scenario::{pose_of, urdf_path};
+use crate::robot::{
+    Data, FrameIndex, MissingFrame, Model, gaze_at, standing_configuration, update_frame_placement,
+};
+use crate::scenario::{PunchTarget, StartPose, pose_of};
+use crate::sim::Side;
 
 /// Seconds between samples of the punch demonstrations and models (100 Hz: a punch lasts
 /// 0.3–0.7 s, so 30–70 samples for the 20 basis functions; the door's 20 Hz would leave 6).
@@ -67,11 +48,6 @@ pub const PUNCH_SAMPLE_PERIOD: f64 = 0.01;
 pub const LEFT_HAND_PART: &str = "left_hand";
 pub const LEFT_FOREARM_PART: &str = "left_forearm";
 pub const CHEST_PART: &str = "chest";
-
-/// The demonstrator's profile in this repository.
-pub fn demonstrator_profile_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("operators/demonstrator.toml")
-}
 
 /// The punching techniques of paper §IV-A.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -276,7 +252,9 @@ pub enum PunchError {
     #[error("learning the punch models: {0}")]
     Learn(#[from] PrompError),
     #[error(transparent)]
-    Trial(#[from] TrialError),
+    MissingFrame(#[from] MissingFrame),
+    #[error(transparent)]
+    Ghost(#[from] GhostError),
 }
 
 /// A palm-frame rotation whose fingers axis (the palm frame's −Y) is `fingers` and whose Z is
@@ -314,51 +292,6 @@ struct FaceOfBox {
     across: [(usize, f64); 2],
 }
 
-/// The hand's superposed submovements (module documentation): each reach's displacement from
-/// its own start, added from its start time on.
-struct Submovements {
-    origin: Pose,
-    /// (start time, plan start, tracked reach).
-    reaches: Vec<(f64, Pose, TrackedReach)>,
-}
-
-impl Submovements {
-    fn end_s(&self) -> f64 {
-        self.reaches
-            .iter()
-            .map(|(t0, _, r)| t0 + r.duration_s())
-            .fold(0.0, f64::max)
-    }
-
-    fn pose(&self, t: f64) -> Pose {
-        let mut position = self.origin.translation.vector;
-        let mut rotation = self.origin.rotation;
-        for (t0, start, reach) in &self.reaches {
-            if t < *t0 {
-                continue;
-            }
-            let p = reach.pose_at(t - t0);
-            position += p.translation.vector - start.translation.vector;
-            rotation = p.rotation * start.rotation.inverse() * rotation;
-        }
-        pose_from_parts(position, rotation)
-    }
-
-    /// The streamed target at `t`, its velocity by a backward difference over one tracker
-    /// sample (the tracker gives poses only).
-    fn target(&self, t: f64) -> FrameTarget {
-        let dt = 1.0 / TRACKER_RATE_HZ;
-        let now = self.pose(t);
-        let before = self.pose(t - dt);
-        FrameTarget {
-            position: Some(now.translation.vector),
-            orientation: Some(now.rotation),
-            linear_velocity: (now.translation.vector - before.translation.vector) / dt,
-            angular_velocity: so3_log(&(now.rotation * before.rotation.inverse())) / dt,
-        }
-    }
-}
-
 /// The frames a punch records.
 struct PunchFrames {
     palm: FrameIndex,
@@ -367,12 +300,8 @@ struct PunchFrames {
 }
 
 impl PunchFrames {
-    fn new(model: &Model) -> Result<PunchFrames, TrialError> {
-        let frame = |name: &'static str| {
-            model
-                .frame_index(name)
-                .ok_or(TrialError::MissingFrame(name))
-        };
+    fn new(model: &Model) -> Result<PunchFrames, MissingFrame> {
+        let frame = |name: &'static str| model.frame_index(name).ok_or(MissingFrame(name));
         Ok(PunchFrames {
             palm: frame(LEFT_PALM)?,
             forearm: frame(LEFT_FOREARM)?,
@@ -380,9 +309,8 @@ impl PunchFrames {
         })
     }
 
-    /// Palm, forearm and chest in the world at `q`.
-    fn poses(&self, model: &Model, data: &mut Data, q: &DVector<f64>) -> [Pose; 3] {
-        forward_kinematics(model, data, q);
+    /// Palm, forearm and chest in the world, from `data`'s forward kinematics.
+    fn poses(&self, model: &Model, data: &mut Data) -> [Pose; 3] {
         [self.palm, self.forearm, self.chest]
             .map(|f| update_frame_placement(model, data, f).to_isometry())
     }
@@ -424,7 +352,7 @@ impl PunchScene<'_> {
         ));
         let model = self.model;
         let start = &self.starts[index % self.starts.len()];
-        let mut q = standing_configuration(model, start);
+        let mut q = standing_configuration(model, start.position_m, start.approach_yaw_rad);
         gaze_at(model, &mut q, &self.t_world_target.translation.vector)?;
         let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), start.approach_yaw_rad);
         let t_world_robot = Pose::from_parts(
@@ -477,10 +405,8 @@ impl PunchScene<'_> {
         // To the guard and hold it (not recorded), the chest held where it stands.
         let settings = IkSettings::default();
         let dt = settings.dt;
-        let mut ik = IkSolver::with_solver(model, settings, ActiveSetQp::default(), &q)
-            .map_err(TrialError::from)?;
-        let mut data = Data::new(model);
-        let [palm0, _, chest0] = self.frames.poses(model, &mut data, &q);
+        let mut ghost = Ghost::new(model, settings, &q, Side::Left)?;
+        let [palm0, _, chest0] = self.frames.poses(model, ghost.data_mut());
         let to_guard = MinimumJerkPose {
             start: palm0,
             end: guard,
@@ -488,26 +414,15 @@ impl PunchScene<'_> {
         };
         let chest_hold = FrameTarget::orientation(chest0.rotation);
         let guard_ticks = ((spec.to_guard_s + spec.guard_hold_s) / dt).round() as usize;
-        let mut ik_holds = 0;
-        for tick in 1..=guard_ticks {
-            let s = to_guard.sample(tick as f64 * dt);
-            let targets = IkTargets {
-                left_palm: Some(FrameTarget {
-                    position: Some(s.pose.translation.vector),
-                    orientation: Some(s.pose.rotation),
-                    linear_velocity: s.linear_velocity,
-                    angular_velocity: s.angular_velocity,
-                }),
-                chest: Some(chest_hold),
-                ..IkTargets::default()
-            };
-            let output = ik.solve_tick(model, &q, &targets);
-            ik_holds += usize::from(output.is_hold());
-            q.copy_from(&output.q);
-        }
+        let mut to_the_guard = TimedStream::new(|t| IkTargets {
+            left_palm: Some(to_guard.sample(t).to_target()),
+            chest: Some(chest_hold),
+            ..IkTargets::default()
+        });
+        let mut ik_holds = ghost.stream(&mut to_the_guard, 1..=guard_ticks, |_, _| {});
 
         // The punch: the demonstrator's reaches from where the ghost's palm holds the guard.
-        let [palm_at_guard, _, chest_at_guard] = self.frames.poses(model, &mut data, &q);
+        let [palm_at_guard, _, chest_at_guard] = self.frames.poses(model, ghost.data_mut());
         let reach_error = |source| PunchError::Reach {
             technique: technique.name(),
             source,
@@ -548,11 +463,10 @@ impl PunchScene<'_> {
         };
         let ticks = ((end + spec.settle_s) / dt).ceil() as usize;
         let mut recorded = Vec::with_capacity(ticks + 1);
-        recorded.push(self.frames.poses(model, &mut data, &q));
-        for tick in 1..=ticks {
-            let t = tick as f64 * dt;
+        recorded.push(self.frames.poses(model, ghost.data_mut()));
+        let mut punch = TimedStream::new(|t| {
             let chest = chest_turn.sample(t);
-            let targets = IkTargets {
+            IkTargets {
                 left_palm: Some(hand.target(t)),
                 chest: Some(FrameTarget {
                     position: None,
@@ -561,12 +475,11 @@ impl PunchScene<'_> {
                     angular_velocity: chest.angular_velocity,
                 }),
                 ..IkTargets::default()
-            };
-            let output = ik.solve_tick(model, &q, &targets);
-            ik_holds += usize::from(output.is_hold());
-            q.copy_from(&output.q);
-            recorded.push(self.frames.poses(model, &mut data, &q));
-        }
+            }
+        });
+        ik_holds += ghost.stream(&mut punch, 1..=ticks, |model, data| {
+            recorded.push(self.frames.poses(model, data));
+        });
 
         let positions: Vec<Vector3<f64>> =
             recorded.iter().map(|p| p[0].translation.vector).collect();
@@ -712,222 +625,6 @@ pub fn learn_punches(
         face_normal: face.normal,
         face_centre: face.centre,
     })
-}
-
-/// Options of [`train_tasks`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainOptions {
-    /// The door's plant settings, templates and demonstration spec (as the assisted runs use
-    /// them, so the cached door models are the ones they learn).
-    pub door: AssistedRunOptions,
-    pub punch: PunchSpec,
-    /// The demonstrator's operator profile.
-    pub demonstrator: PathBuf,
-}
-
-impl Default for TrainOptions {
-    fn default() -> Self {
-        TrainOptions {
-            door: AssistedRunOptions::default(),
-            punch: PunchSpec::default(),
-            demonstrator: demonstrator_profile_path(),
-        }
-    }
-}
-
-/// What [`train_tasks`] learned and wrote.
-#[derive(Debug, Clone)]
-pub struct TrainingOutcome {
-    /// The directory the files were written to.
-    pub out_dir: PathBuf,
-    /// Every file written, in writing order.
-    pub files: Vec<PathBuf>,
-    pub door: Option<DoorTaskLibrary>,
-    pub punch: Option<PunchLibrary>,
-}
-
-/// Why training failed; nothing was written.
-#[derive(Debug, thiserror::Error)]
-pub enum TrainingError {
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    #[error("{}: nothing to train: expected a door or a punch target in objects", path.display())]
-    NothingToTrain { path: PathBuf },
-    #[error("{}: {source}", path.display())]
-    Robot {
-        path: PathBuf,
-        #[source]
-        source: Box<TrialError>,
-    },
-    #[error("{}: door tasks: {source}", path.display())]
-    Door {
-        path: PathBuf,
-        #[source]
-        source: Box<AssistedRunError>,
-    },
-    #[error("{}: punches: {source}", path.display())]
-    Punch {
-        path: PathBuf,
-        #[source]
-        source: Box<PunchError>,
-    },
-    #[error("{}: the file name has no stem to name the output directory", path.display())]
-    NoStem { path: PathBuf },
-    #[error("{}: cannot create the directory: {source}", path.display())]
-    CreateDir {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error(transparent)]
-    Write(#[from] DataError),
-}
-
-/// Trains the tasks of the scenario at `scenario_path` (module documentation) and writes them
-/// under `out_root/<scenario file stem>/`.
-pub fn train_tasks(
-    scenario_path: &Path,
-    out_root: &Path,
-    options: &TrainOptions,
-) -> Result<TrainingOutcome, TrainingError> {
-    let path = || scenario_path.to_path_buf();
-    let scenario = load_scenario(scenario_path)?;
-    let stem = scenario_path
-        .file_stem()
-        .ok_or_else(|| TrainingError::NoStem { path: path() })?;
-    let door = scenario.objects.iter().find_map(|o| match o {
-        WorldObject::Door(d) => Some(d),
-        _ => None,
-    });
-    let target = scenario.objects.iter().find_map(|o| match o {
-        WorldObject::PunchTarget(t) => Some(t),
-        _ => None,
-    });
-    if door.is_none() && target.is_none() {
-        return Err(TrainingError::NothingToTrain { path: path() });
-    }
-    let (model, _) = load_model(&urdf_path(&scenario, scenario_path)).map_err(|source| {
-        TrainingError::Robot {
-            path: path(),
-            source: Box::new(source),
-        }
-    })?;
-    let starts = &scenario.robot.start_poses;
-    let door_library = door
-        .map(|d| learn_door_library(&model, d, starts, &options.door))
-        .transpose()
-        .map_err(|source| TrainingError::Door {
-            path: path(),
-            source: Box::new(source),
-        })?
-        .map(|d| d.library);
-    let punch_library = target
-        .map(|t| learn_punches(&model, t, starts, &options.demonstrator, &options.punch))
-        .transpose()
-        .map_err(|source| TrainingError::Punch {
-            path: path(),
-            source: Box::new(source),
-        })?;
-
-    let out_dir = out_root.join(stem);
-    std::fs::create_dir_all(&out_dir).map_err(|source| TrainingError::CreateDir {
-        path: out_dir.clone(),
-        source,
-    })?;
-    let mut files = Vec::new();
-    if let Some(library) = &door_library {
-        for linked in &library.tasks {
-            let file = out_dir.join(format!("{}.json", linked.task.name));
-            save_model(
-                &file,
-                &SavedModel {
-                    demo_layout: DemoLayout::Pose,
-                    model: linked.task.hand.clone(),
-                },
-            )?;
-            files.push(file);
-        }
-        let file = out_dir.join("door-demonstrations.csv");
-        write_atomically(&file, door_csv(library).as_bytes())?;
-        files.push(file);
-    }
-    if let Some(library) = &punch_library {
-        let file = out_dir.join("punch.json");
-        save_body_part_set(&file, &library.models, DemoLayout::Pose)?;
-        files.push(file);
-        let file = out_dir.join("punch-demonstrations.csv");
-        write_atomically(&file, punch_csv(library).as_bytes())?;
-        files.push(file);
-    }
-    Ok(TrainingOutcome {
-        out_dir,
-        files,
-        door: door_library,
-        punch: punch_library,
-    })
-}
-
-fn push_pose(line: &mut String, pose: &Pose) {
-    let t = pose.translation.vector;
-    let _ = write!(line, ",{},{},{}", t.x, t.y, t.z);
-    push_orientation(line, &pose.rotation);
-}
-
-fn push_orientation(line: &mut String, q: &UnitQuaternion<f64>) {
-    let [x, y, z, w] = quaternion_to_xyzw(q);
-    let _ = write!(line, ",{x},{y},{z},{w}");
-}
-
-/// The door demonstrations, one row per sample (Rust's shortest round-trip floats, so the
-/// bytes are deterministic); palm in the door frame.
-pub fn door_csv(library: &DoorTaskLibrary) -> String {
-    let mut s = String::from("task,demo,start,sample,time_s,px,py,pz,qx,qy,qz,qw\n");
-    let mut counts = BTreeMap::new();
-    for d in &library.demonstrations {
-        let k = counts.entry(d.task).or_insert(0usize);
-        for (i, pose) in d.palm_in_door.iter().enumerate() {
-            let _ = write!(
-                s,
-                "{},{},{},{},{}",
-                d.task.name(),
-                k,
-                d.start.name,
-                i,
-                i as f64 * DOOR_SAMPLE_PERIOD
-            );
-            push_pose(&mut s, pose);
-            s.push('\n');
-        }
-        *k += 1;
-    }
-    s
-}
-
-/// The punches, one row per sample; everything in the target frame.
-pub fn punch_csv(library: &PunchLibrary) -> String {
-    let mut s = String::from(
-        "technique,split,demo,sample,time_s,hand_px,hand_py,hand_pz,hand_qx,hand_qy,hand_qz,\
-         hand_qw,forearm_qx,forearm_qy,forearm_qz,forearm_qw,chest_qx,chest_qy,chest_qz,\
-         chest_qw\n",
-    );
-    for d in &library.demonstrations {
-        for i in 0..d.left_palm.len() {
-            let _ = write!(
-                s,
-                "{},{},{},{},{}",
-                d.technique.name(),
-                d.split.name(),
-                d.index,
-                i,
-                i as f64 * PUNCH_SAMPLE_PERIOD
-            );
-            push_pose(&mut s, &d.left_palm[i]);
-            push_orientation(&mut s, &d.left_forearm[i]);
-            push_orientation(&mut s, &d.chest[i]);
-            s.push('\n');
-        }
-    }
-    s
 }
 
 #[cfg(test)]

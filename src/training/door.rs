@@ -1,6 +1,7 @@
-//! The door's task library, learned from demonstrations recorded in simulation (paper §IV-A:
-//! fewer than 30 demonstrations, "done in different ways"; DESIGN §7's demonstrator). Until the
-//! synthetic operators land, a scripted demonstrator records them.
+//! A lever door as a task: its object model from the plant's layout (ground truth, the numbers
+//! the assistance is given), the affordance template for its swing, the hand that opens it,
+//! and the task library learned from the demonstrator's recordings in simulation (paper §IV-A:
+//! fewer than 30 demonstrations, "done in different ways"; DESIGN §7).
 //!
 //! Two tasks are linked to a lever door, so that recognition has a choice to make:
 //! - **`open-lever`**: the palm to the affordance template's first waypoint (the pre-grasp
@@ -12,27 +13,34 @@
 //! `position_jitter_m` and turned by up to `yaw_jitter_rad` (varied approach positions and
 //! angles), looking at the handle; the demonstrator's hand moves by a minimum-jerk reach of a
 //! random duration from the palm's standing pose to the task's goal, bent by a random bulge
-//! (the "different ways"); the kinematic ghost robot follows it through the IK at 200 Hz, and the
-//! ghost's palm is recorded in the door frame. Recordings are trimmed at motion start by the
+//! (the "different ways"); the kinematic ghost robot follows it through the IK at 200 Hz
+//! ([`Ghost`]), and the ghost's palm is recorded in the door frame. Recordings are trimmed at motion start by the
 //! assistance's own [`crate::promp::MotionStartDetector`] rule (so phase 0 of the models is
 //! where live observation begins) and sampled every [`DOOR_SAMPLE_PERIOD`].
 
-use crate::assist::palm_targets;
+use std::path::{Path, PathBuf};
+
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::door_opening::{fingers_in_palm, standing_configuration};
-use super::scripted::TrialError;
+use super::ghost::{Ghost, GhostError};
 use crate::assist::predict::{Task, pose_rows};
-use crate::assist::{AffordanceTemplate, BindError, DoorKinematics, LinkedTask, fingers_down_grip};
-use crate::control::{ActiveSetQp, FrameTarget, IkSettings, IkSolver, MinimumJerkPose};
+use crate::assist::{
+    AffordanceTemplate, BindError, DoorKinematics, LinkedTask, fingers_down_grip, load_templates_in,
+};
+use crate::control::ik::palm_frame_name;
+use crate::control::{IkSettings, IkTargets};
+use crate::operator::{DemonstrationSpec, HumanReach, TimedStream};
 use crate::pose::Pose;
 use crate::promp::{LearnOptions, MotionStartDetector, PoseProMP, PrompError, ValueLayout};
 use crate::random::{derive_seed, uniform};
-use crate::robot::{Data, FrameIndex, Model, forward_kinematics, update_frame_placement};
-use crate::scenario::StartPose;
-use crate::sim::Side;
+use crate::robot::{
+    FrameIndex, MissingFrame, Model, fingers_in_palm, gaze_at, standing_configuration,
+    update_frame_placement,
+};
+use crate::scenario::{Door, FileError, Opening, StartPose};
+use crate::sim::{DoorConfig, DoorGeometry, PlantError, Side};
 
 /// Seconds between samples of the door demonstrations and of the models learned from them
 /// (20 Hz: the reference the joystick plays is interpolated between samples).
@@ -70,37 +78,6 @@ impl DoorTask {
 const PUSH_LEAF_BEYOND_LEVER_M: f64 = 0.02;
 const PUSH_LEAF_TOWARD_LEVER_M: f64 = 0.05;
 const PUSH_LEAF_HEIGHT_M: f64 = 0.85;
-
-/// How the demonstrator varies its demonstrations.
-#[derive(Debug, Clone, PartialEq)]
-pub struct DemonstrationSpec {
-    /// Demonstrations per task. Default 20 (paper: fewer than 30 in all; issue 7: 20 door
-    /// reaches).
-    pub per_task: usize,
-    pub seed: u64,
-    /// Start positions within this distance of a scenario start pose (uniform square), m.
-    /// Default 0.04.
-    pub position_jitter_m: f64,
-    /// Headings within this of a start pose's, rad. Default 0.1.
-    pub yaw_jitter_rad: f64,
-    /// Reach durations, uniform, s. Default 1.6–2.4 (a 0.4 m reach at human pace).
-    pub duration_s: (f64, f64),
-    /// Standard deviation of each component of the mid-reach bulge, m. Default 0.03.
-    pub bulge_sd_m: f64,
-}
-
-impl Default for DemonstrationSpec {
-    fn default() -> Self {
-        DemonstrationSpec {
-            per_task: 20,
-            seed: 1,
-            position_jitter_m: 0.04,
-            yaw_jitter_rad: 0.1,
-            duration_s: (1.6, 2.4),
-            bulge_sd_m: 0.03,
-        }
-    }
-}
 
 /// One recorded demonstration.
 #[derive(Debug, Clone, PartialEq)]
@@ -142,8 +119,17 @@ pub enum DoorTaskError {
         #[source]
         source: PrompError,
     },
+    #[error("the door's layout: {0}")]
+    Plant(#[from] PlantError),
+    /// An affordance template file.
     #[error(transparent)]
-    Trial(#[from] TrialError),
+    File(#[from] FileError),
+    #[error("{}: no affordance template for {opening:?} doors", dir.display())]
+    NoTemplate { dir: PathBuf, opening: Opening },
+    #[error(transparent)]
+    MissingFrame(#[from] MissingFrame),
+    #[error(transparent)]
+    Ghost(#[from] GhostError),
 }
 
 /// Where a task ends in the door frame (`template`: the door's template, whose first waypoint
@@ -178,48 +164,6 @@ pub fn door_task_goal(
     })
 }
 
-/// A neck posture that points the head camera at `point` (world), from `q`; a few fixed-point
-/// iterations on yaw and pitch, within the neck's limits. The operator looks at the door.
-pub fn gaze_at(
-    model: &Model,
-    q: &mut DVector<f64>,
-    point: &Vector3<f64>,
-) -> Result<(), TrialError> {
-    let camera = model
-        .frame_index("HEAD_CAMERA")
-        .ok_or(TrialError::MissingFrame("HEAD_CAMERA"))?;
-    let yaw = model
-        .joint_index("NECK_Z")
-        .ok_or(TrialError::MissingFrame("NECK_Z"))?;
-    let pitch = model
-        .joint_index("NECK_Y")
-        .ok_or(TrialError::MissingFrame("NECK_Y"))?;
-    let mut data = Data::new(model);
-    for _ in 0..8 {
-        forward_kinematics(model, &mut data, q);
-        let pose = update_frame_placement(model, &mut data, camera).to_isometry();
-        let d = pose.inverse_transform_point(&nalgebra::Point3::from(*point));
-        let yaw_error = d.y.atan2(d.x);
-        let pitch_error = (-d.z).atan2((d.x * d.x + d.y * d.y).sqrt());
-        for (j, error) in [(yaw, yaw_error), (pitch, pitch_error)] {
-            let joint = &model.joints()[j];
-            q[7 + j] = (q[7 + j] + error).clamp(joint.lower_limit, joint.upper_limit);
-        }
-    }
-    Ok(())
-}
-
-/// The standing configuration at `start` looking at `gaze` (world).
-pub fn standing_and_looking(
-    model: &Model,
-    start: &StartPose,
-    gaze: &Vector3<f64>,
-) -> Result<DVector<f64>, TrialError> {
-    let mut q = standing_configuration(model, start);
-    gaze_at(model, &mut q, gaze)?;
-    Ok(q)
-}
-
 /// What the operator looks at: halfway between the lever's grip and the marker (both in view).
 pub fn door_gaze_point(
     t_world_door: &Pose,
@@ -231,66 +175,115 @@ pub fn door_gaze_point(
     0.5 * (grip.translation.vector + marker.translation.vector)
 }
 
-/// A demonstrator's or scripted operator's reach: minimum jerk from `start` to `goal` in
-/// `duration` s, its path bent by `bulge` at mid-reach (`16 τ²(1 − τ)²`, zero at both ends).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HumanReach {
-    pub start: Pose,
-    pub goal: Pose,
-    pub duration: f64,
-    pub bulge: Vector3<f64>,
-}
-
-impl HumanReach {
-    /// A reach with a duration and a bulge drawn from `spec`'s ranges.
-    pub fn draw(
-        start: Pose,
-        goal: Pose,
-        spec: &DemonstrationSpec,
-        rng: &mut ChaCha8Rng,
-    ) -> HumanReach {
-        let duration = uniform(rng, spec.duration_s.0, spec.duration_s.1);
-        let bulge = Vector3::from_fn(|_, _| spec.bulge_sd_m * crate::random::standard_normal(rng));
-        HumanReach {
-            start,
-            goal,
-            duration,
-            bulge,
-        }
-    }
-
-    /// The hand at `t` s from the start (held at the goal afterwards), with its velocities.
-    pub fn target(&self, t: f64) -> FrameTarget {
-        let segment = MinimumJerkPose {
-            start: self.start,
-            end: self.goal,
-            duration: self.duration,
-        };
-        let s = segment.sample(t);
-        let tau = (t / self.duration).clamp(0.0, 1.0);
-        let bump = 16.0 * tau * tau * (1.0 - tau) * (1.0 - tau);
-        let dbump = if (0.0..1.0).contains(&tau) {
-            32.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / self.duration
-        } else {
-            0.0
-        };
-        FrameTarget {
-            position: Some(s.pose.translation.vector + self.bulge * bump),
-            orientation: Some(s.pose.rotation),
-            linear_velocity: s.linear_velocity + self.bulge * dbump,
-            angular_velocity: s.angular_velocity,
-        }
-    }
-
-    /// The hand's pose at `t`.
-    pub fn pose(&self, t: f64) -> Pose {
-        self.target(t).to_pose()
+/// The door's joints as the assistance layer knows them, from the plant's layout of the
+/// scenario's `door` (the same numbers: ground truth).
+pub fn door_kinematics(door: &Door, geometry: &DoorGeometry) -> DoorKinematics {
+    DoorKinematics {
+        opening: door.opening,
+        hinge_point: geometry.hinge_point,
+        hinge_axis: geometry.hinge_axis,
+        handle_in_leaf: geometry.handle_in_leaf,
+        handle_axis: geometry.handle_axis,
+        grasp_in_handle: geometry.grasp_in_handle,
+        handle_range_rad: door.handle_range_rad,
+        unlatch_angle_rad: door.unlatch_angle_rad,
     }
 }
 
-fn palm_pose(model: &Model, data: &mut Data, q: &DVector<f64>, palm: FrameIndex) -> Pose {
-    forward_kinematics(model, data, q);
-    update_frame_placement(model, data, palm).to_isometry()
+/// The hand on the handle's side: the left one if the grasp point lies to the left of the
+/// robot's heading at `start`, else the right.
+pub fn hand_for_handle(start: &StartPose, grasp_world: &Pose) -> Side {
+    let offset = grasp_world.translation.vector
+        - Vector3::new(start.position_m[0], start.position_m[1], 0.0);
+    let heading_left = Vector3::new(
+        -start.approach_yaw_rad.sin(),
+        start.approach_yaw_rad.cos(),
+        0.0,
+    );
+    if offset.dot(&heading_left) >= 0.0 {
+        Side::Left
+    } else {
+        Side::Right
+    }
+}
+
+/// The template for `opening` doors among the templates in `dir`.
+pub fn template_for(dir: &Path, opening: Opening) -> Result<AffordanceTemplate, DoorTaskError> {
+    load_templates_in(dir)?
+        .into_iter()
+        .find(|t| t.opening == opening)
+        .ok_or_else(|| DoorTaskError::NoTemplate {
+            dir: dir.to_path_buf(),
+            opening,
+        })
+}
+
+/// `scenarios/affordances/` of this repository.
+pub fn affordance_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/affordances")
+}
+
+/// A door's object model and the task library learned for it.
+pub struct DoorLibrary {
+    pub geometry: DoorGeometry,
+    pub kinematics: DoorKinematics,
+    pub template: AffordanceTemplate,
+    pub library: DoorTaskLibrary,
+}
+
+/// How a door's task library is learned: the door laid out with the plant's `door_config` (so
+/// the assistance's object model is the plant's door), its template from the directory
+/// `templates`, the demonstrations varied by `demonstrations`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DoorTraining {
+    pub door_config: DoorConfig,
+    pub templates: PathBuf,
+    pub demonstrations: DemonstrationSpec,
+}
+
+impl Default for DoorTraining {
+    fn default() -> Self {
+        DoorTraining {
+            door_config: DoorConfig::default(),
+            templates: affordance_dir(),
+            demonstrations: DemonstrationSpec::default(),
+        }
+    }
+}
+
+/// The door's object model and its task library, learned from the demonstrator's recordings
+/// around `starts` (the opening hand: the one on the lever's side of the first start pose).
+/// The trials and the training phase learn it alike, so the cached models are the ones the
+/// trials use.
+pub fn learn_door_library(
+    model: &Model,
+    door: &Door,
+    starts: &[StartPose],
+    training: &DoorTraining,
+) -> Result<DoorLibrary, DoorTaskError> {
+    let geometry = DoorGeometry::new(door, &training.door_config)?;
+    let kinematics = door_kinematics(door, &geometry);
+    let template = template_for(&training.templates, door.opening)?;
+    let grasp_world = geometry.door_pose * geometry.grasp_in_door();
+    let hand = starts
+        .first()
+        .map_or(Side::Left, |s| hand_for_handle(s, &grasp_world));
+    let library = learn_door_tasks(
+        model,
+        &kinematics,
+        &geometry.door_pose,
+        &geometry.marker_in_leaf,
+        &template,
+        starts,
+        hand,
+        &training.demonstrations,
+    )?;
+    Ok(DoorLibrary {
+        geometry,
+        kinematics,
+        template,
+        library,
+    })
 }
 
 /// Records the demonstrations and learns the library (module documentation). `t_world_door`
@@ -317,7 +310,6 @@ pub fn learn_door_tasks(
     let detector = MotionStartDetector::default();
     let gaze = door_gaze_point(t_world_door, door, t_door_marker);
     let to_door = t_world_door.inverse();
-    let mut data = Data::new(model);
     let mut demonstrations = Vec::new();
     for task in DoorTask::ALL {
         let goal = t_world_door * door_task_goal(task, door, template, &fingers)?;
@@ -335,22 +327,17 @@ pub fn learn_door_tasks(
                 approach_yaw_rad: base.approach_yaw_rad
                     + uniform(&mut rng, -spec.yaw_jitter_rad, spec.yaw_jitter_rad),
             };
-            let mut q = standing_and_looking(model, &start, &gaze)?;
-            let reach =
-                HumanReach::draw(palm_pose(model, &mut data, &q, palm), goal, spec, &mut rng);
-            let mut ik =
-                IkSolver::with_solver(model, ik_settings.clone(), ActiveSetQp::default(), &q)
-                    .map_err(TrialError::from)?;
+            let q = standing_and_looking(model, &start, &gaze)?;
+            let mut ghost = Ghost::new(model, ik_settings.clone(), &q, hand)?;
+            let start_palm = ghost.frame_pose(palm);
+            let reach = HumanReach::draw(start_palm, goal, spec, &mut rng);
             let ticks = (reach.duration / ik_settings.dt).ceil() as usize;
             let mut recorded = Vec::with_capacity(ticks + 1);
-            recorded.push(palm_pose(model, &mut data, &q, palm));
-            for tick in 1..=ticks {
-                let target = reach.target(tick as f64 * ik_settings.dt);
-                let targets = palm_targets(hand, target);
-                let output = ik.solve_tick(model, &q, &targets);
-                q.copy_from(&output.q);
-                recorded.push(palm_pose(model, &mut data, &q, palm));
-            }
+            recorded.push(start_palm);
+            let mut demonstrator = TimedStream::new(|t| IkTargets::palm(hand, reach.target(t)));
+            ghost.stream(&mut demonstrator, 1..=ticks, |model, data| {
+                recorded.push(update_frame_placement(model, data, palm).to_isometry());
+            });
             let positions: Vec<Vector3<f64>> =
                 recorded.iter().map(|p| p.translation.vector).collect();
             let first = detector
@@ -402,12 +389,18 @@ pub fn learn_door_tasks(
 }
 
 /// The palm frame of `hand`.
-pub fn palm_frame(model: &Model, hand: Side) -> Result<FrameIndex, TrialError> {
-    let name = match hand {
-        Side::Left => crate::control::ik::LEFT_PALM,
-        Side::Right => crate::control::ik::RIGHT_PALM,
-    };
-    model
-        .frame_index(name)
-        .ok_or(TrialError::MissingFrame(name))
+pub fn palm_frame(model: &Model, hand: Side) -> Result<FrameIndex, MissingFrame> {
+    let name = palm_frame_name(hand);
+    model.frame_index(name).ok_or(MissingFrame(name))
+}
+
+/// The standing configuration at `start` looking at `gaze` (world).
+pub fn standing_and_looking(
+    model: &Model,
+    start: &StartPose,
+    gaze: &Vector3<f64>,
+) -> Result<DVector<f64>, MissingFrame> {
+    let mut q = standing_configuration(model, start.position_m, start.approach_yaw_rad);
+    gaze_at(model, &mut q, gaze)?;
+    Ok(q)
 }

@@ -1,19 +1,50 @@
-//! Reading back the demonstration CSVs that `train-tasks` caches ([`super::training`]):
-//! `punch-demonstrations.csv` and `door-demonstrations.csv`, so the studies and figures use the
-//! cached models with the demonstrations they were learned from instead of recording again.
-//!
-//! Both files have label columns, a sample index counting from 0 within each demonstration,
-//! a time, then the values. Rows of one demonstration are consecutive.
+//! Files every layer writes or reads back: atomic writes (a temporary sibling renamed into
+//! place, so a failed write never leaves a partial or clobbered file) and the labelled CSV
+//! tables of the training cache (label cells, a sample index, a time, then the values; Rust's
+//! shortest round-trip floats, so the bytes are deterministic).
 
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, UnitQuaternion};
 
-use crate::pose::quaternion_from_xyzw;
+use crate::pose::{Pose, quaternion_from_xyzw, quaternion_to_xyzw};
 
-/// A cached CSV that does not read back.
+/// A file that could not be written; nothing was left at its path.
 #[derive(Debug, thiserror::Error)]
-pub enum CacheError {
+#[error("{}: {source}", path.display())]
+pub struct WriteError {
+    pub path: PathBuf,
+    #[source]
+    pub source: std::io::Error,
+}
+
+/// Writes `contents` to `path` through a temporary sibling and a rename.
+pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
+    let io_error = |source| WriteError {
+        path: path.to_owned(),
+        source,
+    };
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io_error(std::io::Error::other("not a file path")))?;
+    let mut temporary_name = std::ffi::OsString::from(".");
+    temporary_name.push(file_name);
+    temporary_name.push(format!(".tmp{}", std::process::id()));
+    let temporary = path.with_file_name(temporary_name);
+    if let Err(e) = std::fs::write(&temporary, contents) {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(io_error(e));
+    }
+    std::fs::rename(&temporary, path).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        io_error(e)
+    })
+}
+
+/// A labelled CSV that does not read back.
+#[derive(Debug, thiserror::Error)]
+pub enum LabelledCsvError {
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -28,7 +59,7 @@ pub enum CacheError {
     },
 }
 
-/// One demonstration of a cached file: its label cells and its `T × values` rows.
+/// One demonstration of a labelled CSV: its label cells and its `T × values` rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelledRows {
     pub labels: Vec<String>,
@@ -37,14 +68,15 @@ pub struct LabelledRows {
 
 /// Reads `path`: header `header` exactly, then rows of `labels` label cells, the sample index,
 /// the time and `header.len() − labels − 2` numbers; the quaternions whose first column (within
-/// the values) is in `quaternions` must be unit (`x, y, z, w`).
+/// the values) is in `quaternions` must be unit (`x, y, z, w`). Rows of one demonstration are
+/// consecutive, their sample index counting from 0.
 pub fn read_labelled_csv(
     path: &Path,
     header: &str,
     labels: usize,
     quaternions: &[usize],
-) -> Result<Vec<LabelledRows>, CacheError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CacheError::Io {
+) -> Result<Vec<LabelledRows>, LabelledCsvError> {
+    let text = std::fs::read_to_string(path).map_err(|source| LabelledCsvError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -58,8 +90,8 @@ pub fn parse_labelled_csv(
     header: &str,
     labels: usize,
     quaternions: &[usize],
-) -> Result<Vec<LabelledRows>, CacheError> {
-    let fail = |line: usize, reason: String| CacheError::Line {
+) -> Result<Vec<LabelledRows>, LabelledCsvError> {
+    let fail = |line: usize, reason: String| LabelledCsvError::Line {
         path: path.to_path_buf(),
         line,
         reason,
@@ -127,6 +159,19 @@ pub fn parse_labelled_csv(
         .collect())
 }
 
+/// Appends `,x,y,z,qx,qy,qz,qw` of `pose` to a labelled CSV row.
+pub fn push_pose_cells(line: &mut String, pose: &Pose) {
+    let t = pose.translation.vector;
+    let _ = write!(line, ",{},{},{}", t.x, t.y, t.z);
+    push_orientation_cells(line, &pose.rotation);
+}
+
+/// Appends `,qx,qy,qz,qw` of `q` to a labelled CSV row.
+pub fn push_orientation_cells(line: &mut String, q: &UnitQuaternion<f64>) {
+    let [x, y, z, w] = quaternion_to_xyzw(q);
+    let _ = write!(line, ",{x},{y},{z},{w}");
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -147,5 +192,14 @@ mod tests {
         let bad_q = format!("{HEADER}\nx,0,0,0,1,0,0,0,0\n");
         let e = parse_labelled_csv(&bad_q, Path::new("f.csv"), HEADER, 2, &[1]).unwrap_err();
         assert!(e.to_string().contains("line 2: column 6"), "{e}");
+    }
+
+    #[test]
+    fn a_failed_write_leaves_nothing() {
+        let dir = std::env::temp_dir().join(format!("teleassist-files-{}", std::process::id()));
+        let missing = dir.join("no-such-dir").join("out.txt");
+        let e = write_atomically(&missing, b"x").unwrap_err();
+        assert!(e.to_string().contains("out.txt"), "{e}");
+        assert!(!missing.exists());
     }
 }

@@ -1,40 +1,16 @@
 //! Many synthetic operators of each population, each doing the door by DC and by DC-AA once
 //! (`teleassist operator-sweep`): the failure modes of direct control and what the assistance
-//! changes, measured over seeded populations (issue 7).
+//! changes, measured over seeded populations.
 //!
-//! Operator `i` (1-based) of a population is the profile's draw with seed
-//! `derive_seed(i, [h])`, `h` a hash of the population's name (so populations draw independently
-//! and the list's order does not matter); it starts from the scenario's start pose
-//! `(i − 1) mod n`; both methods run with trial seed `derive_seed(i, [h, 1])`
-//! ([`operator_trial_spec`], which `teleassist trial --operator` uses too). So the first `k`
-//! operators of a sweep of `N ≥ k` are the operators of a sweep of `k`, trial for trial.
+//! Operator `i` of a population starts from the scenario's start pose `(i − 1) mod n`; both
+//! methods run with its trial seed ([`operator_trial_spec`], which `teleassist trial
+//! --operator` uses too). So the first `k` operators of a sweep of `N ≥ k` are the operators
+//! of a sweep of `k`, trial for trial.
 
-use super::assisted_door::{AssistedDoorSetup, AssistedRunError};
-use super::feasibility::population_key;
+use super::operator_trial::{OperatorTrial, operator_trial_spec, run_operator_trial};
 use super::statistics::mean_sd;
-use super::trial::{FailureKind, TrialOutcome, TrialSpec};
 use crate::operator::{Method, OperatorProfile};
-use crate::random::derive_seed;
-
-/// The trial of operator `operator` (1-based) of `profile`'s population by `method` from
-/// `start_pose` (module documentation).
-pub fn operator_trial_spec(
-    profile: &OperatorProfile,
-    operator: u64,
-    start_pose: &str,
-    method: Method,
-) -> TrialSpec {
-    let key = population_key(&profile.name);
-    TrialSpec {
-        start_pose: start_pose.to_string(),
-        method,
-        operator: profile.sample(derive_seed(operator, &[key])),
-        seed: derive_seed(operator, &[key, 1]),
-        time_limit_s: None,
-        record_history: false,
-        record_scene: false,
-    }
-}
+use crate::runtime::{FailureKind, RunError, TrialSetup};
 
 /// One trial of the sweep with its key.
 #[derive(Debug, Clone, PartialEq)]
@@ -42,27 +18,21 @@ pub struct SweepTrial {
     pub population: String,
     /// 1-based index within the population.
     pub operator: u64,
-    pub outcome: TrialOutcome,
+    pub trial: OperatorTrial,
 }
 
 /// Runs `operators` operators of each profile by each method in `methods`, in parallel on the
 /// current rayon pool; results in (population, operator, method) order whatever the thread
 /// count.
 pub fn operator_sweep(
-    setup: &AssistedDoorSetup,
+    setup: &TrialSetup,
     profiles: &[OperatorProfile],
     operators: u64,
     methods: &[Method],
-    progress: &indicatif::ProgressBar,
-) -> Result<Vec<SweepTrial>, AssistedRunError> {
+    on_trial: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepTrial>, RunError> {
     use rayon::prelude::*;
-    let starts: Vec<String> = setup
-        .scenario()
-        .robot
-        .start_poses
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
+    let starts = setup.start_names();
     if starts.is_empty() {
         return Ok(Vec::new());
     }
@@ -73,12 +43,12 @@ pub fn operator_sweep(
         .map(|&(p, i, method)| {
             let start = &starts[((i - 1) % starts.len() as u64) as usize];
             let spec = operator_trial_spec(&profiles[p], i, start, method);
-            let outcome = setup.run_trial(&spec);
-            progress.inc(1);
-            outcome.map(|outcome| SweepTrial {
+            let trial = run_operator_trial(setup, &spec);
+            on_trial();
+            trial.map(|trial| SweepTrial {
                 population: profiles[p].name.clone(),
                 operator: i,
-                outcome,
+                trial,
             })
         })
         .collect()
@@ -86,7 +56,7 @@ pub fn operator_sweep(
 
 /// One table row of a trial (also what `.ci/run` compares line by line).
 pub fn trial_row(trial: &SweepTrial) -> String {
-    let o = &trial.outcome;
+    let (t, o) = (&trial.trial, &trial.trial.outcome);
     let kinds: Vec<String> = FailureKind::ALL
         .iter()
         .map(|&k| o.failures_of(k).to_string())
@@ -96,13 +66,13 @@ pub fn trial_row(trial: &SweepTrial) -> String {
         trial.population,
         trial.operator,
         o.start_pose,
-        o.method.name(),
+        t.method.name(),
         if o.completed { "yes" } else { "no" },
         o.time_on_task_s,
         o.attempts.len(),
         o.failed_attempts(),
         kinds.join(" / "),
-        if o.fell_back_to_dc { "yes" } else { "no" },
+        if t.fell_back_to_dc { "yes" } else { "no" },
         if o.fell { "yes" } else { "no" },
     )
 }
@@ -136,10 +106,10 @@ pub fn render_operator_sweep(
     s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for &population in populations {
         for method in Method::ALL {
-            let rows: Vec<&TrialOutcome> = trials
+            let rows: Vec<&OperatorTrial> = trials
                 .iter()
-                .filter(|t| t.population == population && t.outcome.method == method)
-                .map(|t| &t.outcome)
+                .filter(|t| t.population == population && t.trial.method == method)
+                .map(|t| &t.trial)
                 .collect();
             if rows.is_empty() {
                 continue;
@@ -147,25 +117,32 @@ pub fn render_operator_sweep(
             let n = rows.len();
             let completed: Vec<f64> = rows
                 .iter()
-                .filter(|o| o.completed)
-                .map(|o| o.time_on_task_s)
+                .filter(|o| o.outcome.completed)
+                .map(|o| o.outcome.time_on_task_s)
                 .collect();
             let (time_mean, time_sd) = mean_sd(&completed);
-            let failed: Vec<f64> = rows.iter().map(|o| o.failed_attempts() as f64).collect();
+            let failed: Vec<f64> = rows
+                .iter()
+                .map(|o| o.outcome.failed_attempts() as f64)
+                .collect();
             let (failed_mean, failed_sd) = mean_sd(&failed);
             let kinds: Vec<String> = FailureKind::ALL
                 .iter()
                 .map(|&k| {
                     rows.iter()
-                        .map(|o| o.failures_of(k))
+                        .map(|o| o.outcome.failures_of(k))
                         .sum::<usize>()
                         .to_string()
                 })
                 .collect();
-            let with = |k: FailureKind| rows.iter().filter(|o| o.failures_of(k) > 0).count();
-            let retried = rows.iter().filter(|o| o.attempts.len() >= 2).count();
+            let with =
+                |k: FailureKind| rows.iter().filter(|o| o.outcome.failures_of(k) > 0).count();
+            let retried = rows
+                .iter()
+                .filter(|o| o.outcome.attempts.len() >= 2)
+                .count();
             let fell_back = rows.iter().filter(|o| o.fell_back_to_dc).count();
-            let fell = rows.iter().filter(|o| o.fell).count();
+            let fell = rows.iter().filter(|o| o.outcome.fell).count();
             s += &format!(
                 "| {population} | {} | {}/{n} ({:.0} %) | {time_mean:.1} ({time_sd:.1}) | {failed_mean:.2} ({failed_sd:.2}) | {} | {}/{n} | {}/{n} | {retried}/{n} | {fell_back}/{n} | {fell}/{n} |\n",
                 method.name(),

@@ -1,7 +1,7 @@
-//! The punch RMS study (paper §IV-B, Table I and Fig. 6; issue 8): `teleassist punch SCENARIO`.
+//! The punch RMS study (paper §IV-B, Table I and Fig. 6): `teleassist punch SCENARIO`.
 //!
 //! One ProMP per body part (left hand pose, left forearm and chest orientations) learned over
-//! all 27 training punches ([`super::training::learn_punches`]); each of the 10 test punches is
+//! all 27 training punches ([`crate::training::learn_punches`]); each of the 10 test punches is
 //! observed over its first third ([`DEFAULT_OBSERVATION_FRACTION`] of its own samples) and every
 //! part is conditioned on its own observed prefix (the paper's demonstrator wore trackers on the
 //! forearm and chest, so they are observed too). No goal is conditioned on: the paper's punch
@@ -27,22 +27,24 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::DMatrix;
 
-use super::cache::{CacheError, read_labelled_csv};
-use super::training::{
-    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD, PunchLibrary, PunchSplit,
-    PunchTechnique, TrainOptions, TrainingError, orientation_rows, train_tasks,
-};
+use super::statistics::mean_sd;
 use crate::assist::predict::pose_rows;
+use crate::files::{LabelledCsvError, WriteError, read_labelled_csv, write_atomically};
 use crate::plot::{Band, Figure, Line, Panel, PlotError, Rgb, palette};
 use crate::promp::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
 use crate::promp::evaluation::{TrajectoryError, trajectory_error};
-use crate::promp::io::{load_body_part_set, write_atomically};
+use crate::promp::io::load_body_part_set;
 use crate::promp::model::linspace_phases;
 use crate::promp::phase::{
     DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
     phases_at_times,
 };
 use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
+use crate::training::{
+    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_CSV_HEADER, PUNCH_SAMPLE_PERIOD,
+    PunchLibrary, PunchSplit, PunchTechnique, TrainOptions, TrainingError, orientation_rows,
+    train_tasks,
+};
 
 /// The paper's Table I: (row, mean, SD), units as in the row name.
 pub const PAPER_TABLE_I: [(&str, f64, f64); 4] = [
@@ -54,11 +56,6 @@ pub const PAPER_TABLE_I: [(&str, f64, f64); 4] = [
 
 /// The parts in table order.
 pub const PARTS: [&str; 3] = [LEFT_HAND_PART, LEFT_FOREARM_PART, CHEST_PART];
-
-/// Header of `punch-demonstrations.csv` ([`super::training::punch_csv`]).
-const PUNCH_CSV_HEADER: &str = "technique,split,demo,sample,time_s,hand_px,hand_py,hand_pz,\
-     hand_qx,hand_qy,hand_qz,hand_qw,forearm_qx,forearm_qy,forearm_qz,forearm_qw,chest_qx,\
-     chest_qy,chest_qz,chest_qw";
 
 /// One recorded punch as rows in each part's layout (hand `T × 7`, forearm and chest `T × 4`),
 /// target frame, one row per [`PUNCH_SAMPLE_PERIOD`] from motion start.
@@ -144,7 +141,9 @@ pub enum PunchStudyError {
     #[error("{}: the file name has no stem to name the model directory", path.display())]
     NoStem { path: PathBuf },
     #[error(transparent)]
-    Cache(#[from] CacheError),
+    Cache(#[from] LabelledCsvError),
+    #[error(transparent)]
+    Write(#[from] WriteError),
     #[error(transparent)]
     Data(#[from] DataError),
     #[error("the punch models have no part `{0}` (expected left_hand, left_forearm, chest)")]
@@ -297,14 +296,6 @@ impl TestResult {
     pub fn name(&self) -> String {
         format!("{}-{}", self.technique.name(), self.index)
     }
-}
-
-/// Mean and SD (`n − 1`) of values.
-pub fn mean_sd(values: &[f64]) -> (f64, f64) {
-    let n = values.len() as f64;
-    let mean = values.iter().sum::<f64>() / n.max(1.0);
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-    (mean, var.sqrt())
 }
 
 /// `model` conditioned on the first `observed` rows of `rows` (its layout), observation `j` at
@@ -754,13 +745,6 @@ pub fn run_punch(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn mean_sd_uses_n_minus_one() {
-        let (m, sd) = mean_sd(&[1.0, 2.0, 3.0]);
-        assert_eq!(m, 2.0);
-        assert!((sd - 1.0).abs() < 1e-12);
-    }
 
     #[test]
     fn the_table_lists_the_papers_values() {

@@ -1,0 +1,40 @@
+//! `teleassist merge`: the shard files of one study into its results.
+
+use std::path::PathBuf;
+
+use teleassist::studies::feasibility::{StudyReport, merge_shards, write_report};
+
+use crate::CliError;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// The shard files (`study --shard k/n` writes OUT/trials-shard-K-of-N.csv).
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    #[arg(long, default_value = "results/feasibility")]
+    out: PathBuf,
+}
+
+pub fn run(args: &Args) -> Result<(), CliError> {
+    let texts = args
+        .shards
+        .iter()
+        .map(|p| {
+            std::fs::read_to_string(p)
+                .map(|t| (p.display().to_string(), t))
+                .map_err(|e| CliError::argument("shard", p.display(), e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    teleassist::plot::ensure_font()?;
+    let (plan, records) = merge_shards(&texts)?;
+    let report = StudyReport::new(plan, records);
+    write_report(&args.out, &report)?;
+    print!("{}", report.table());
+    println!(
+        "wrote {}/{{table.md, trials.csv, summary.json, feasibility.png, feasibility.svg}}: {} trials from {} shards",
+        args.out.display(),
+        report.records.len(),
+        args.shards.len()
+    );
+    Ok(())
+}

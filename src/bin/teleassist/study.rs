@@ -1,0 +1,183 @@
+//! `teleassist study`: the feasibility study (paper Table II), whole or one shard.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use teleassist::files::write_atomically;
+use teleassist::record;
+use teleassist::runtime::{TrialSetup, WallTimes};
+use teleassist::sim::PlantBackend;
+use teleassist::studies::feasibility::{
+    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, run_study, trials_csv, write_report,
+};
+use teleassist::studies::operator_trial::OperatorTrial;
+
+use crate::shared::{load_profiles, parse_plant, settings_on};
+use crate::{CliError, progress};
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Scenario file with a door (scenarios/door-feasibility.toml).
+    scenario: PathBuf,
+    /// Operator profiles, one population each.
+    #[arg(long, num_args = 1.., default_values = ["operators/expert.toml", "operators/novice.toml"])]
+    profiles: Vec<PathBuf>,
+    /// Operators per population (the paper: 4; more for Monte Carlo statistics).
+    #[arg(long, default_value_t = 4)]
+    operators: u64,
+    /// Study seed: every operator draw and trial seed derives from it.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Worker threads (default: all cores); the results are the same for any count.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only slice k of n (e.g. 2/8) and write its rows to OUT/trials-shard-K-of-N.csv
+    /// for `teleassist merge`.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Simulated seconds per trial (default: the scenario's limit).
+    #[arg(long, allow_hyphen_values = true)]
+    time_limit: Option<f64>,
+    #[arg(long, default_value = "results/feasibility")]
+    out: PathBuf,
+    /// Record every trial as MCAP (Foxglove schemas) in this directory:
+    /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
+    #[arg(long, default_value = "rapier", value_parser = parse_plant)]
+    plant: PlantBackend,
+}
+
+pub fn run(args: &Args) -> Result<(), CliError> {
+    if !(1..=MAX_OPERATORS).contains(&args.operators) {
+        return Err(CliError::argument(
+            "--operators",
+            args.operators,
+            format!("expected 1..={MAX_OPERATORS} operators"),
+        ));
+    }
+    let pool = progress::pool(args.threads)?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(|s| Shard::parse(s).map_err(|e| CliError::argument("--shard", s, e)))
+        .transpose()?;
+    if let Some(limit) = args.time_limit.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(CliError::argument(
+            "--time-limit",
+            limit,
+            "expected a positive number of seconds",
+        ));
+    }
+    let profiles = load_profiles(&args.profiles)?;
+    if shard.is_none() {
+        // The report's figure needs a font: say so now, not after the trials.
+        teleassist::plot::ensure_font()?;
+    }
+    let started = Instant::now();
+    let setup = TrialSetup::door_assistance(&args.scenario, settings_on(args.plant))?;
+    let plan = StudyPlan {
+        scenario: args.scenario.display().to_string(),
+        profiles: args
+            .profiles
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
+        populations: profiles.iter().map(|p| p.name.clone()).collect(),
+        operators: args.operators,
+        seed: args.seed,
+        starts: setup.start_names(),
+        time_limit_s: args
+            .time_limit
+            .or(setup.scenario_time_limit_s())
+            .unwrap_or(f64::NAN),
+        plant: args.plant,
+    };
+    let slice = shard.unwrap_or(Shard::WHOLE);
+    let bar = progress::bar(plan.shard_keys(slice).len() as u64, "trials");
+    let record_dir = args.record.as_deref();
+    let scene_model = record_dir
+        .map(|dir| {
+            let failed =
+                |e: &dyn std::fmt::Display| CliError::argument("--record", dir.display(), e);
+            std::fs::create_dir_all(dir).map_err(|e| failed(&e))?;
+            record::SceneModel::of(&setup).map_err(|e| failed(&e))
+        })
+        .transpose()?;
+    let on_trial = |key: TrialKey, trial: &OperatorTrial| -> Result<(), CliError> {
+        if let (Some(dir), Some(scene_model)) = (record_dir, scene_model.as_ref()) {
+            let failed =
+                |e: &dyn std::fmt::Display| CliError::argument("--record", dir.display(), e);
+            let name = record::trial_file_name(
+                &plan.populations[key.population],
+                key.operator,
+                trial.method,
+                &trial.outcome,
+            );
+            let (bytes, _) = record::trial_mcap_bytes(scene_model, &trial.outcome, trial.method)
+                .map_err(|e| failed(&e))?;
+            write_atomically(&dir.join(name), &bytes).map_err(|e| failed(&e))?;
+        }
+        bar.inc(1);
+        Ok(())
+    };
+    let trials = pool.install(|| {
+        run_study(
+            &setup,
+            &plan,
+            &profiles,
+            slice,
+            record_dir.is_some(),
+            &on_trial,
+        )
+    })?;
+    bar.finish_and_clear();
+    let records: Vec<_> = trials.iter().map(|t| t.record.clone()).collect();
+    let out = args.out.as_path();
+    let out_error = |e: &dyn std::fmt::Display| CliError::argument("--out", out.display(), e);
+    let wrote = if let Some(shard) = shard {
+        let path = out.join(format!(
+            "trials-shard-{}-of-{}.csv",
+            shard.index, shard.count
+        ));
+        std::fs::create_dir_all(out).map_err(|e| out_error(&e))?;
+        write_atomically(&path, trials_csv(&plan, shard, &records).as_bytes())
+            .map_err(|e| out_error(&e))?;
+        println!(
+            "shard {shard}: {} of {} trials",
+            records.len(),
+            plan.keys().len()
+        );
+        path.display().to_string()
+    } else {
+        let report = StudyReport::new(plan, records);
+        write_report(out, &report)?;
+        print!("{}", report.table());
+        format!(
+            "{}/{{table.md, trials.csv, summary.json, feasibility.png, feasibility.svg}}",
+            out.display()
+        )
+    };
+    let mut wall = WallTimes::default();
+    for t in &trials {
+        wall += t.trial.outcome.wall;
+    }
+    let simulated: f64 = trials
+        .iter()
+        .map(|t| t.trial.outcome.figures.simulated_seconds)
+        .sum();
+    let share = |x: f64| 100.0 * x / wall.total_s.max(1e-9);
+    println!(
+        "wrote {wrote}: {} trials, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",
+        trials.len(),
+        started.elapsed().as_secs_f64(),
+        pool.current_num_threads(),
+        share(wall.plant_s),
+        share(wall.control_s),
+        share(wall.assistance_s),
+        share(wall.operator_s),
+        share(wall.total_s - wall.plant_s - wall.control_s - wall.assistance_s - wall.operator_s),
+    );
+    Ok(())
+}

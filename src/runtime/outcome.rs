@@ -1,0 +1,152 @@
+//! What one trial did ([`TrialOutcome`]): completion and time on task, the attempts, the door's
+//! and the palm's figures, the assistance's record, the balance and QP figures, what was kept
+//! for looking at afterwards, and where the wall-clock time went.
+
+use super::attempts::{Attempt, FailureKind};
+use super::metrics::TrialFigures;
+use super::scene::{SceneTrack, TrialSample};
+use crate::assist::{Event, LogEntry};
+use crate::pose::Pose;
+use crate::sim::Side;
+
+/// What one trial did (times in simulated s from its start).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialOutcome {
+    pub start_pose: String,
+    pub seed: u64,
+    pub time_limit_s: f64,
+    /// The operated hand.
+    pub hand: Side,
+    /// The door opened past the success angle within the limit.
+    pub completed: bool,
+    /// When it did; the time limit (or the fall) otherwise.
+    pub time_on_task_s: f64,
+    pub fell: bool,
+    pub attempts: Vec<Attempt>,
+    /// The door's figures (`None` in a world without one).
+    pub door: Option<DoorFigures>,
+    pub palm: PalmTracking,
+    /// What the assistance did (`None` without it).
+    pub assistance: Option<AssistanceRecord>,
+    pub history: Vec<TrialSample>,
+    /// With [`super::Recording::scene`]: the scene per history sample.
+    pub scene: Option<SceneTrack>,
+    pub figures: TrialFigures,
+    /// Where the wall-clock time went (measurement only: not deterministic, never written to
+    /// a results file).
+    pub wall: WallTimes,
+}
+
+/// The door's figures of a trial (after each step; angles in rad, times in s).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DoorFigures {
+    pub max_opening_rad: f64,
+    pub max_handle_angle_rad: f64,
+    pub unlatched_at_s: Option<f64>,
+    /// When the leaf passed the success angle.
+    pub opened_at_s: Option<f64>,
+}
+
+/// How far the operated palm was from the target it was last commanded (after each step,
+/// whenever it had one): largest distance and angle, and the largest distance while the hand
+/// held a lever.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PalmTracking {
+    pub max_position_error_m: f64,
+    pub max_orientation_error_rad: f64,
+    pub max_position_error_grasped_m: f64,
+}
+
+/// What the assistance did in a trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AssistanceRecord {
+    /// The interface's transitions.
+    pub events: Vec<Event>,
+    pub log: Vec<LogEntry>,
+    /// Largest palm distance between the ghost's preview and the reference.
+    pub preview_max_deviation_m: Option<f64>,
+    /// Largest distance between the commanded and the measured palm while executing.
+    pub max_tracking_deviation_m: f64,
+    pub progress_at_end: f64,
+}
+
+/// Wall-clock seconds a trial spent in each part of its loop.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WallTimes {
+    /// The plant's steps.
+    pub plant_s: f64,
+    /// The control chain: IK at 200 Hz and the whole-body QP at 500 Hz.
+    pub control_s: f64,
+    /// The assistance: the autonomy's step (recognition, conditioning, blending, template).
+    pub assistance_s: f64,
+    /// The driver's `act`.
+    pub operator_s: f64,
+    /// Everything: the four above plus perception, the displayed scene, metrics and history.
+    pub total_s: f64,
+}
+
+impl std::ops::AddAssign for WallTimes {
+    fn add_assign(&mut self, other: WallTimes) {
+        self.plant_s += other.plant_s;
+        self.control_s += other.control_s;
+        self.assistance_s += other.assistance_s;
+        self.operator_s += other.operator_s;
+        self.total_s += other.total_s;
+    }
+}
+
+impl TrialOutcome {
+    /// Attempts that failed.
+    pub fn failed_attempts(&self) -> usize {
+        self.attempts.iter().filter(|a| a.failure.is_some()).count()
+    }
+
+    /// Failed attempts of one kind.
+    pub fn failures_of(&self, kind: FailureKind) -> usize {
+        self.attempts
+            .iter()
+            .filter(|a| a.failure == Some(kind))
+            .count()
+    }
+
+    /// The largest leaf opening, rad (0 without a door).
+    pub fn max_opening_rad(&self) -> f64 {
+        self.door.map_or(0.0, |d| d.max_opening_rad)
+    }
+
+    /// The time history as CSV (one row per [`super::HISTORY_EVERY_TICKS`]; poses as position and
+    /// `[x, y, z, w]` quaternion).
+    pub fn history_csv(&self) -> String {
+        let mut s = String::from(
+            "time_s,state,gripper_closed,lever_rad,leaf_rad,latched,\
+             hand_x,hand_y,hand_z,hand_qx,hand_qy,hand_qz,hand_qw,\
+             target_x,target_y,target_z,target_qx,target_qy,target_qz,target_qw,\
+             palm_x,palm_y,palm_z,palm_qx,palm_qy,palm_qz,palm_qw,\
+             ghost_x,ghost_y,ghost_z,ghost_qx,ghost_qy,ghost_qz,ghost_qw\n",
+        );
+        let pose = |p: &Pose| {
+            let q = crate::pose::quaternion_to_xyzw(&p.rotation);
+            let v = p.translation.vector;
+            format!(
+                "{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                v.x, v.y, v.z, q[0], q[1], q[2], q[3]
+            )
+        };
+        for h in &self.history {
+            s += &format!(
+                "{:.3},{:?},{},{:.6},{:.6},{},{},{},{},{}\n",
+                h.time_s,
+                h.state,
+                h.gripper_closed,
+                h.lever_angle_rad,
+                h.leaf_angle_rad,
+                h.latched,
+                pose(&h.hand),
+                pose(&h.palm_target),
+                pose(&h.palm),
+                pose(&h.ghost_palm)
+            );
+        }
+        s
+    }
+}
