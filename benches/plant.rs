@@ -11,9 +11,10 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::Model;
 use teleassist::scenario::load_scenario;
-use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantBackend, PlantConfig, build_plant};
+use teleassist::sim::{Plant, PlantBackend, PlantConfig, build_plant};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -15,11 +15,12 @@ use std::path::PathBuf;
 use std::f64::consts::FRAC_PI_2;
 
 use nalgebra::{DVector, UnitQuaternion, Vector3};
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::{Force, Model};
 use teleassist::scenario::{PoseSpec, WorldObject, load_scenario};
 use teleassist::sim::{
-    DoorGeometry, DoorId, GraspOutcome, GripperCommand, JointHold, JointHoldGains, MujocoPlant,
-    ObjectBody, Plant, PlantBackend, PlantConfig, Side, WorldObjectId,
+    DoorGeometry, DoorId, GraspOutcome, GripperCommand, MujocoPlant, ObjectBody, Plant,
+    PlantBackend, PlantConfig, Side, WorldObjectId,
 };
 
 #[path = "support/counting_alloc.rs"]

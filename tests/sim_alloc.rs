@@ -6,8 +6,9 @@
 
 use std::path::PathBuf;
 
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::Model;
-use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantConfig, RapierPlant, Side};
+use teleassist::sim::{Plant, PlantConfig, RapierPlant, Side};
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;

@@ -13,10 +13,11 @@
 mod support;
 
 use nalgebra::{Point3, Vector3};
+use teleassist::control::JointHold;
 use teleassist::robot::{Force, Model};
 use teleassist::scenario::{Door, Opening, Scenario};
 use teleassist::sim::{
-    DoorGeometry, DoorId, DoorState, JointHold, ObjectBody, Plant, PlantConfig, RapierPlant,
+    DoorGeometry, DoorId, DoorState, ObjectBody, Plant, PlantConfig, RapierPlant,
 };
 
 struct Bench {

@@ -11,10 +11,11 @@
 mod support;
 
 use nalgebra::{UnitQuaternion, Vector3};
+use teleassist::control::JointHold;
 use teleassist::robot::{Force, Model};
 use teleassist::scenario::Door;
 use teleassist::sim::{
-    DoorGeometry, DoorId, GraspOutcome, GripperCommand, JointHold, ObjectBody, Plant, PlantConfig,
+    DoorGeometry, DoorId, GraspOutcome, GripperCommand, ObjectBody, Plant, PlantConfig,
     RapierPlant, Side,
 };
 

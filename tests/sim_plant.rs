@@ -391,7 +391,7 @@ fn unusable_collisions_and_missing_feet_are_reported() {
 /// heavier `M_ii` instead puts an eigenvalue of `dt M⁻¹ K_d` at 3.2, past the limit of 2.)
 #[test]
 fn hold_controller_settles_a_perturbed_posture_in_flight() {
-    use teleassist::sim::{JointHold, JointHoldGains};
+    use teleassist::control::{JointHold, JointHoldGains};
     let (model, text) = load();
     let config = PlantConfig::default();
     let mut q_ref = model.neutral_configuration();

@@ -45,6 +45,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Rotation3, UnitQuaternion, Vector3, Vector6};
 
+use super::hold::{JointHold, JointHoldGains};
 use super::ik::{
     CHEST, FrameTarget, IkTargets, LEFT_PALM, LEFT_SOLE, RIGHT_PALM, RIGHT_SOLE, SOLE_CORNERS,
 };
@@ -55,7 +56,7 @@ use crate::robot::{
     center_of_mass_with_velocity, compute_acceleration_drift, crba, frame_acceleration_drift,
     frame_jacobian, nonlinear_effects, rnea,
 };
-use crate::sim::{JointHold, JointHoldGains, PlantError};
+use crate::sim::PlantError;
 
 /// Contact points (sole corners) and basis vectors per point.
 const CONTACT_POINTS: usize = 8;

@@ -36,7 +36,6 @@
 mod config;
 pub mod door;
 pub mod grasp;
-mod hold;
 #[cfg(feature = "mujoco")]
 mod mujoco;
 mod rapier;
@@ -46,7 +45,6 @@ pub mod target;
 pub use config::{PlantBackend, PlantConfig, build_plant};
 pub use door::{DoorConfig, DoorGeometry, DoorId, DoorState, WorldBox, WorldBoxKind};
 pub use grasp::{GraspAttempt, GraspConfig, GraspOffset, GraspOutcome, grasp_offset};
-pub use hold::{JointHold, JointHoldGains};
 #[cfg(feature = "mujoco")]
 pub use mujoco::MujocoPlant;
 pub use rapier::RapierPlant;

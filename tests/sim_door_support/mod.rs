@@ -5,9 +5,10 @@
 use std::path::PathBuf;
 
 use nalgebra::{DVector, UnitQuaternion};
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::Model;
 use teleassist::scenario::{Door, Scenario, WorldObject, load_scenario};
-use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantConfig, RapierPlant};
+use teleassist::sim::{Plant, PlantConfig, RapierPlant};
 
 /// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
 pub const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;

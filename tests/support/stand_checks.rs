@@ -7,10 +7,9 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use nalgebra::DVector;
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::{Data, Model, center_of_mass, frames_forward_kinematics};
-use teleassist::sim::{
-    JointHold, JointHoldGains, Plant, PlantBackend, PlantConfig, Side, build_plant,
-};
+use teleassist::sim::{Plant, PlantBackend, PlantConfig, Side, build_plant};
 
 /// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
 pub const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;

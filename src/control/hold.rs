@@ -1,6 +1,7 @@
 //! A joint-space holding controller: PD to a reference posture plus a gravity feedforward for
 //! a robot standing on both soles. It is the plant's reference load for the stand test and the
-//! plant benchmark, not the paper's whole-body controller (that is `control::wbc`).
+//! plant benchmark, and the whole-body controller's safe hold; not the paper's whole-body
+//! controller (that is [`super::wbc`]).
 //!
 //! `τ = τ_ff(q) + K_p (q_ref − q) − K_d q̇`, with the feedforward
 //! `τ_ff = [g(q) − Σ_s J_sᵀ w_s]_joints`: the generalized gravity of [`crate::robot`] at the
@@ -12,11 +13,11 @@
 
 use nalgebra::{DVector, Matrix6, Matrix6xX, SMatrix, Vector6};
 
-use super::PlantError;
 use crate::robot::{
     Data, FrameIndex, Model, ReferenceFrame, compute_generalized_gravity, compute_joint_jacobians,
     crba, frame_jacobian,
 };
+use crate::sim::{PlantError, check_vector};
 
 /// Per-joint PD gains (joint order).
 #[derive(Debug, Clone, PartialEq)]
@@ -44,7 +45,7 @@ impl JointHoldGains {
         saturation_error: f64,
         damping_ratio: f64,
     ) -> Result<JointHoldGains, PlantError> {
-        super::check_vector("q_ref", q_ref, model.nq())?;
+        check_vector("q_ref", q_ref, model.nq())?;
         for (field, value) in [
             ("armature", armature),
             ("saturation_error", saturation_error),
@@ -105,9 +106,9 @@ impl JointHold {
         gains: JointHoldGains,
         soles: [&str; 2],
     ) -> Result<JointHold, PlantError> {
-        super::check_vector("q_ref", &q_ref, model.nq())?;
-        super::check_vector("kp", &gains.kp, model.n_joints())?;
-        super::check_vector("kd", &gains.kd, model.n_joints())?;
+        check_vector("q_ref", &q_ref, model.nq())?;
+        check_vector("kp", &gains.kp, model.n_joints())?;
+        check_vector("kd", &gains.kd, model.n_joints())?;
         let find = |name: &str| {
             model
                 .frame_index(name)
