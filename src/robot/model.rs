@@ -1,16 +1,14 @@
-//! The immutable kinematic tree built from a URDF (Pinocchio's `Model`).
+//! The immutable kinematic tree built from a URDF (Pinocchio's `Model`); the loaders
+//! (`Model::from_urdf_str`, `Model::from_urdf_file` …) live with the parser in `urdf.rs`.
 //!
 //! Bodies are numbered in depth-first order from the floating base: body 0 is the base (the
 //! URDF root link and everything fixed to it), body `k ≥ 1` is moved by actuated joint `k − 1`,
 //! whose position is `q[7 + k − 1]` and rate `v[6 + k − 1]`. A parent always has a smaller index
 //! than its children, which the recursive algorithms rely on.
 
-use std::path::Path;
-
 use nalgebra::Vector3;
 
 use super::spatial::{Inertia, Motion, Se3};
-use super::urdf::{LoadOptions, UrdfError, build_model};
 
 /// Gravity in the world frame, m/s² (Z up).
 pub const GRAVITY: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
@@ -121,37 +119,6 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds and validates a model from URDF text with the default (strict) [`LoadOptions`].
-    pub fn from_urdf_str(urdf: &str) -> Result<Model, UrdfError> {
-        build_model(urdf, "<string>", &LoadOptions::default())
-    }
-
-    /// Reads, builds and validates a model from a URDF file with the default (strict)
-    /// [`LoadOptions`]; errors name the file.
-    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
-        Self::from_urdf_file_with(path, &LoadOptions::default())
-    }
-
-    /// [`Model::from_urdf_str`] with explicit options.
-    pub fn from_urdf_str_with(urdf: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
-        build_model(urdf, "<string>", options)
-    }
-
-    /// [`Model::from_urdf_file`] with explicit options.
-    pub fn from_urdf_file_with(
-        path: impl AsRef<Path>,
-        options: &LoadOptions,
-    ) -> Result<Model, UrdfError> {
-        let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
-            source_name: path.display().to_string(),
-            kind: super::urdf::UrdfErrorKind::Io {
-                message: e.to_string(),
-            },
-        })?;
-        build_model(&text, &path.display().to_string(), options)
-    }
-
     /// Returns the model with the given armature per actuated joint (in joint order).
     pub fn with_armature(mut self, armature: &[f64]) -> Result<Model, ArmatureError> {
         if armature.len() != self.joints.len() {

@@ -10,6 +10,7 @@
 //! `<calibration>`, `<safety_controller>`.
 
 use std::collections::{HashMap, HashSet};
+use std::path::Path;
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
@@ -111,11 +112,42 @@ pub struct LoadOptions {
     pub allow_massless_bodies: bool,
 }
 
-pub(crate) fn build_model(
-    text: &str,
-    source_name: &str,
-    options: &LoadOptions,
-) -> Result<Model, UrdfError> {
+/// The URDF loaders of [`Model`] (here rather than in `model.rs`, so that the model's file
+/// knows nothing of URDF).
+impl Model {
+    /// Builds and validates a model from URDF text with the default (strict) [`LoadOptions`].
+    pub fn from_urdf_str(urdf: &str) -> Result<Model, UrdfError> {
+        build_model(urdf, "<string>", &LoadOptions::default())
+    }
+
+    /// Reads, builds and validates a model from a URDF file with the default (strict)
+    /// [`LoadOptions`]; errors name the file.
+    pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, UrdfError> {
+        Self::from_urdf_file_with(path, &LoadOptions::default())
+    }
+
+    /// [`Model::from_urdf_str`] with explicit options.
+    pub fn from_urdf_str_with(urdf: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
+        build_model(urdf, "<string>", options)
+    }
+
+    /// [`Model::from_urdf_file`] with explicit options.
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        options: &LoadOptions,
+    ) -> Result<Model, UrdfError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+            source_name: path.display().to_string(),
+            kind: UrdfErrorKind::Io {
+                message: e.to_string(),
+            },
+        })?;
+        build_model(&text, &path.display().to_string(), options)
+    }
+}
+
+fn build_model(text: &str, source_name: &str, options: &LoadOptions) -> Result<Model, UrdfError> {
     build(text, options).map_err(|kind| UrdfError {
         source_name: source_name.to_owned(),
         kind,
