@@ -15,13 +15,12 @@ use crate::promp::ProMP;
 use crate::promp::condition::ViaPoint;
 use crate::promp::error::PrompError;
 use crate::promp::model::linspace_phases;
-use crate::promp::phase::{
-    ObservedPrefix, SpeedSearch, estimate_speed, phases_at_times, samples_at_speed,
-};
+use crate::promp::phase::{ObservedPrefix, phases_at_times, samples_at_speed};
 use crate::promp::pose::{PoseProMP, ValueLayout};
 use crate::promp::recognize::{
     Decision, Recognition, RecognitionOptions, recognize_each_at_speeds,
 };
+use crate::promp::speed::{SpeedSearch, estimate_speed};
 
 /// One task the assistance can recognize: a hand-pose ProMP in the object frame.
 #[derive(Debug, Clone, PartialEq)]

@@ -8,10 +8,10 @@ use super::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
 use super::error::PrompError;
 use super::model::{LearnOptions, linspace_phases};
 use super::phase::{
-    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
-    phases_at_times,
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
 };
 use super::pose::{PoseProMP, ValueLayout};
+use super::speed::{SpeedSearch, estimate_speed};
 use crate::pose::{geodesic_angle, quaternion_from_xyzw};
 
 /// Parameters of [`leave_one_out`].

@@ -4,7 +4,8 @@
 //! - [`model`]: the weight distribution [`ProMP`] and its learning (paper eqs. 1–3).
 //! - [`condition`]: Bayes update on via-points and the goal (paper eqs. 5–8).
 //! - [`recognize`]: paper eq. 4, log-likelihood and posterior over tasks.
-//! - [`phase`]: motion start, `n_obs`, time modulation and speed estimation.
+//! - [`phase`]: motion start, `n_obs`, observed prefixes, phases and time modulation.
+//! - [`speed`]: the user's speed factor estimated from an observed prefix.
 //! - [`outlier`]: Mahalanobis outlier check and mapping onto the k-σ ellipsoid.
 //! - [`pose`]: pose/orientation ProMPs through the SO(3) log map; body-part sets.
 //! - [`io`]: demonstration CSV, model JSON, trajectory CSV.
@@ -24,6 +25,7 @@ pub mod outlier;
 pub mod phase;
 pub mod pose;
 pub mod recognize;
+pub mod speed;
 pub mod synthetic;
 
 pub use basis::{Basis, BasisPreset};
@@ -31,6 +33,7 @@ pub use condition::{ObservationNoise, ViaPoint};
 pub use error::{DataError, PrompError};
 pub use model::{LearnOptions, Learned, PhaseAlignment, ProMP};
 pub use outlier::OutlierReport;
-pub use phase::{MotionStartDetector, ObservedPrefix, SpeedEstimate, SpeedSearch};
+pub use phase::{MotionStartDetector, ObservedPrefix};
 pub use pose::{BodyPartSet, LearnedPose, PoseProMP, ValueLayout};
 pub use recognize::{Decision, Recognition, RecognitionOptions, TaskScore};
+pub use speed::{SpeedEstimate, SpeedSearch};

@@ -191,7 +191,7 @@ pub fn recognize_each(
 }
 
 /// [`recognize_each`] with each candidate timed at its own speed factor (e.g. the pace that
-/// explains the prefix best under that candidate, [`crate::promp::phase::estimate_speed`]):
+/// explains the prefix best under that candidate, [`crate::promp::speed::estimate_speed`]):
 /// the comparison is then between tasks, not between paces. `options.speed` is ignored.
 pub fn recognize_each_at_speeds(
     candidates: &[(&ProMP, &ObservedPrefix, f64)],

@@ -32,9 +32,8 @@ use crate::assist::AssistState;
 use crate::operator::{Method, ProfileError, load_profile};
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb, Span, palette};
 use crate::promp::io::load_model;
-use crate::promp::phase::{
-    DEFAULT_OBSERVATION_FRACTION, SpeedSearch, observation_count, phases_at_times,
-};
+use crate::promp::phase::{DEFAULT_OBSERVATION_FRACTION, observation_count, phases_at_times};
+use crate::promp::speed::SpeedSearch;
 use crate::promp::{DataError, LearnOptions, PoseProMP, PrompError, ValueLayout};
 
 /// Header of `door-demonstrations.csv` ([`super::training::door_csv`]).

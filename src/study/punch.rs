@@ -39,9 +39,9 @@ use crate::promp::evaluation::{TrajectoryError, trajectory_error};
 use crate::promp::io::{load_body_part_set, write_atomically};
 use crate::promp::model::linspace_phases;
 use crate::promp::phase::{
-    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
-    phases_at_times,
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
 };
+use crate::promp::speed::{SpeedSearch, estimate_speed};
 use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
 
 /// The paper's Table I: (row, mean, SD), units as in the row name.
