@@ -24,33 +24,40 @@
 //! # World objects
 //!
 //! Besides the robot and the floor a plant may hold the objects of a scenario file: doors
-//! ([`door`]: leaf on a damped, rubbing hinge, sprung lever, latch), punch targets
-//! ([`target`]: boxes that register hits with their impact speed), and the grasps of the
-//! grippers on door levers ([`grasp`]). [`build_plant`] builds them; the
+//! ([`world::door`]: leaf on a damped, rubbing hinge, sprung lever, latch), punch targets
+//! ([`world::target`]: boxes that register hits with their impact speed), and the grasps of
+//! the grippers on door levers ([`world::grasp`]). [`build_plant`] builds them; the
 //! [`Plant`] read-outs ([`Plant::door_state`], [`Plant::held_door`],
 //! [`Plant::last_grasp_attempt`], [`Plant::target_touches`], [`Plant::world_boxes_into`]) are
 //! the ground truth for the metrics and for perception's occluders, never for the assistance.
 //! A [`Plant::reset`] starts a new trial: doors shut, latched and at rest, grasps released,
 //! touches forgotten.
+//!
+//! # Files
+//!
+//! This file holds the trait and the small types every layer above uses; `config.rs` the
+//! settings and [`build_plant`]; `engine.rs` the plumbing written once for both engines (the
+//! `Plant` methods over an engine trait: command checks, gripper transitions, grasp attempts,
+//! latch updates, read-outs); [`world`] the engine-neutral objects; `rapier/` and `mujoco/` only
+//! what their engine does differently. The engines never import each other.
 
 mod config;
-pub mod door;
-pub mod grasp;
+mod engine;
 #[cfg(feature = "mujoco")]
 mod mujoco;
 mod rapier;
-mod shared;
-pub mod target;
+pub mod world;
 
 pub use config::{PlantBackend, PlantConfig, build_plant};
-pub use door::{DoorConfig, DoorGeometry, DoorId, DoorState, WorldBox, WorldBoxKind};
-pub use grasp::{GraspAttempt, GraspConfig, GraspOffset, GraspOutcome, grasp_offset};
 #[cfg(feature = "mujoco")]
 pub use mujoco::MujocoPlant;
 pub use rapier::RapierPlant;
-pub use target::{TargetId, TargetTouch};
+pub use world::door::{DoorConfig, DoorGeometry, DoorState};
+pub use world::grasp::{GraspAttempt, GraspConfig, GraspOffset, GraspOutcome, grasp_offset};
+pub use world::target::TargetTouch;
+pub use world::{DoorId, TargetId, WorldBox, WorldBoxKind};
 
-use nalgebra::{DVector, Isometry3};
+use nalgebra::{DVector, Isometry3, Vector3};
 
 use crate::robot::{Force, FrameIndex, Model};
 
@@ -75,7 +82,7 @@ impl Side {
 }
 
 /// What a gripper is commanded to do. Closing it within tolerance of a door lever grasps the
-/// lever, opening it releases (see [`grasp`]).
+/// lever, opening it releases (see [`world::grasp`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GripperCommand {
     #[default]
@@ -93,6 +100,20 @@ pub struct FootContact {
     pub wrench: Force,
     /// Number of contact points that carried an impulse.
     pub active_points: usize,
+}
+
+impl FootContact {
+    /// Adds one contact point's `force` (world) acting at `point`, its moment about `origin`.
+    pub(crate) fn add_point_force(
+        &mut self,
+        point: &Vector3<f64>,
+        origin: &Vector3<f64>,
+        force: &Vector3<f64>,
+    ) {
+        self.wrench.linear += force;
+        self.wrench.angular += (point - origin).cross(force);
+        self.active_points += 1;
+    }
 }
 
 /// A world object by its place in the scenario's `objects` list.

@@ -26,22 +26,23 @@
 //!
 //! # Joints
 //!
-//! - Hinge: an impulse revolute joint frame → leaf. Viscous damping is its velocity motor
-//!   (`target 0`, force-based, damping = `hinge_damping_n_m_s_per_rad`), integrated implicitly
-//!   by the solver. Limits `[0, max_opening_rad]`: the lower one is the door stop (a push door
-//!   cannot be pulled, a pull door cannot be pushed), the upper one the wall.
-//! - Coulomb friction: a second impulse joint frame → leaf that locks nothing and only carries
-//!   a stiff velocity motor on the hinge axis whose torque is capped at `hinge_friction_n_m`:
-//!   the leaf sticks below that torque and slides against exactly that torque above it. One
-//!   motor per axis cannot be both viscous and Coulomb, hence the two joints.
-//! - Lever: an impulse revolute joint leaf → handle with a force-based position motor at 0 (the
-//!   return spring, `handle_spring_stiffness_n_m_per_rad`, rapier's implicit spring: stable at
-//!   any stiffness) and limits `[0, handle_range_rad]`.
+//! - Hinge frame → leaf with viscous damping (`hinge_damping_n_m_s_per_rad`) and Coulomb
+//!   friction (`hinge_friction_n_m`: the leaf sticks below that torque and slides against
+//!   exactly that torque above it). Limits `[0, max_opening_rad]`: the lower one is the door stop
+//!   (a push door cannot be pulled, a pull door cannot be pushed), the upper one the wall.
+//! - Lever leaf → handle with a return spring at 0 (`handle_spring_stiffness_n_m_per_rad`,
+//!   damped at [`DoorConfig::handle_damping_ratio`]) and limits
+//!   `[0, handle_range_rad]`.
 //! - Latch: while latched the hinge's upper limit is 0 (the bolt in the strike). The bolt
 //!   retracts when the handle angle exceeds `unlatch_angle_rad`; it re-engages only when the
 //!   leaf is back shut (latch edge within [`DoorConfig::relatch_gap_m`] of the strike) with the
 //!   handle back below the unlatch angle. So an opened door stays unlatched after the handle is
 //!   released, and a door whose handle is released before the leaf moved is latched again.
+//!   `PlantDoor::latched_after` is that rule, applied by both plants after each step.
+//!
+//! Everything here is engine-neutral; the rapier plant builds the joints as impulse joints with
+//! motors (`sim::rapier::door`), the MuJoCo plant as MJCF hinges with a joint equality for the
+//! latch (`sim::mujoco::mjcf`).
 //!
 //! Contacts: the leaf touches the robot only (not the floor, the frame or the targets); the
 //! lever has no collision shape, a hand acts on it only through a grasp (its grip point lies
@@ -49,8 +50,10 @@
 
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-use super::PlantError;
+use super::handles::{DoorId, WorldBox, WorldBoxKind};
+use crate::robot::Force;
 use crate::scenario::schema::{Door, HingeSide, Opening};
+use crate::sim::PlantError;
 
 /// Parameters of the simulated door that a scenario file does not give, with their reasons.
 #[derive(Debug, Clone, PartialEq)]
@@ -103,36 +106,6 @@ impl Default for DoorConfig {
     }
 }
 
-/// Index of a door in the plant, in the order the doors were added.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct DoorId(pub(crate) usize);
-
-impl DoorId {
-    /// 0 for the first door added, 1 for the next …
-    pub fn index(self) -> usize {
-        self.0
-    }
-}
-
-/// A box in the world, in plain form (for occlusion ray casts and drawing).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WorldBox {
-    /// Pose of the box centre, axes along the box edges.
-    pub pose: Isometry3<f64>,
-    /// Half extents along the box's X, Y, Z, m.
-    pub half_extents: Vector3<f64>,
-    pub kind: WorldBoxKind,
-}
-
-/// What a [`WorldBox`] is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WorldBoxKind {
-    DoorLeaf(DoorId),
-    /// A jamb or the head of a door frame.
-    DoorFrame(DoorId),
-    PunchTarget(super::TargetId),
-}
-
 /// The door's geometry in the door frame (see the module documentation); pure data from the
 /// scenario and the [`DoorConfig`], the same for every trial.
 #[derive(Debug, Clone, PartialEq)]
@@ -165,14 +138,6 @@ pub struct DoorGeometry {
     pub frame_boxes: [(Isometry3<f64>, Vector3<f64>); 3],
     /// Leaf opening angle at which the latch re-engages, rad.
     pub relatch_angle_rad: f64,
-}
-
-/// Rotation taking the X axis onto the unit `axis`.
-pub(crate) fn x_onto(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::rotation_between(&Vector3::x(), axis).unwrap_or_else(|| {
-        // axis = −X: a half turn about Z.
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-    })
 }
 
 fn invalid(field: &'static str, value: f64, expected: &'static str) -> PlantError {
@@ -385,6 +350,23 @@ impl DoorGeometry {
         let p = self.hinge_point.coords;
         Isometry3::from_parts(Translation3::from(p - rotation * p), rotation)
     }
+
+    /// Appends the leaf box, with the leaf frame at `leaf` (world), and the frame boxes.
+    pub(crate) fn boxes_into(&self, leaf: &Isometry3<f64>, id: DoorId, out: &mut Vec<WorldBox>) {
+        let half = self.leaf_half_extents;
+        out.push(WorldBox {
+            pose: leaf * Isometry3::translation(0.0, 0.0, half.z),
+            half_extents: half,
+            kind: WorldBoxKind::DoorLeaf(id),
+        });
+        for (centre, half) in &self.frame_boxes {
+            out.push(WorldBox {
+                pose: self.door_pose * centre,
+                half_extents: *half,
+                kind: WorldBoxKind::DoorFrame(id),
+            });
+        }
+    }
 }
 
 /// The lever's mass properties, the same on every backend: a bar from the spindle along the
@@ -442,271 +424,48 @@ pub struct DoorState {
     pub marker_pose: Isometry3<f64>,
 }
 
-/// Signed rotation angle of `rotation` about the unit `axis` (its twist component), in
-/// `(−π, π]`. Exact for a rotation about `axis`.
-pub(crate) fn twist_angle(rotation: &UnitQuaternion<f64>, axis: &Vector3<f64>) -> f64 {
-    let q = rotation.quaternion();
-    let along = q.imag().dot(axis);
-    let angle = 2.0 * along.atan2(q.w);
-    if angle > std::f64::consts::PI {
-        angle - 2.0 * std::f64::consts::PI
-    } else if angle <= -std::f64::consts::PI {
-        angle + 2.0 * std::f64::consts::PI
-    } else {
-        angle
-    }
-}
-
-// ---------------------------------------------------------------------------------------------
-// The door in the rapier world.
-
-use rapier3d_f64::dynamics::{
-    GenericJointBuilder, ImpulseJointHandle, JointAxesMask, JointAxis, MassProperties, MotorModel,
-    RigidBodyBuilder, RigidBodyHandle,
-};
-use rapier3d_f64::geometry::ColliderBuilder;
-use rapier3d_f64::math::{Matrix as GlamMatrix, Vector as GlamVector};
-use rapier3d_f64::pipeline::PhysicsWorld;
-
-use super::rapier::{DOOR_GROUPS, ENVIRONMENT_GROUPS, glam, isometry, na, pose};
-use crate::robot::Force;
-
-/// One door's bodies and joints in the rapier world, and its latch state.
+/// A door as a plant holds it apart from the engine's bodies and joints: its geometry, its
+/// latch and the wrenches applied to its leaf and lever. Both plants keep one per door, in the
+/// order the doors were added, beside their own bodies for it.
 #[derive(Debug, Clone)]
-pub(super) struct DoorBodies {
+pub(crate) struct PlantDoor {
     pub geometry: DoorGeometry,
-    unlatch_angle_rad: f64,
-    max_opening_rad: f64,
-    leaf: RigidBodyHandle,
-    pub handle: RigidBodyHandle,
-    hinge: ImpulseJointHandle,
-    latched: bool,
+    pub unlatch_angle_rad: f64,
+    /// The latch bolt holds the leaf shut (the state after the last step).
+    pub latched: bool,
     /// External wrenches (world axes, moment about the leaf / handle frame origin).
     pub leaf_wrench: Option<Force>,
     pub handle_wrench: Option<Force>,
 }
 
-impl DoorBodies {
-    /// Builds the frame, leaf, lever and their joints, the leaf shut and latched.
-    pub fn build(
-        world: &mut PhysicsWorld,
-        door: &Door,
-        config: &DoorConfig,
-        friction: f64,
-    ) -> Result<DoorBodies, PlantError> {
-        let geometry = DoorGeometry::new(door, config)?;
-        let t_world_door = geometry.door_pose;
-
-        let frame = world
-            .bodies
-            .insert(RigidBodyBuilder::fixed().pose(pose(&t_world_door)));
-        for (centre, half) in &geometry.frame_boxes {
-            world.colliders.insert_with_parent(
-                ColliderBuilder::cuboid(half.x, half.y, half.z)
-                    .position(pose(centre))
-                    .friction(friction)
-                    .collision_groups(ENVIRONMENT_GROUPS),
-                frame,
-                &mut world.bodies,
-            );
-        }
-
-        let leaf = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(pose(&t_world_door))
-                .can_sleep(false),
-        );
-        let half = geometry.leaf_half_extents;
-        world.colliders.insert_with_parent(
-            ColliderBuilder::cuboid(half.x, half.y, half.z)
-                .translation(GlamVector::new(0.0, 0.0, half.z))
-                .mass(door.leaf_mass_kg)
-                .friction(friction)
-                .collision_groups(DOOR_GROUPS),
-            leaf,
-            &mut world.bodies,
-        );
-
-        let lever = LeverInertia::of(door, config, &geometry);
-        let handle = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(pose(&(t_world_door * geometry.handle_in_leaf)))
-                .additional_mass_properties(MassProperties::with_inertia_matrix(
-                    GlamVector::ZERO,
-                    lever.mass,
-                    GlamMatrix::from_diagonal(glam(&lever.diagonal)),
-                ))
-                .can_sleep(false),
-        );
-
-        let hinge_frame = Isometry3::from_parts(
-            Translation3::from(geometry.hinge_point.coords),
-            x_onto(&geometry.hinge_axis),
-        );
-        let mut hinge = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_frame1(pose(&hinge_frame))
-            .local_frame2(pose(&hinge_frame))
-            .limits(JointAxis::AngX, [0.0, 0.0])
-            .contacts_enabled(false);
-        if door.hinge_damping_n_m_s_per_rad > 0.0 {
-            hinge = hinge
-                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_velocity(JointAxis::AngX, 0.0, door.hinge_damping_n_m_s_per_rad);
-        }
-        let hinge = world
-            .impulse_joints
-            .insert(frame, leaf, hinge.build(), true);
-        if door.hinge_friction_n_m > 0.0 {
-            let friction_joint = GenericJointBuilder::new(JointAxesMask::empty())
-                .local_frame1(pose(&hinge_frame))
-                .local_frame2(pose(&hinge_frame))
-                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_velocity(JointAxis::AngX, 0.0, config.friction_stick_damping)
-                .motor_max_force(JointAxis::AngX, door.hinge_friction_n_m)
-                .contacts_enabled(false);
-            world
-                .impulse_joints
-                .insert(frame, leaf, friction_joint.build(), true);
-        }
-
-        let k = door.handle_spring_stiffness_n_m_per_rad;
-        let spindle_in_handle =
-            Isometry3::from_parts(Translation3::identity(), x_onto(&geometry.handle_axis));
-        let lever_joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_frame1(pose(&(geometry.handle_in_leaf * spindle_in_handle)))
-            .local_frame2(pose(&spindle_in_handle))
-            .limits(JointAxis::AngX, [0.0, door.handle_range_rad])
-            .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-            .motor_position(JointAxis::AngX, 0.0, k, lever.spring_damping)
-            .contacts_enabled(false);
-        world
-            .impulse_joints
-            .insert(leaf, handle, lever_joint.build(), true);
-
-        Ok(DoorBodies {
-            geometry,
+impl PlantDoor {
+    /// The door of a scenario, shut and latched, with no wrench.
+    pub fn new(door: &Door, config: &DoorConfig) -> Result<PlantDoor, PlantError> {
+        Ok(PlantDoor {
+            geometry: DoorGeometry::new(door, config)?,
             unlatch_angle_rad: door.unlatch_angle_rad,
-            max_opening_rad: config.max_opening_rad,
-            leaf,
-            handle,
-            hinge,
             latched: true,
             leaf_wrench: None,
             handle_wrench: None,
         })
     }
 
-    fn poses(&self, world: &PhysicsWorld) -> (Isometry3<f64>, Isometry3<f64>) {
-        (
-            isometry(world.bodies[self.leaf].position()),
-            isometry(world.bodies[self.handle].position()),
-        )
-    }
-
-    /// Opening angle and lever angle from the body poses.
-    fn angles(&self, world: &PhysicsWorld) -> (f64, f64) {
-        let (leaf, handle) = self.poses(world);
-        let g = &self.geometry;
-        let opening = twist_angle(
-            &(g.door_pose.rotation.inverse() * leaf.rotation),
-            &g.hinge_axis,
-        );
-        let turn = twist_angle(&(leaf.rotation.inverse() * handle.rotation), &g.handle_axis);
-        (opening, turn)
-    }
-
-    /// The latch after a step: retract past the unlatch angle, re-engage when shut with the
-    /// lever back (module documentation). Touches the joint only on a change.
-    pub fn update_latch(&mut self, world: &mut PhysicsWorld) {
-        let (opening, turn) = self.angles(world);
-        let latched = if self.latched {
+    /// The latch after a step that left the leaf at `opening` and the lever at `turn` (rad):
+    /// retract past the unlatch angle, re-engage when shut with the lever back (module
+    /// documentation).
+    pub fn latched_after(&self, opening: f64, turn: f64) -> bool {
+        if self.latched {
             turn <= self.unlatch_angle_rad
         } else {
             turn <= self.unlatch_angle_rad && opening <= self.geometry.relatch_angle_rad
-        };
-        if latched != self.latched {
-            self.set_latched(world, latched);
         }
     }
 
-    fn set_latched(&mut self, world: &mut PhysicsWorld, latched: bool) {
-        self.latched = latched;
-        let upper = if latched { 0.0 } else { self.max_opening_rad };
-        if let Some(joint) = world.impulse_joints.get_mut(self.hinge, true) {
-            joint.data.set_limits(JointAxis::AngX, [0.0, upper]);
-        }
-    }
-
-    /// Back to the start of a trial: shut, lever at rest, at rest, latched, no wrenches.
-    pub fn reset(&mut self, world: &mut PhysicsWorld) {
-        let shut = self.geometry.door_pose;
-        let lever = shut * self.geometry.handle_in_leaf;
-        for (body, at) in [(self.leaf, shut), (self.handle, lever)] {
-            let rb = &mut world.bodies[body];
-            rb.set_position(pose(&at), true);
-            rb.set_linvel(GlamVector::ZERO, true);
-            rb.set_angvel(GlamVector::ZERO, true);
-        }
+    /// The start of a trial: latched, no wrenches (the engine shuts the leaf and rests the
+    /// lever).
+    pub fn restart(&mut self) {
+        self.latched = true;
         self.leaf_wrench = None;
         self.handle_wrench = None;
-        self.set_latched(world, true);
-    }
-
-    /// Queues this step's external wrenches (user forces persist in rapier: reset first).
-    pub fn apply_wrenches(&self, world: &mut PhysicsWorld) {
-        let h = self.geometry.leaf_half_extents.z;
-        for (body, wrench, com_in_body) in [
-            (self.leaf, self.leaf_wrench, Point3::new(0.0, 0.0, h)),
-            (self.handle, self.handle_wrench, Point3::origin()),
-        ] {
-            let rb = &mut world.bodies[body];
-            rb.reset_forces(false);
-            rb.reset_torques(false);
-            if let Some(w) = wrench {
-                let frame = isometry(rb.position());
-                let com = frame * com_in_body;
-                // Moment about the frame origin → about the centre of mass.
-                let torque = w.angular + (frame.translation.vector - com.coords).cross(&w.linear);
-                rb.add_force(glam(&w.linear), true);
-                rb.add_torque(glam(&torque), true);
-            }
-        }
-    }
-
-    /// The read-out of [`DoorState`].
-    pub fn state(&self, world: &PhysicsWorld) -> DoorState {
-        let (leaf, handle) = self.poses(world);
-        let (opening, turn) = self.angles(world);
-        let g = &self.geometry;
-        let leaf_rb = &world.bodies[self.leaf];
-        let handle_rb = &world.bodies[self.handle];
-        let leaf_omega = na(leaf_rb.angvel());
-        let handle_omega = na(handle_rb.angvel());
-        let opening_rate = leaf_omega.dot(&(g.door_pose.rotation * g.hinge_axis));
-        let turn_rate = (handle_omega - leaf_omega).dot(&(leaf.rotation * g.handle_axis));
-        g.state_at(
-            leaf,
-            handle,
-            [opening, opening_rate, turn, turn_rate],
-            self.latched,
-        )
-    }
-
-    /// The leaf and frame boxes in the world.
-    pub fn boxes(&self, world: &PhysicsWorld, id: DoorId, out: &mut Vec<WorldBox>) {
-        let (leaf, _) = self.poses(world);
-        let half = self.geometry.leaf_half_extents;
-        out.push(WorldBox {
-            pose: leaf * Isometry3::translation(0.0, 0.0, half.z),
-            half_extents: half,
-            kind: WorldBoxKind::DoorLeaf(id),
-        });
-        for (centre, half) in &self.geometry.frame_boxes {
-            out.push(WorldBox {
-                pose: self.geometry.door_pose * centre,
-                half_extents: *half,
-                kind: WorldBoxKind::DoorFrame(id),
-            });
-        }
     }
 }

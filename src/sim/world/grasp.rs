@@ -1,15 +1,18 @@
 //! Grasping a door lever (DESIGN §6.3).
 //!
-//! Closing a gripper ([`super::Plant::set_gripper`] with [`super::GripperCommand::Closed`],
-//! on the open → closed transition) tries to grasp the nearest door lever. The palm frame
-//! (`LEFT_PALM` / `RIGHT_PALM` by default, [`GraspConfig::palm_frames`]) must be within
-//! [`GraspConfig::position_tolerance_m`] of the lever's grip region (the segment of its centre
-//! line a hand can close on, [`super::DoorGeometry`]) and its grasp axis within
-//! [`GraspConfig::orientation_tolerance_rad`] of the lever's line. Then a fixed joint is
-//! inserted between the hand's body and the lever at their current relative pose (so the
-//! insertion itself moves nothing); otherwise the gripper closes on nothing and the attempt is
-//! reported as missed with the distance and angle that were off. Opening the gripper removes
-//! the joint: nothing else changes, so the release gives the hand no velocity kick.
+//! Closing a gripper ([`crate::sim::Plant::set_gripper`] with
+//! [`crate::sim::GripperCommand::Closed`], on the open → closed transition) tries to grasp the
+//! nearest door lever. The palm frame (`LEFT_PALM` / `RIGHT_PALM` by default,
+//! [`GraspConfig::palm_frames`]) must be within [`GraspConfig::position_tolerance_m`] of the
+//! lever's grip region (the segment of its centre line a hand can close on,
+//! [`super::door::DoorGeometry`]) and its grasp axis within
+//! [`GraspConfig::orientation_tolerance_rad`] of the lever's line. Then the plant attaches the
+//! hand's body to the lever at their current relative pose (rapier: a fixed joint; MuJoCo: a
+//! weld equality), so the attachment itself moves nothing; otherwise the gripper closes on
+//! nothing and the attempt is reported as missed with the distance and angle that were off.
+//! Opening the gripper removes the attachment: nothing else changes, so the release gives the
+//! hand no velocity kick. This file is the test both plants run: [`grasp_offset`],
+//! [`GraspConfig::accepts`] and the search for the nearest lever.
 //!
 //! Tolerances (our choices, not from the paper): 2 cm, about the slack with which the fingers of
 //! a 9 cm wide hand still close around a 22 mm bar that is off the palm centre; 20° between
@@ -17,7 +20,8 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::DoorId;
+use super::door::DoorState;
+use super::handles::DoorId;
 
 /// Grasp settings of the plant (the scenario file does not give them).
 #[derive(Debug, Clone, PartialEq)]
@@ -118,6 +122,23 @@ impl GraspConfig {
         offset.distance_m <= self.position_tolerance_m
             && offset.angle_rad <= self.orientation_tolerance_rad
     }
+}
+
+/// The closest lever to `palm` among `doors` (in door order) and its offset; ties go to the
+/// lower door index, `None` without doors.
+pub(crate) fn nearest_lever(
+    palm: &Isometry3<f64>,
+    grasp_axis_in_palm: &Vector3<f64>,
+    doors: impl Iterator<Item = DoorState>,
+) -> Option<(DoorId, GraspOffset)> {
+    let mut best: Option<(DoorId, GraspOffset)> = None;
+    for (i, state) in doors.enumerate() {
+        let offset = grasp_offset(palm, grasp_axis_in_palm, &state.grip_start, &state.grip_end);
+        if best.is_none_or(|(_, b)| offset.distance_m < b.distance_m) {
+            best = Some((DoorId(i), offset));
+        }
+    }
+    best
 }
 
 #[cfg(test)]

@@ -3,10 +3,11 @@
 //! A target is a **sensor** volume: it detects overlap with the robot's colliders but exerts
 //! no force, so a punch trajectory is not bent by the pad (the punch study compares
 //! trajectories; a solid pad would stop the fist and disturb the whole-body controller for a
-//! measurement that only needs the moment and speed of impact). It is not a rapier collider:
-//! after each step the plant tests it against the robot's colliders with parry at the poses
-//! of that step (an AABB test, then the exact contact query), because rapier's narrow phase
-//! runs at the start of a step and would report an entry one to two ticks late.
+//! measurement that only needs the moment and speed of impact). It is no engine's collider:
+//! after each step either plant tests it against the robot's collision primitives with parry
+//! at the poses of that step (an AABB test, then the exact contact query), so both engines
+//! detect the same way (and rapier's narrow phase, which runs at the start of a step, would
+//! report an entry one to two ticks late).
 //!
 //! A **touch** is recorded when a robot body starts overlapping the box: which model body
 //! and URDF link, the tick, the contact point and the **impact speed**, the velocity of that
@@ -17,26 +18,16 @@
 //! before it can touch it again.
 
 use nalgebra::{Isometry3, Point3, Vector3};
-use rapier3d_f64::math::Pose;
 use rapier3d_f64::parry::bounding_volume::{Aabb, BoundingVolume};
+use rapier3d_f64::parry::math::Pose;
 use rapier3d_f64::parry::query;
 use rapier3d_f64::parry::shape::{Cuboid, Shape};
 
-use super::PlantError;
-use super::rapier::{glam, na, pose};
+use super::convert::{glam, na, pose};
+use super::handles::{TargetId, WorldBox, WorldBoxKind};
 use crate::robot::FrameIndex;
 use crate::scenario::schema::PunchTarget;
-
-/// Index of a punch target in the plant, in the order the targets were added.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct TargetId(pub(crate) usize);
-
-impl TargetId {
-    /// 0 for the first target added, 1 for the next …
-    pub fn index(self) -> usize {
-        self.0
-    }
-}
+use crate::sim::PlantError;
 
 /// A robot body entering a target (module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,7 +50,7 @@ pub struct TargetTouch {
 }
 
 /// One robot collision shape at its pose after a step, for the overlap tests.
-pub(super) struct RobotShape<'a> {
+pub(crate) struct RobotShape<'a> {
     pub shape: &'a dyn Shape,
     pub pose: Pose,
     /// Model body.
@@ -70,7 +61,7 @@ pub(super) struct RobotShape<'a> {
 
 /// One target: its box and the overlap state of every robot body.
 #[derive(Debug, Clone)]
-pub(super) struct TargetBody {
+pub(crate) struct TargetBody {
     pub pose: Isometry3<f64>,
     pub half_extents: Vector3<f64>,
     threshold: f64,
@@ -178,6 +169,15 @@ impl TargetBody {
             });
         }
         std::mem::swap(&mut self.inside, &mut self.overlapping);
+    }
+
+    /// The target's box.
+    pub fn world_box(&self, id: TargetId) -> WorldBox {
+        WorldBox {
+            pose: self.pose,
+            half_extents: self.half_extents,
+            kind: WorldBoxKind::PunchTarget(id),
+        }
     }
 
     /// Forgets every overlap (a new trial).
