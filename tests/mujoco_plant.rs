@@ -1,7 +1,7 @@
 //! The MuJoCo plant (cargo feature `mujoco`) held to the rapier plant's acceptance numbers:
 //! the plant-level stand and contact read-out (tests/sim_stand.rs), the control chain's
-//! stand, reaches, push and punch (issue 4, tests/sim_wbc.rs) and the scripted door openings
-//! (issue 5, tests/sim_door_opening.rs), each through the same functions and thresholds as
+//! stand, reaches, push and punch (tests/sim_wbc.rs) and the scripted door openings
+//! (tests/sim_door_opening.rs), each through the same functions and thresholds as
 //! on rapier, from tests/support. Then what is MuJoCo's own: the scene it compiles, grasps
 //! that hold their pose, and bit-identical runs.
 //!
@@ -328,7 +328,7 @@ fn load_lever(
     plant.door_state(id).expect("door").handle_angle_rad
 }
 
-/// Issue 5's grasp acceptance on MuJoCo, with tests/sim_grasp.rs's numbers: closing on the
+/// The grasp acceptance of tests/sim_grasp.rs on MuJoCo, with its numbers: closing on the
 /// grasp frame attaches (no offset), the held lever resists 1 N·m (free it would turn to
 /// τ/k = 0.4 rad), the palm stays on the grip, and opening releases without a kick.
 #[test]

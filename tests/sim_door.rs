@@ -1,4 +1,4 @@
-//! Issue 5, door acceptance: the leaf stays shut when pushed with the handle untouched or
+//! Door acceptance: the leaf stays shut when pushed with the handle untouched or
 //! turned short of the unlatch angle; it opens past the success threshold when the handle is
 //! turned past it and the leaf pushed; the handle springs back when released; a pull door
 //! opens by pulling (and not by pushing); hinge side and swing direction follow the file; the

@@ -1,4 +1,4 @@
-//! Issue 5, grasp acceptance: closing the gripper with the palm within tolerance of a lever's
+//! Grasp acceptance: closing the gripper with the palm within tolerance of a lever's
 //! grip region attaches hand and lever (and the hand then carries the lever's load); 3 cm off
 //! (or turned 0.5 rad off the bar) it closes on nothing; opening detaches without a velocity
 //! kick; a reset releases.

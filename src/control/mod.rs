@@ -1,8 +1,8 @@
-//! The control chain (DESIGN §6.2; paper §II-G): QPs behind one interface ([`qp`]; Clarabel as the reference, a
-//! warm-started dense active-set solver for the ticks, [`active_set`]), the IK QP
-//! that streams the ghost robot ([`ik`]), and minimum-jerk references for targets
-//! ([`reference`]), the whole-body momentum QP that turns the ghost into joint torques
-//! ([`wbc`]), and the joint PD + gravity hold it falls back on ([`hold`]).
+//! The control chain (DESIGN §6.2; paper §II-G): QPs behind one interface ([`qp`]; Clarabel as
+//! the reference, a warm-started dense active-set solver for the ticks, [`active_set`]), the IK
+//! QP that streams the ghost robot ([`ik`]), minimum-jerk references for targets
+//! ([`reference`](mod@reference)), the whole-body momentum QP that turns the ghost into joint
+//! torques ([`wbc`]), and the joint PD + gravity hold it falls back on ([`hold`]).
 
 pub mod active_set;
 pub mod hold;

@@ -1,4 +1,4 @@
-//! Paper Figs. 4 and 5 for a door scenario (issue 8): `teleassist figures SCENARIO`.
+//! Paper Figs. 4 and 5 for a door scenario: `teleassist figures SCENARIO`.
 //!
 //! **Fig. 4** (`fig4-door-promp`): the `open-lever` reach, x/y/z of the palm in the door frame
 //! over time. Left column: the 20 cached demonstrations (thin, coloured by start pose) with the

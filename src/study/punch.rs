@@ -1,4 +1,4 @@
-//! The punch RMS study (paper §IV-B, Table I and Fig. 6; issue 8): `teleassist punch SCENARIO`.
+//! The punch RMS study (paper §IV-B, Table I and Fig. 6): `teleassist punch SCENARIO`.
 //!
 //! One ProMP per body part (left hand pose, left forearm and chest orientations) learned over
 //! all 27 training punches ([`super::training::learn_punches`]); each of the 10 test punches is
