@@ -1,5 +1,5 @@
-//! Cost of one plant step while the robot stands under the holding controller (DESIGN §6.3;
-//! issue 4 "Benchmarks"), on rapier and — in a build with `--features mujoco` — on MuJoCo,
+//! Cost of one plant step while the robot stands under the holding controller (DESIGN §6.3),
+//! on rapier and — in a build with `--features mujoco` — on MuJoCo,
 //! measured in the same run. The real-time factor at the 1 ms step is
 //! `1 ms / median step time` on one core.
 //!
@@ -11,9 +11,10 @@ use std::hint::black_box;
 use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::Model;
 use teleassist::scenario::load_scenario;
-use teleassist::sim::{JointHold, JointHoldGains, Plant, PlantBackend, PlantConfig, build_plant};
+use teleassist::sim::{Plant, PlantBackend, PlantConfig, build_plant};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -28,9 +28,8 @@ use crate::files::{LabelledCsvError, WriteError, read_labelled_csv, write_atomic
 use crate::operator::{Method, ProfileError, load_profile};
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb, Span, palette};
 use crate::promp::io::load_model;
-use crate::promp::phase::{
-    DEFAULT_OBSERVATION_FRACTION, SpeedSearch, observation_count, phases_at_times,
-};
+use crate::promp::phase::{DEFAULT_OBSERVATION_FRACTION, observation_count, phases_at_times};
+use crate::promp::speed::SpeedSearch;
 use crate::promp::{DataError, LearnOptions, PoseProMP, PrompError, ValueLayout};
 use crate::runtime::{RunError, TrialOutcome, TrialSettings, TrialSetup};
 use crate::training::{

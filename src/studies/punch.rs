@@ -36,9 +36,9 @@ use crate::promp::evaluation::{TrajectoryError, trajectory_error};
 use crate::promp::io::load_body_part_set;
 use crate::promp::model::linspace_phases;
 use crate::promp::phase::{
-    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, SpeedSearch, estimate_speed, observation_count,
-    phases_at_times,
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
 };
+use crate::promp::speed::{SpeedSearch, estimate_speed};
 use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
 use crate::training::{
     CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_CSV_HEADER, PUNCH_SAMPLE_PERIOD,
