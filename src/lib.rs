@@ -1,38 +1,67 @@
 //! # teleassist
 //!
 //! A deterministic simulation testbed for the teleoperation-assistance system of Penco et al.,
-//! "Mixed Reality Teleoperation Assistance for Direct Control of Humanoids" (IEEE RA-L 2024).
+//! "Mixed Reality Teleoperation Assistance for Direct Control of Humanoids" (IEEE RA-L 2024):
+//! synthetic operators drive a simulated Nadia-class humanoid by direct control and with
+//! ProMP-based assistance, and the studies measure the difference.
 //!
-//! Module map (dependencies point downward only; see `ARCHITECTURE.md`):
+//! The modules read bottom-up as the data flow of one trial, then of many; each imports only
+//! the ones above it in this list (`tests/house` checks it against `ARCHITECTURE.md`):
 //!
-//! - [`pose`] — SO(3)/SE(3) helpers shared by everything.
-//! - [`random`] — seeded draws (standard normal, uniform) on the caller's RNG.
-//! - [`promp`] — probabilistic movement primitives: basis, learning, conditioning,
-//!   recognition, pose ProMPs, model files (paper §II-A–D).
-//! - [`robot`] — URDF → kinematic tree, kinematics, dynamics and centroidal terms (DESIGN §6.1).
-//! - [`sim`] — the `Plant` trait and the rapier multibody backend (DESIGN §6.3).
-//! - [`scenario`] — scenario files: schema, loading, validation (DESIGN §9).
-//! - [`assist`] — the assistance stack: ProMP-to-template blending (paper §II-F).
-//! - [`control`] — QP interface and Clarabel backend, the IK QP (kinematics streaming), references
-//!   (DESIGN §6.2), the whole-body momentum QP.
-//! - [`operator`] — synthetic operators: population profiles, seeded draws, the motor model
-//!   (minimum-jerk reaches timed by Fitts' law, noise, tremor, 90 Hz tracking; DESIGN §7).
-//! - [`study`] — scripted developer runs of the control chain on the plant (issue 4).
-//! - [`plot`] — multi-panel PNG/SVG line figures (paper Figs. 4–6) with `plotters`.
+//! - [`pose`] — SO(3)/SE(3) helpers; every orientation math goes through them.
+//! - [`random`] — seeded draws on the caller's RNG; no global RNG anywhere.
+//! - [`files`] — atomic writes and the labelled CSV tables; no half-written file.
+//! - [`plot`] — multi-panel PNG/SVG line figures.
+//! - [`robot`] — immutable `Model` from the URDF, reusable `Data`, one algorithm a file; per-tick
+//!   calls allocate nothing; the nominal Nadia configuration.
+//! - [`promp`] — probabilistic movement primitives: learn, condition, recognize, pose ProMPs,
+//!   model files; Σ stays symmetric positive semi-definite.
+//! - [`scenario`] — scenario files: schema, loading, validation that names every problem.
+//! - [`sim`] — the `Plant` trait, engine-neutral world objects, the rapier and MuJoCo
+//!   backends; the only holder of ground truth.
+//! - [`perception`] — the head camera's fiducial estimate; sees the world only through the
+//!   ground truth its caller hands it.
+//! - [`control`] — the QP interface and solvers, the IK QP, the whole-body QP, the joint hold;
+//!   a failed solve holds, never panics.
+//! - [`assist`] — templates, blending, the interface's state machine, recognition and
+//!   conditioning in the object frame, the autonomy; never reaches into the plant.
+//! - [`operator`] — the `Operator` seam and every driver of a trial: synthetic operators,
+//!   scripted operator, demonstrator, template follower, scripts; sees only the displayed
+//!   scene.
+//! - [`training`] — the demonstrator's recordings on the ghost robot and the task models
+//!   learned from them, cached as files; same scenario, same bytes.
+//! - [`runtime`] — one trial, written once: `run_trial` is the only loop that steps a plant;
+//!   ground truth sealed from the driver and the assistance.
+//! - [`record`] — MCAP recordings of trials and a bounded reader; log time is simulated time.
+//! - [`studies`] — the experiments, each a plan of rows run through `run_trial` and a report;
+//!   results byte-identical for a seed and any thread count.
+//!
+//! The command line (`src/bin/teleassist`) sits on top: the only place that knows clap,
+//! indicatif and stdout.
+
+pub mod pose;
+pub mod random;
+
+pub mod files;
+pub mod plot;
+
+pub mod promp;
+pub mod robot;
+pub mod scenario;
+
+pub mod perception;
+pub mod sim;
+
+pub mod control;
 
 pub mod assist;
-pub mod control;
-pub mod files;
+
 pub mod operator;
-pub mod perception;
-pub mod plot;
-pub mod pose;
-pub mod promp;
-pub mod random;
-pub mod record;
-pub mod robot;
-pub mod runtime;
-pub mod scenario;
-pub mod sim;
-pub mod studies;
+
 pub mod training;
+
+pub mod runtime;
+
+pub mod record;
+
+pub mod studies;

@@ -95,7 +95,7 @@ pub fn render_operator_sweep(
          the door once by direct control (DC) and once with the assistive autonomy (DC-AA), from \
          the scenario's start poses in turn, with the scenario's time limit; the operator sees \
          the scene only through its awareness model (src/operator/awareness.rs) and acts by the \
-         policy of src/operator/policy.rs; the trial runner (src/study/trial.rs) measures \
+         policy of src/operator/policy.rs; the trial runner (src/runtime/run.rs) measures \
          completion, time on task and failed attempts by kind from the plant's ground truth. \
          Nothing here is fitted to the paper.\n\n",
         profile_files.join(" ")

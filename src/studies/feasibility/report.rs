@@ -301,7 +301,7 @@ impl StudyReport {
              ({}), {} s limit: {} trials. Operators are seeded draws of their population's \
              profile; they see the scene only through their awareness model and act by the \
              policy of src/operator/policy.rs; the trial runner measures from the ground truth of \
-             the {} plant (src/study/trial.rs). Mean (SD) are over operators of each operator's own \
+             the {} plant (src/runtime/run.rs). Mean (SD) are over operators of each operator's own \
              means, as in the paper (time on task over completed trials). **Nothing is fitted to \
              the paper:** every operator parameter comes from the literature or is a stated \
              choice (operators/*.toml).\n\n",
