@@ -112,7 +112,7 @@ def section(args):
     ok_abs = med * 1e6 <= CONDITION_TARGET_US
     ok_ratio = ratio >= CONDITION_TARGET_RATIO
     lines += [
-        f"Target (issue 2): conditioning ≤ {CONDITION_TARGET_US:.0f} µs and ≥ "
+        f"Target: conditioning ≤ {CONDITION_TARGET_US:.0f} µs and ≥ "
         f"{CONDITION_TARGET_RATIO:.0f}× faster than movement_primitives. Reached: "
         f"{med * 1e6:.2f} µs ({'met' if ok_abs else 'NOT met'}), {fmt_ratio(ratio)} "
         f"({'met' if ok_ratio else 'NOT met'}).",

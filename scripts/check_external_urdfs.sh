@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 3, "Not tuned to our own file": two public humanoid URDFs shipped in the PyPI package
+# The loader is not tuned to our own file: two public humanoid URDFs shipped in the PyPI package
 # example-robot-data 6.0.0 (romeo.urdf, g1_29dof_rev_1_0.urdf) must load through our loader and
 # agree with Pinocchio like nadia.urdf does. Installs the wheels (scripts/pin_venv.sh), writes
 # Pinocchio fixtures into a temporary directory (nothing of these robots is committed) and runs

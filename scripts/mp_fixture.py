@@ -200,7 +200,7 @@ def main():
     rng = np.random.default_rng(args.seed)
     dims = rng.permutation([1, 2, 3, 4])  # every dimension count 1-4 appears once
     problems = [make_problem(rng, i, int(d)) for i, d in enumerate(dims)]
-    # an edge case: the largest basis (30) and the fewest demonstrations (2, so Sigma_w
+    # an edge case: the largest basis tested (30) and the fewest demonstrations (2, so Sigma_w
     # has rank 1 and conditioning leans entirely on the via-point noise)
     problems.append(make_problem(rng, len(problems), int(rng.integers(1, 5)), n_basis=30,
                                  n_demos=2))

@@ -2,7 +2,7 @@
 //! official `mcap` readers open, and a bounded reader for MCAP files a user hands us.
 //!
 //! - [`write_trial_mcap`] turns a trial's history and scene track
-//!   ([`crate::runtime::SceneTrack`]) into MCAP ([`write`]) with the
+//!   ([`crate::runtime::SceneTrack`]) into MCAP ([`mod@write`]) with the
 //!   Foxglove JSON schemas of [`foxglove`]. Log time is simulated time: the same trial gives
 //!   the same bytes.
 //! - [`read_mcap_info`] / [`inspect_mcap`] ([`read`]): channels, schemas, message counts and

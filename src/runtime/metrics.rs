@@ -22,7 +22,7 @@ pub const FALL_DROP: f64 = 0.2;
 pub struct TrialFigures {
     pub script: Option<Script>,
     pub simulated_seconds: f64,
-    /// Palm position error to its goal from the driver's [`SettleGoals::from_s`] on (max and
+    /// Palm position error to its goal from the driver's [`SettleGoals::from_s`](crate::operator::SettleGoals::from_s) on (max and
     /// RMS over the goal palms); `None` without palm goals or shorter runs.
     pub palm_position_error_max: Option<f64>,
     pub palm_position_error_rms: Option<f64>,

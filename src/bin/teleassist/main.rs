@@ -38,20 +38,69 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The feasibility study (paper Table II): DC against DC-AA, with statistics.
+    ///
+    /// Operators of each population open the scenario's door by direct control (DC) and with
+    /// the assistive autonomy (DC-AA) from every start pose; prints the table beside the
+    /// paper's and writes OUT/{table.md, trials.csv, summary.json, feasibility.png, .svg}.
+    /// Deterministic for a seed, whatever the thread count; `--shard k/n` runs one slice for
+    /// `teleassist merge`.
     Study(study::Args),
+    /// Merge the shard files of one study into its results.
+    ///
+    /// Checks that the files are the shards 1/n … n/n of one plan and writes the same bytes as
+    /// one run.
     Merge(merge::Args),
+    /// Many synthetic operators by DC and DC-AA: failure modes by kind.
+    ///
+    /// Seeded operators of each profile open the scenario's door once by each method; writes
+    /// a report of completion, time on task and failed attempts by kind.
     OperatorSweep(operator_sweep::Args),
+    /// Seeded assisted door openings by the scripted operator.
+    ///
+    /// From every start pose: success rate, times, recognition in context (the operator
+    /// meaning the other task), as a Markdown report.
     AssistSweep(assist_sweep::Args),
+    /// The punch RMS study (paper Table I) and Fig. 6.
+    ///
+    /// The scenario's punch ProMPs (cached by train-tasks under MODELS/<scenario stem>/,
+    /// trained there first when absent), each test punch conditioned on its first third;
+    /// writes OUT/table.md, tests.csv and fig6-punch.{png,svg} and prints the table.
     Punch(punch::Args),
+    /// Paper Figs. 4 and 5 for a door scenario.
+    ///
+    /// The open-lever ProMP with its demonstrations and updates after held-out user input, and
+    /// the reference of one DC-AA trial through user input, ProMP, blending and template;
+    /// writes OUT/fig4-door-promp.{png,svg} and OUT/fig5-promp-at.{png,svg}.
     Figures(figures::Args),
+    /// One run, printed: a script, a door opening, an assisted run or an operator's trial.
+    ///
+    /// `--script NAME` runs the control chain (IK → whole-body QP → plant) through a scripted
+    /// stand, reach, push or punch; `--scenario FILE --start NAME` opens the door along its
+    /// template placed with the ground-truth door; `--assisted` opens it through the
+    /// assistance driven by a scripted operator; `--operator PROFILE --method dc|dc-aa` is a
+    /// synthetic operator's measured trial (with `--history` and `--record` to keep it).
     Trial(trial::Args),
+    /// Record the demonstrations of a scenario's tasks and cache their ProMPs.
+    ///
+    /// The demonstrator's door reaches and punches in simulation; the models and
+    /// demonstrations go under OUT/<scenario file stem>/ (same scenario, same bytes).
     TrainTasks(train_tasks::Args),
+    /// Learn a ProMP from demonstration CSV files and save it as JSON.
     Train(train::Args),
+    /// Condition a model on via-points and a goal; write the mean and SD trajectory as CSV.
     Condition(condition::Args),
+    /// Recognize which model an observed prefix belongs to.
+    ///
+    /// Paper eq. 4's distance, the log-likelihood and the posterior of each model.
     Recognize(recognize::Args),
+    /// Leave-one-out on IHMC's real ReachHandle demonstrations, as a report.
     PrompRealData(promp_reports::RealDataArgs),
+    /// Leave-one-out on seeded synthetic door-handle reaches, as a report.
     PrompDemo(promp_reports::DemoArgs),
+    /// Check scenario files; reports every problem of each.
     Validate(validate::Args),
+    /// Print the schemas, channels, message counts and time range of an MCAP file.
     McapInfo(mcap_info::Args),
 }
 

@@ -1,7 +1,7 @@
 //! A dense, warm-started active-set solver for the strictly convex QPs of the controllers,
 //! behind the [`QpSolver`] interface (DESIGN §6.2), as IHMC's controller core solves its QPs.
-//! Its parts: the factorization updates ([`factorization`]: Householder and Givens),
-//! the warm fast path ([`warm`]) and the dense kernels ([`dense`]).
+//! Its parts: the factorization updates (`factorization.rs`: Householder and Givens), the
+//! warm fast path (`warm.rs`) and the dense kernels (`dense.rs`).
 //!
 //! # Algorithm
 //!

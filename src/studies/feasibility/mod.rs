@@ -14,8 +14,8 @@
 //!
 //! **Scale-out.** `--shard k/n` runs the trials whose index `j` (0-based, in plan order) has
 //! `j mod n = k − 1` and writes their rows with the plan as a CSV header ([`trials_csv`],
-//! [`shards`]); [`merge_shards`] checks that the shards are one plan's `1/n … n/n` and each holds exactly its
-//! trials, and [`StudyReport`] ([`report`]) renders the merged rows into the same bytes as one run. One run
+//! `shards.rs`); [`merge_shards`] checks that the shards are one plan's `1/n … n/n` and each holds exactly its
+//! trials, and [`StudyReport`] (`report.rs`) renders the merged rows into the same bytes as one run. One run
 //! goes through the same rows (times kept in whole milliseconds), so the two cannot drift.
 //!
 //! **Statistics** ([`crate::studies::statistics`]): per population and method, the mean (SD) over
