@@ -33,9 +33,10 @@ use nalgebra::{
 
 use super::qp::{ClarabelQp, QpProblem, QpSolution, QpSolver, QpStatus};
 use crate::pose::so3_log;
+use crate::robot::ReferenceFrame::LocalWorldAligned;
 use crate::robot::{
-    Data, FrameIndex, Model, ReferenceFrame, Se3, compute_joint_jacobians, crba, difference,
-    frame_jacobian, integrate, jacobian_center_of_mass, update_frame_placement,
+    Data, FrameIndex, Model, Se3, compute_joint_jacobians, crba, difference, frame_jacobian,
+    integrate, jacobian_center_of_mass, update_frame_placement,
 };
 use crate::sim::Side;
 
@@ -258,6 +259,18 @@ struct Frames {
 /// At most one edge per sole corner.
 const MAX_POLYGON_EDGES: usize = 8;
 const FOOT_ROWS: usize = 12;
+
+/// The placement of `frame`, with its LOCAL_WORLD_ALIGNED Jacobian written to `jacobian`
+/// (the joint Jacobians in `data` must be current).
+fn placement_and_jacobian(
+    model: &Model,
+    data: &mut Data,
+    frame: FrameIndex,
+    jacobian: &mut Matrix6xX<f64>,
+) -> Se3 {
+    frame_jacobian(model, data, frame, LocalWorldAligned, jacobian);
+    data.o_m_f[frame]
+}
 
 /// The IK QP with its workspace; one per ghost robot. Generic over the [`QpSolver`].
 pub struct IkSolver<S: QpSolver = ClarabelQp> {
@@ -488,14 +501,7 @@ impl<S: QpSolver> IkSolver<S> {
     /// LOCAL_WORLD_ALIGNED Jacobian left in `self.jacobian` (joint Jacobians must be current).
     fn sole_error(&mut self, model: &Model, side: usize) -> SVector<f64, 6> {
         let frame = self.frames.soles[side];
-        frame_jacobian(
-            model,
-            &mut self.data,
-            frame,
-            ReferenceFrame::LocalWorldAligned,
-            &mut self.jacobian,
-        );
-        let placement = self.data.o_m_f[frame];
+        let placement = placement_and_jacobian(model, &mut self.data, frame, &mut self.jacobian);
         let hold = &self.foot_holds[side];
         let linear = hold.translation - placement.translation;
         let angular = orientation_error(&rotation_of(hold), &placement.rotation);
@@ -602,14 +608,8 @@ impl<S: QpSolver> IkSolver<S> {
         ];
         for (frame, target, linear_weight, angular_weight) in tasks {
             let Some(target) = target else { continue };
-            frame_jacobian(
-                model,
-                &mut self.data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            );
-            let placement = self.data.o_m_f[frame];
+            let placement =
+                placement_and_jacobian(model, &mut self.data, frame, &mut self.jacobian);
             if let Some(position) = target.position.filter(|_| linear_weight > 0.0) {
                 let nu = target.linear_velocity + (position - placement.translation) * s.task_gain;
                 add_least_squares(&mut self.problem, &self.jacobian, 0, linear_weight, &nu);

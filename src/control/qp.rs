@@ -296,12 +296,7 @@ impl ClarabelQp {
         let n = problem.n();
         // Upper triangle of P, column by column.
         let p = &mut self.p_csc;
-        p.m = n;
-        p.n = n;
-        p.colptr.clear();
-        p.rowval.clear();
-        p.nzval.clear();
-        p.colptr.push(0);
+        empty_csc(p, n, n);
         for j in 0..n {
             for i in 0..=j {
                 let value = problem.p[(i, j)];
@@ -321,33 +316,23 @@ impl ClarabelQp {
             self.b.push(problem.b_eq[i]);
         }
         let n_eq = self.rows.len();
+        // Each finite side of a two-sided row `l ≤ r ≤ u` is one row: `r ≤ u` and `−r ≤ −l`.
+        let mut two_sided = |source: fn(usize, f64) -> RowSource, i: usize, l: f64, u: f64| {
+            for (sign, bound) in [(1.0, u), (-1.0, l)] {
+                if bound.is_finite() {
+                    self.rows.push(source(i, sign));
+                    self.b.push(sign * bound);
+                }
+            }
+        };
         for i in 0..problem.c.nrows() {
-            if problem.u[i].is_finite() {
-                self.rows.push(RowSource::Inequality(i, 1.0));
-                self.b.push(problem.u[i]);
-            }
-            if problem.l[i].is_finite() {
-                self.rows.push(RowSource::Inequality(i, -1.0));
-                self.b.push(-problem.l[i]);
-            }
+            two_sided(RowSource::Inequality, i, problem.l[i], problem.u[i]);
         }
         for i in 0..n {
-            if problem.x_upper[i].is_finite() {
-                self.rows.push(RowSource::Bound(i, 1.0));
-                self.b.push(problem.x_upper[i]);
-            }
-            if problem.x_lower[i].is_finite() {
-                self.rows.push(RowSource::Bound(i, -1.0));
-                self.b.push(-problem.x_lower[i]);
-            }
+            two_sided(RowSource::Bound, i, problem.x_lower[i], problem.x_upper[i]);
         }
         let a = &mut self.a_csc;
-        a.m = self.rows.len();
-        a.n = n;
-        a.colptr.clear();
-        a.rowval.clear();
-        a.nzval.clear();
-        a.colptr.push(0);
+        empty_csc(a, self.rows.len(), n);
         for j in 0..n {
             for (r, source) in self.rows.iter().enumerate() {
                 let value = match *source {
@@ -431,6 +416,16 @@ impl QpSolver for ClarabelQp {
         }
         solution.status
     }
+}
+
+/// Makes `m` an empty `rows × cols` CSC matrix, keeping its buffers' capacity.
+fn empty_csc(m: &mut CscMatrix<f64>, rows: usize, cols: usize) {
+    m.m = rows;
+    m.n = cols;
+    m.colptr.clear();
+    m.rowval.clear();
+    m.nzval.clear();
+    m.colptr.push(0);
 }
 
 #[cfg(test)]

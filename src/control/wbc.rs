@@ -51,6 +51,7 @@ use super::ik::{
 };
 use super::qp::{ClarabelQp, QpProblem, QpSolution, QpSolver, QpStatus};
 use crate::pose::so3_log;
+use crate::robot::ReferenceFrame::LocalWorldAligned;
 use crate::robot::{
     ArmatureError, Data, Force, FrameIndex, Model, ReferenceFrame, ccrba_with_drift,
     center_of_mass_with_velocity, compute_acceleration_drift, crba, frame_acceleration_drift,
@@ -607,23 +608,19 @@ impl<S: QpSolver> WholeBodyController<S> {
         crba(model, data, q);
 
         // Palm and chest tasks: ½ w ‖J q̈ + J̇ v − a_des‖² in LocalWorldAligned.
+        let palm = |frame, target| {
+            (
+                frame,
+                target,
+                Vector3::repeat(s.hand_linear_weight),
+                Vector3::repeat(s.hand_angular_weight),
+                s.hand_kp,
+                s.hand_kd,
+            )
+        };
         let tasks: [Task; 3] = [
-            (
-                self.frames.left_palm,
-                references.targets.left_palm,
-                Vector3::repeat(s.hand_linear_weight),
-                Vector3::repeat(s.hand_angular_weight),
-                s.hand_kp,
-                s.hand_kd,
-            ),
-            (
-                self.frames.right_palm,
-                references.targets.right_palm,
-                Vector3::repeat(s.hand_linear_weight),
-                Vector3::repeat(s.hand_angular_weight),
-                s.hand_kp,
-                s.hand_kd,
-            ),
+            palm(self.frames.left_palm, references.targets.left_palm),
+            palm(self.frames.right_palm, references.targets.right_palm),
             (
                 self.frames.chest,
                 references.targets.chest,
@@ -635,13 +632,7 @@ impl<S: QpSolver> WholeBodyController<S> {
         ];
         for (frame, target, linear_weights, angular_weights, kp, kd) in tasks {
             let Some(target) = target else { continue };
-            frame_jacobian(
-                model,
-                data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            );
+            frame_jacobian(model, data, frame, LocalWorldAligned, &mut self.jacobian);
             let drift = frame_acceleration_drift(model, data, frame);
             let placement = data.o_m_f[frame];
             let twist = &self.jacobian * v;
@@ -699,13 +690,7 @@ impl<S: QpSolver> WholeBodyController<S> {
         // Feet held: J_sole q̈ = −J̇_sole v − k J_sole v (rows 6..18).
         for side in 0..2 {
             let frame = self.frames.soles[side];
-            frame_jacobian(
-                model,
-                data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut self.jacobian,
-            );
+            frame_jacobian(model, data, frame, LocalWorldAligned, &mut self.jacobian);
             let drift = frame_acceleration_drift(model, data, frame);
             let twist = &self.jacobian * v;
             let rows = 6 + 6 * side;

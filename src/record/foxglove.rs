@@ -107,6 +107,12 @@ pub struct Color {
     pub a: f64,
 }
 
+impl Color {
+    pub const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+        Color { r, g, b, a }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FrameTransform<'a> {
     pub timestamp: Time,

@@ -67,54 +67,14 @@ const WORLD: &str = "world";
 const LEAF_FRAME: &str = "door/leaf";
 const HANDLE_FRAME: &str = "door/handle";
 
-const ROBOT_COLOR: Color = Color {
-    r: 0.62,
-    g: 0.66,
-    b: 0.72,
-    a: 1.0,
-};
-const YELLOW_COLOR: Color = Color {
-    r: 1.0,
-    g: 0.84,
-    b: 0.1,
-    a: 0.4,
-};
-const GRAY_COLOR: Color = Color {
-    r: 0.5,
-    g: 0.5,
-    b: 0.5,
-    a: 0.4,
-};
-const LEAF_COLOR: Color = Color {
-    r: 0.55,
-    g: 0.38,
-    b: 0.22,
-    a: 1.0,
-};
-const FRAME_COLOR: Color = Color {
-    r: 0.85,
-    g: 0.85,
-    b: 0.8,
-    a: 1.0,
-};
-const LEVER_COLOR: Color = Color {
-    r: 0.2,
-    g: 0.2,
-    b: 0.2,
-    a: 1.0,
-};
-const SPLINE_COLOR: Color = Color {
-    r: 0.1,
-    g: 0.8,
-    b: 1.0,
-    a: 1.0,
-};
-const REFERENCE_COLOR: Color = Color {
-    r: 1.0,
-    g: 0.2,
-    b: 0.8,
-    a: 1.0,
-};
+const ROBOT_COLOR: Color = Color::rgba(0.62, 0.66, 0.72, 1.0);
+const YELLOW_COLOR: Color = Color::rgba(1.0, 0.84, 0.1, 0.4);
+const GRAY_COLOR: Color = Color::rgba(0.5, 0.5, 0.5, 0.4);
+const LEAF_COLOR: Color = Color::rgba(0.55, 0.38, 0.22, 1.0);
+const FRAME_COLOR: Color = Color::rgba(0.85, 0.85, 0.8, 1.0);
+const LEVER_COLOR: Color = Color::rgba(0.2, 0.2, 0.2, 1.0);
+const SPLINE_COLOR: Color = Color::rgba(0.1, 0.8, 1.0, 1.0);
+const REFERENCE_COLOR: Color = Color::rgba(1.0, 0.2, 0.8, 1.0);
 
 /// Why a trial could not be recorded.
 #[derive(Debug, thiserror::Error)]

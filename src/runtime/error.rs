@@ -7,7 +7,7 @@ use crate::assist::{AutonomyError, BindError};
 use crate::control::{IkError, WbcError};
 use crate::perception::PerceptionError;
 use crate::robot::{MissingFrame, RobotFileError, UrdfError};
-use crate::scenario::{FileError, Opening};
+use crate::scenario::FileError;
 use crate::sim::PlantError;
 use crate::training::{DoorTaskError, GhostError};
 
@@ -43,16 +43,12 @@ pub enum RunError {
     NoDoor { path: PathBuf },
     #[error("{}: success.door_open_angle_rad is not set", path.display())]
     NoSuccessAngle { path: PathBuf },
-    #[error("{}: no affordance template for {opening:?} doors", dir.display())]
-    NoTemplate { dir: PathBuf, opening: Opening },
     #[error("template `{template}`: {source}")]
     Bind {
         template: String,
         #[source]
         source: BindError,
     },
-    #[error("the template has no waypoint")]
-    EmptyTemplate,
     #[error("time limit {0} s: expected a finite positive number of seconds")]
     TimeLimit(f64),
     #[error("duration {0} s: expected a finite positive number of seconds")]

@@ -33,7 +33,7 @@ use crate::promp::speed::SpeedSearch;
 use crate::promp::{DataError, LearnOptions, PoseProMP, PrompError, ValueLayout};
 use crate::runtime::{RunError, TrialOutcome, TrialSettings, TrialSetup};
 use crate::training::{
-    DOOR_CSV_HEADER, DOOR_SAMPLE_PERIOD, TrainOptions, TrainingError, train_tasks,
+    DOOR_CSV_HEADER, DOOR_SAMPLE_PERIOD, TrainOptions, TrainingError, cache_dir, train_tasks,
 };
 
 /// The task Fig. 4 shows (the paper's: reaching the door handle).
@@ -52,8 +52,6 @@ pub enum FiguresError {
     Data(#[from] DataError),
     #[error("{}: no `{FIG4_TASK}` demonstrations (at least 3 are needed)", path.display())]
     NoDemonstrations { path: PathBuf },
-    #[error("{}: the file name has no stem to name the model directory", path.display())]
-    NoStem { path: PathBuf },
     #[error("Fig. 4: {0}")]
     Promp(#[from] PrompError),
     #[error(transparent)]
@@ -66,12 +64,6 @@ pub enum FiguresError {
     NoReference,
     #[error(transparent)]
     Plot(#[from] PlotError),
-    #[error("{}: cannot create the directory: {source}", path.display())]
-    CreateDir {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
 }
 
 /// One cached door demonstration: its start pose name and its `T × 7` palm rows (door frame).
@@ -86,10 +78,7 @@ pub fn load_or_train_door(
     scenario: &Path,
     models_root: &Path,
 ) -> Result<(PoseProMP, Vec<DoorRecord>), FiguresError> {
-    let stem = scenario.file_stem().ok_or_else(|| FiguresError::NoStem {
-        path: scenario.to_path_buf(),
-    })?;
-    let dir = models_root.join(stem);
+    let dir = cache_dir(scenario, models_root)?;
     let model_file = dir.join(format!("{FIG4_TASK}.json"));
     let csv = dir.join("door-demonstrations.csv");
     if !(model_file.is_file() && csv.is_file()) {
@@ -405,7 +394,7 @@ pub fn run_figures(
         ("fig4-door-promp", figure4.png()?, figure4.svg()?),
         ("fig5-promp-at", figure5.png()?, figure5.svg()?),
     ];
-    std::fs::create_dir_all(out_dir).map_err(|source| FiguresError::CreateDir {
+    std::fs::create_dir_all(out_dir).map_err(|source| WriteError {
         path: out_dir.to_path_buf(),
         source,
     })?;

@@ -18,7 +18,7 @@ use crate::operator::{
 use crate::random::derive_seed;
 use crate::robot::fingers_in_palm;
 use crate::runtime::{Recording, RunError, TrialOutcome, TrialSetup, TrialSpec, run_trial};
-use crate::training::palm_frame;
+use crate::training::{DoorTaskError, palm_frame};
 
 /// Which operator trial to run.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,7 +91,7 @@ pub fn run_operator_trial(
     let hand = setup.hand_at(start);
     let fingers = fingers_in_palm(&setup.model, palm_frame(&setup.model, hand)?);
     let door_model = OperatorDoorModel::new(&door.kinematics, &door.template, &fingers)
-        .ok_or(RunError::EmptyTemplate)?;
+        .ok_or(RunError::Tasks(DoorTaskError::EmptyTemplate))?;
     let mut operator = SyntheticOperator::new(
         spec.operator,
         door_model,

@@ -42,8 +42,8 @@ use crate::promp::speed::{SpeedSearch, estimate_speed};
 use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
 use crate::training::{
     CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_CSV_HEADER, PUNCH_SAMPLE_PERIOD,
-    PunchLibrary, PunchSplit, PunchTechnique, TrainOptions, TrainingError, orientation_rows,
-    train_tasks,
+    PunchLibrary, PunchSplit, PunchTechnique, TrainOptions, TrainingError, cache_dir,
+    orientation_rows, train_tasks,
 };
 
 /// The paper's Table I: (row, mean, SD), units as in the row name.
@@ -138,8 +138,6 @@ pub enum PunchStudyError {
     Training(#[from] TrainingError),
     #[error("{}: the scenario has no punch target to study", path.display())]
     NoPunchTarget { path: PathBuf },
-    #[error("{}: the file name has no stem to name the model directory", path.display())]
-    NoStem { path: PathBuf },
     #[error(transparent)]
     Cache(#[from] LabelledCsvError),
     #[error(transparent)]
@@ -164,12 +162,6 @@ pub enum PunchStudyError {
     },
     #[error(transparent)]
     Plot(#[from] PlotError),
-    #[error("{}: cannot create the directory: {source}", path.display())]
-    CreateDir {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
 }
 
 /// The cached files of `scenario` under `models_root`: `punch.json`, `punch-demonstrations.csv`.
@@ -177,12 +169,7 @@ pub fn cached_punch_files(
     scenario: &Path,
     models_root: &Path,
 ) -> Result<[PathBuf; 2], PunchStudyError> {
-    let stem = scenario
-        .file_stem()
-        .ok_or_else(|| PunchStudyError::NoStem {
-            path: scenario.to_path_buf(),
-        })?;
-    let dir = models_root.join(stem);
+    let dir = cache_dir(scenario, models_root)?;
     Ok([dir.join("punch.json"), dir.join("punch-demonstrations.csv")])
 }
 
@@ -720,7 +707,7 @@ pub fn run_punch(
     // Rendered before anything is written, so a missing font writes nothing.
     let png = figure.png()?;
     let svg = figure.svg()?;
-    std::fs::create_dir_all(out_dir).map_err(|source| PunchStudyError::CreateDir {
+    std::fs::create_dir_all(out_dir).map_err(|source| WriteError {
         path: out_dir.to_path_buf(),
         source,
     })?;

@@ -39,6 +39,17 @@ pub use punch::{
     learn_punches, orientation_rows,
 };
 
+/// Where the cached models of the scenario at `scenario_path` live under `models_root`:
+/// `models_root/<scenario file stem>/`.
+pub fn cache_dir(scenario_path: &Path, models_root: &Path) -> Result<PathBuf, TrainingError> {
+    let stem = scenario_path
+        .file_stem()
+        .ok_or_else(|| TrainingError::NoStem {
+            path: scenario_path.to_path_buf(),
+        })?;
+    Ok(models_root.join(stem))
+}
+
 /// The demonstrator's profile in this repository.
 pub fn demonstrator_profile_path() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("operators/demonstrator.toml")
@@ -103,12 +114,6 @@ pub enum TrainingError {
     },
     #[error("{}: the file name has no stem to name the output directory", path.display())]
     NoStem { path: PathBuf },
-    #[error("{}: cannot create the directory: {source}", path.display())]
-    CreateDir {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
     #[error(transparent)]
     Write(#[from] DataError),
     #[error(transparent)]
@@ -124,9 +129,7 @@ pub fn train_tasks(
 ) -> Result<TrainingOutcome, TrainingError> {
     let path = || scenario_path.to_path_buf();
     let scenario = load_scenario(scenario_path)?;
-    let stem = scenario_path
-        .file_stem()
-        .ok_or_else(|| TrainingError::NoStem { path: path() })?;
+    let out_dir = cache_dir(scenario_path, out_root)?;
     let door = scenario.objects.iter().find_map(|o| match o {
         WorldObject::Door(d) => Some(d),
         _ => None,
@@ -161,8 +164,7 @@ pub fn train_tasks(
             source: Box::new(source),
         })?;
 
-    let out_dir = out_root.join(stem);
-    std::fs::create_dir_all(&out_dir).map_err(|source| TrainingError::CreateDir {
+    std::fs::create_dir_all(&out_dir).map_err(|source| WriteError {
         path: out_dir.clone(),
         source,
     })?;
