@@ -3,24 +3,27 @@
 //! the only loop in the crate that steps a plant inside a trial; every study is a plan of rows,
 //! each a `run_trial`.
 //!
-//! The loop, per 1 ms base tick:
+//! The loop, per 1 ms base tick (the camera frames at 30 Hz, the driver and the IK at 200 Hz,
+//! the WBC at 500 Hz):
 //!
 //! ```text
-//!  head camera ──estimate──> assistance ──palm target──┐          (every tick, with the assistance)
-//!  driver <──displayed scene── plant, door, panel      │          (every 5 ms control tick)
-//!  driver ──controllers──> assistance ─────────────────┤
-//!  driver ──stream───────────────────────────────────> IK (ghost) ──> WBC (2 ms) ──> plant
-//!                                                          metrics <── plant (after the step)
+//!  1. head camera ──> perception's estimate of the door        (with the assistance)
+//!  2. plant, door, panel ──displayed scene──> driver ──command   (control ticks)
+//!       controllers ──> assistance ──> palm target + gripper   or   stream ──> targets
+//!  3. targets ──> IK (ghost) ──> WBC ──> torques ──> plant step
+//!  4. plant ──> metrics, door, attempts, stop?               (after every step)
 //! ```
 //!
-//! Beside it: the control chain ([`chain`]), what a trial measures ([`metrics`],
-//! [`attempts`]), ground truth sealed from the driver and the assistance ([`truth`]), what it
-//! keeps for looking at afterwards ([`scene`]), and one error ([`RunError`]).
+//! Beside it: the control chain ([`chain`]), what a trial measures (`measure.rs`, with the
+//! balance figures of [`metrics`] and the [`attempts`]), ground truth sealed from the driver
+//! and the assistance ([`truth`]), what it keeps for looking at afterwards ([`scene`]), and one
+//! error ([`RunError`]).
 
 pub mod attempts;
 mod camera;
 pub mod chain;
 mod error;
+mod measure;
 pub mod metrics;
 mod outcome;
 mod run;

@@ -1,159 +1,31 @@
 //! [`run_trial`]: the one loop that steps a plant in a trial (module documentation of
-//! [`super`]).
+//! [`super`]), over the world of one trial ([`Trial`]) and what it measures
+//! ([`super::measure`]).
 
 use std::time::Instant;
 
-use nalgebra::{DVector, UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::attempts::AttemptTracker;
 use super::camera::DoorCamera;
 use super::chain::ControlChain;
 use super::error::RunError;
-use super::metrics::{BalanceMonitor, TrialFigures};
-use super::outcome::{AssistanceRecord, DoorFigures, PalmTracking, TrialOutcome, WallTimes};
-use super::scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
+use super::measure::{Frames, Measures, Next, Sample};
+use super::outcome::{AssistanceRecord, TrialOutcome, WallTimes};
+use super::scene::HISTORY_EVERY_TICKS;
 use super::setup::TrialSetup;
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
-use crate::assist::{AssistState, Autonomy, AutonomySettings, GripperAction, RobotView};
-use crate::control::ik::{CHEST, palm_frame_name};
-use crate::control::{FrameTarget, IkTargets};
-use crate::operator::{Command, DisplayedScene, Operator, SettleGoals};
-use crate::pose::{Pose, geodesic_angle};
-use crate::random::derive_seed;
-use crate::robot::{
-    Data, Force, FrameIndex, HEAD_CAMERA, MissingFrame, Model, fingers_in_palm,
-    frames_forward_kinematics,
+use crate::assist::{
+    AssistState, Autonomy, AutonomySettings, GripperAction, OperatorInput, RobotView,
 };
-use crate::sim::{DoorState, GripperCommand, Plant, Side, WorldObjectId, build_plant};
-
-/// The frames a trial shows its driver and measures.
-struct Frames {
-    palms: [FrameIndex; 2],
-    chest: FrameIndex,
-    eye: Option<FrameIndex>,
-}
-
-impl Frames {
-    fn new(model: &Model) -> Result<Frames, MissingFrame> {
-        let frame = |name: &'static str| model.frame_index(name).ok_or(MissingFrame(name));
-        Ok(Frames {
-            palms: [
-                frame(palm_frame_name(Side::Left))?,
-                frame(palm_frame_name(Side::Right))?,
-            ],
-            chest: frame(CHEST)?,
-            eye: model.frame_index(HEAD_CAMERA),
-        })
-    }
-}
-
-/// What the driver is shown of the plant, the door and the assistance at `t`.
-#[allow(clippy::too_many_arguments)]
-fn displayed_scene<'a>(
-    t: f64,
-    plant: &dyn Plant,
-    frames: &Frames,
-    hand: Side,
-    gripper_closed: bool,
-    door: Option<(&Pose, &DoorState)>,
-    panel: AssistState,
-    preview: Option<&'a [Pose]>,
-) -> DisplayedScene<'a> {
-    let palms = frames.palms.map(|f| plant.frame_pose(f));
-    // Without a head camera the operator looks from the pelvis.
-    let eye = frames.eye.map_or_else(
-        || plant.body_pose(0).translation.vector,
-        |f| plant.frame_pose(f).translation.vector,
-    );
-    let (door, lever, leaf) = door.map_or((Pose::identity(), 0.0, 0.0), |(pose, state)| {
-        (*pose, state.handle_angle_rad, state.opening_angle_rad)
-    });
-    DisplayedScene {
-        time_s: t,
-        eye,
-        palm: palms[hand.index()],
-        palms,
-        chest: plant.frame_pose(frames.chest),
-        gripper_closed,
-        door,
-        lever_angle_rad: lever,
-        leaf_angle_rad: leaf,
-        panel,
-        preview,
-    }
-}
-
-/// The settled-pose figures of a scripted driver's goals.
-struct SettleMeasure {
-    goals: SettleGoals,
-    position_sq: f64,
-    orientation_sq: f64,
-    samples: u64,
-    position_max: f64,
-    orientation_max: f64,
-}
-
-impl SettleMeasure {
-    fn new(goals: SettleGoals) -> SettleMeasure {
-        SettleMeasure {
-            goals,
-            position_sq: 0.0,
-            orientation_sq: 0.0,
-            samples: 0,
-            position_max: 0.0,
-            orientation_max: 0.0,
-        }
-    }
-
-    /// Measures the palms after a step at `t`.
-    fn record(&mut self, t: f64, plant: &dyn Plant, frames: &Frames) {
-        if t < self.goals.from_s - 1e-9 {
-            return;
-        }
-        for side in 0..2 {
-            let Some(goal) = self.goals.palms[side] else {
-                continue;
-            };
-            let palm = plant.frame_pose(frames.palms[side]);
-            let position = (palm.translation.vector - goal.translation.vector).norm();
-            let orientation = geodesic_angle(&palm.rotation, &goal.rotation);
-            self.position_max = self.position_max.max(position);
-            self.orientation_max = self.orientation_max.max(orientation);
-            self.position_sq += position * position;
-            self.orientation_sq += orientation * orientation;
-            self.samples += 1;
-        }
-    }
-
-    /// Writes the figures at the end of the trial (`ghost_q`: the IK's last ghost).
-    fn finish(
-        &self,
-        model: &Model,
-        plant: &dyn Plant,
-        frames: &Frames,
-        ghost_q: &DVector<f64>,
-        figures: &mut TrialFigures,
-    ) {
-        if self.samples > 0 {
-            let n = self.samples as f64;
-            figures.palm_position_error_max = Some(self.position_max);
-            figures.palm_orientation_error_max = Some(self.orientation_max);
-            figures.palm_position_error_rms = Some((self.position_sq / n).sqrt());
-            figures.palm_orientation_error_rms = Some((self.orientation_sq / n).sqrt());
-        }
-        if let Some(goal) = self.goals.chest {
-            let chest_now = plant.frame_pose(frames.chest).rotation;
-            figures.chest_orientation_error_end = Some(geodesic_angle(&chest_now, &goal));
-            let mut data = Data::new(model);
-            frames_forward_kinematics(model, &mut data, ghost_q);
-            let ghost_chest: UnitQuaternion<f64> = data.o_m_f[frames.chest].to_isometry().rotation;
-            figures.ghost_chest_orientation_error_end = Some(geodesic_angle(&ghost_chest, &goal));
-        }
-    }
-}
+use crate::control::{FrameTarget, IkTargets};
+use crate::operator::{Command, DisplayedScene, Operator};
+use crate::pose::Pose;
+use crate::random::derive_seed;
+use crate::robot::{Force, HEAD_CAMERA, MissingFrame, Model, fingers_in_palm};
+use crate::sim::{DoorId, DoorState, GripperCommand, Plant, Side, WorldObjectId, build_plant};
 
 /// Runs one trial of `setup` as `spec` says, driven by `operator`: the only loop in the crate
 /// that steps a plant in a trial.
@@ -171,269 +43,351 @@ pub fn run_trial(
     spec: &TrialSpec,
     operator: &mut dyn Operator,
 ) -> Result<TrialOutcome, RunError> {
-    let time_limit_s = spec.time_limit_s;
-    if !(time_limit_s.is_finite() && time_limit_s > 0.0) {
-        return Err(RunError::TimeLimit(time_limit_s));
-    }
-    let settings = &setup.settings;
-    let model = &setup.model;
-    let (start_index, start) = setup.start(&spec.start_pose)?;
-    let hand = setup.hand_at(start);
-    let frames = Frames::new(model)?;
-    let palm = frames.palms[hand.index()];
-    let q0 = setup.initial_configuration(start)?;
-    let (mut plant, ids) = build_plant(
-        model.clone(),
-        &setup.urdf_text,
-        settings.plant.clone(),
-        &q0,
-        &setup.objects,
-    )?;
-    let door_id = match &setup.door {
-        Some(door) => match ids.get(door.index) {
-            Some(WorldObjectId::Door(id)) => Some(*id),
-            _ => {
-                return Err(RunError::NoDoor {
-                    path: setup.source.clone(),
-                });
-            }
-        },
-        None => None,
-    };
-    let (mut camera, mut autonomy) = match (&setup.assistance, &setup.door) {
-        (Some(assistance), Some(door)) => {
-            let eye = frames.eye.ok_or(MissingFrame(HEAD_CAMERA))?;
-            let camera = DoorCamera::new(eye, assistance.estimator.clone(), &*plant);
-            let autonomy = Autonomy::new(
-                model,
-                assistance.library.tasks.clone(),
-                door.kinematics.clone(),
-                hand,
-                palm,
-                fingers_in_palm(model, palm),
-                AutonomySettings {
-                    control_dt: settings.ik.dt,
-                    ik: settings.ik.clone(),
-                    ..settings.autonomy.clone()
-                },
-                &q0,
-            )?;
-            (Some(camera), Some(autonomy))
-        }
-        _ => (None, None),
-    };
-    let plant_dt = plant.dt();
-    let mut chain = ControlChain::new(
-        model,
-        settings.ik.clone(),
-        settings.wbc.clone(),
-        &q0,
-        plant_dt,
-    )?;
-    if autonomy.is_some() {
-        // The operator keeps looking at the door: the gaze is the posture the IK returns to.
-        chain.set_privileged_posture(&q0)?;
-        // The whole-body controller's palm task tracks the ghost's palm, not the operator's
-        // hand: when the IK lags a fast, rotating reach (up to 0.15 m here), a palm task pulling
-        // ahead of the posture backbone tipped the robot backward from the centre pose.
-        chain.track_ghost_palms(model)?;
-    }
-    let mut balance = BalanceMonitor::new(model, &*plant)?;
-
-    let key = start_index as u64;
-    let mut perception_rng = ChaCha8Rng::seed_from_u64(derive_seed(spec.seed, &[key, 0]));
-    let t_world_door = setup
-        .door
-        .as_ref()
-        .map_or_else(Pose::identity, |d| d.geometry.door_pose);
-    let success_angle = setup
-        .door
-        .as_ref()
-        .map_or(f64::INFINITY, |d| d.success_angle_rad);
-    let opening_direction = setup.door.as_ref().map_or_else(Vector3::zeros, |d| {
-        let k = &d.kinematics;
-        let moved = k.grasp_in_object(0.1, 0.0).translation.vector
-            - k.grasp_in_object(0.0, 0.0).translation.vector;
-        t_world_door.rotation * moved.normalize()
-    });
-    let mut attempts = AttemptTracker::new(opening_direction);
-    let mut figures = TrialFigures {
-        min_com_margin: f64::INFINITY,
-        ..TrialFigures::default()
-    };
-    let mut door = match door_id {
-        Some(id) => Some(GroundTruth::new(plant.door_state(id).ok_or_else(|| {
-            RunError::NoDoor {
-                path: setup.source.clone(),
-            }
-        })?)),
-        None => None,
-    };
-    let mut door_figures = door_id.map(|_| DoorFigures::default());
-    let mut palm_tracking = PalmTracking::default();
-    let steps = (time_limit_s / plant_dt).round() as u64;
-    let keep_scene = spec.record.scene && door.is_some();
-    let keep_history = spec.record.history || spec.record.scene;
-    let mut scene_track =
-        keep_scene.then(|| SceneTrack::with_capacity(model.nq(), history_len(steps)));
-    let mut history = Vec::with_capacity(if keep_history { history_len(steps) } else { 0 });
-    if spec.record.wbc_tick_times {
-        figures
-            .wbc_tick_seconds
-            .reserve(chain.wbc_ticks_in(steps) as usize);
-    }
-    let mut preview_path: Vec<Pose> = Vec::with_capacity(256);
-    let mut ghost_data = Data::new(model);
-    let mut targets = IkTargets::default();
-    let mut palm_target: Option<FrameTarget> = None;
-    let mut push_now: Option<Vector3<f64>> = None;
-    let mut gripper_closed = false;
-
-    let first_scene = displayed_scene(
-        0.0,
-        &*plant,
-        &frames,
-        hand,
-        false,
-        door.as_ref().map(|d| (&t_world_door, d.get())),
-        AssistState::Disengaged,
-        None,
-    );
-    operator.begin(&first_scene);
-    let mut settle = operator.settle_goals().map(SettleMeasure::new);
-
-    let trial_started = Instant::now();
-    let mut wall = WallTimes::default();
+    let mut trial = Trial::build(setup, spec)?;
+    operator.begin(&trial.scene(0.0, AssistState::Disengaged, None));
+    trial.measures.settle_on(operator.settle_goals());
+    let started = Instant::now();
     let mut opened_at = None;
     let mut ticks_run = 0;
-    for tick in 0..steps {
-        let t = tick as f64 * plant_dt;
-        if let (Some(camera), Some(door)) = (camera.as_mut(), door.as_ref()) {
-            camera.observe(tick, &*plant, &door.get().leaf_pose, &mut perception_rng);
+    for tick in 0..trial.steps {
+        let t = tick as f64 * trial.dt;
+        trial.observe(tick);
+        if trial.chain.is_ik_tick(tick) {
+            trial.control_tick(tick, t, operator);
         }
-        if chain.is_ik_tick(tick) {
-            // The ghost's path as displayed (a copy: the autonomy steps below).
-            preview_path.clear();
-            let panel = autonomy
-                .as_ref()
-                .map_or(AssistState::Disengaged, Autonomy::state);
-            let preview_shown = panel == AssistState::Previewing;
-            if let Some(p) = autonomy
-                .as_ref()
-                .and_then(Autonomy::preview)
-                .filter(|_| preview_shown)
-            {
-                preview_path.extend_from_slice(&p.palm_spline);
+        trial.step(tick, t)?;
+        ticks_run = tick + 1;
+        let t = ticks_run as f64 * trial.dt;
+        match trial.measure(t) {
+            Next::Opened => {
+                opened_at = Some(t);
+                break;
             }
-            let scene = displayed_scene(
-                t,
-                &*plant,
-                &frames,
-                hand,
-                gripper_closed,
-                door.as_ref().map(|d| (&t_world_door, d.get())),
-                panel,
-                preview_shown.then_some(preview_path.as_slice()),
+            Next::Fell => break,
+            Next::Continue => {}
+        }
+        if spec.stop_at_recognition
+            && trial
+                .autonomy
+                .as_ref()
+                .is_some_and(|a| a.recognized().is_some())
+        {
+            break;
+        }
+    }
+    Ok(trial.finish(ticks_run, opened_at, started))
+}
+
+/// The world of one trial: the plant and what acts on it, the ground truth, the commands held
+/// between control ticks, and the measures.
+struct Trial<'a> {
+    spec: &'a TrialSpec,
+    model: &'a Model,
+    start_pose: String,
+    frames: Frames,
+    hand: Side,
+    dt: f64,
+    steps: u64,
+    plant: Box<dyn Plant>,
+    chain: ControlChain,
+    camera: Option<DoorCamera>,
+    autonomy: Option<Autonomy>,
+    perception_rng: ChaCha8Rng,
+    door: Option<(DoorId, GroundTruth<DoorState>)>,
+    t_world_door: Pose,
+    /// The commands of the last control tick, held until the next.
+    targets: IkTargets,
+    palm_target: Option<FrameTarget>,
+    push: Option<Vector3<f64>>,
+    gripper_closed: bool,
+    /// The preview path as displayed (a copy: the autonomy steps while the driver looks).
+    preview_path: Vec<Pose>,
+    measures: Measures,
+    wall: WallTimes,
+}
+
+impl<'a> Trial<'a> {
+    /// The robot at its start pose with everything that acts on it (the module docs of
+    /// [`super::setup`] say how each kind of world stands it there).
+    fn build(setup: &'a TrialSetup, spec: &'a TrialSpec) -> Result<Trial<'a>, RunError> {
+        let time_limit_s = spec.time_limit_s;
+        if !(time_limit_s.is_finite() && time_limit_s > 0.0) {
+            return Err(RunError::TimeLimit(time_limit_s));
+        }
+        let settings = &setup.settings;
+        let model = &setup.model;
+        let (start_index, start) = setup.start(&spec.start_pose)?;
+        let hand = setup.hand_at(start);
+        let frames = Frames::new(model)?;
+        let palm = frames.palms[hand.index()];
+        let q0 = setup.initial_configuration(start)?;
+        let (plant, ids) = build_plant(
+            model.clone(),
+            &setup.urdf_text,
+            settings.plant.clone(),
+            &q0,
+            &setup.objects,
+        )?;
+        let no_door = || RunError::NoDoor {
+            path: setup.source.clone(),
+        };
+        let door = match &setup.door {
+            Some(door) => match ids.get(door.index) {
+                Some(WorldObjectId::Door(id)) => {
+                    let state = plant.door_state(*id).ok_or_else(no_door)?;
+                    Some((*id, GroundTruth::new(state)))
+                }
+                _ => return Err(no_door()),
+            },
+            None => None,
+        };
+        let (camera, autonomy) = match (&setup.assistance, &setup.door) {
+            (Some(assistance), Some(door)) => {
+                let eye = frames.eye.ok_or(MissingFrame(HEAD_CAMERA))?;
+                let camera = DoorCamera::new(eye, assistance.estimator.clone(), &*plant);
+                let autonomy = Autonomy::new(
+                    model,
+                    assistance.library.tasks.clone(),
+                    door.kinematics.clone(),
+                    hand,
+                    palm,
+                    fingers_in_palm(model, palm),
+                    AutonomySettings {
+                        control_dt: settings.ik.dt,
+                        ik: settings.ik.clone(),
+                        ..settings.autonomy.clone()
+                    },
+                    &q0,
+                )?;
+                (Some(camera), Some(autonomy))
+            }
+            _ => (None, None),
+        };
+        let dt = plant.dt();
+        let mut chain =
+            ControlChain::new(model, settings.ik.clone(), settings.wbc.clone(), &q0, dt)?;
+        if autonomy.is_some() {
+            // The operator keeps looking at the door: the gaze is the posture the IK returns to.
+            chain.set_privileged_posture(&q0)?;
+            // The whole-body controller's palm task tracks the ghost's palm, not the operator's
+            // hand: when the IK lags a fast, rotating reach (up to 0.15 m here), a palm task
+            // pulling ahead of the posture backbone tipped the robot backward from the centre.
+            chain.track_ghost_palms(model)?;
+        }
+        let t_world_door = setup
+            .door
+            .as_ref()
+            .map_or_else(Pose::identity, |d| d.geometry.door_pose);
+        let opening_direction = setup.door.as_ref().map_or_else(Vector3::zeros, |d| {
+            let k = &d.kinematics;
+            let moved = k.grasp_in_object(0.1, 0.0).translation.vector
+                - k.grasp_in_object(0.0, 0.0).translation.vector;
+            t_world_door.rotation * moved.normalize()
+        });
+        let steps = (time_limit_s / dt).round() as u64;
+        let keep_history = spec.record.history || spec.record.scene;
+        let keep_scene = spec.record.scene && door.is_some();
+        let mut measures = Measures::new(
+            model,
+            &*plant,
+            steps,
+            opening_direction,
+            setup.door.as_ref().map(|d| d.success_angle_rad),
+            (keep_history, keep_scene),
+            spec.stop_on_fall,
+        )?;
+        if spec.record.wbc_tick_times {
+            measures
+                .figures
+                .wbc_tick_seconds
+                .reserve(chain.wbc_ticks_in(steps) as usize);
+        }
+        let seed = derive_seed(spec.seed, &[start_index as u64, 0]);
+        Ok(Trial {
+            spec,
+            model,
+            start_pose: start.name.clone(),
+            frames,
+            hand,
+            dt,
+            steps,
+            plant,
+            chain,
+            camera,
+            autonomy,
+            perception_rng: ChaCha8Rng::seed_from_u64(seed),
+            door,
+            t_world_door,
+            targets: IkTargets::default(),
+            palm_target: None,
+            push: None,
+            gripper_closed: false,
+            preview_path: Vec::with_capacity(256),
+            measures,
+            wall: WallTimes::default(),
+        })
+    }
+
+    /// What the display shows at `t`: the plant's robot, the door as the ground truth has it,
+    /// the panel and the preview.
+    fn scene<'p>(
+        &self,
+        t: f64,
+        panel: AssistState,
+        preview: Option<&'p [Pose]>,
+    ) -> DisplayedScene<'p> {
+        let plant = &*self.plant;
+        let palms = self.frames.palms.map(|f| plant.frame_pose(f));
+        // Without a head camera the operator looks from the pelvis.
+        let eye = self.frames.eye.map_or_else(
+            || plant.body_pose(0).translation.vector,
+            |f| plant.frame_pose(f).translation.vector,
+        );
+        let (door, lever, leaf) = match &self.door {
+            Some((_, truth)) => {
+                let state = truth.get();
+                (
+                    self.t_world_door,
+                    state.handle_angle_rad,
+                    state.opening_angle_rad,
+                )
+            }
+            None => (Pose::identity(), 0.0, 0.0),
+        };
+        DisplayedScene {
+            time_s: t,
+            eye,
+            palm: palms[self.hand.index()],
+            palms,
+            chest: plant.frame_pose(self.frames.chest),
+            gripper_closed: self.gripper_closed,
+            door,
+            lever_angle_rad: lever,
+            leaf_angle_rad: leaf,
+            panel,
+            preview,
+        }
+    }
+
+    /// The head camera's frame of this base tick, if it takes one.
+    fn observe(&mut self, tick: u64) {
+        if let (Some(camera), Some((_, truth))) = (self.camera.as_mut(), self.door.as_ref()) {
+            camera.observe(
+                tick,
+                &*self.plant,
+                &truth.get().leaf_pose,
+                &mut self.perception_rng,
             );
-            let palm_now = scene.palm;
-            let object = camera.as_ref().and_then(DoorCamera::estimate);
-            let ghost_q = chain.ghost_configuration();
-            let (input, palm_command, gripper) = sealed(|| {
-                let started = Instant::now();
-                let command = operator.act(&scene);
-                let acted = Instant::now();
-                wall.operator_s += (acted - started).as_secs_f64();
-                match (command, autonomy.as_mut()) {
-                    (Command::Controllers(input), Some(autonomy)) => {
-                        let command = autonomy.step(
-                            tick,
-                            &input,
-                            &RobotView {
-                                object: object.as_ref(),
-                                palm: &palm_now,
-                                ghost_q,
-                            },
-                        );
-                        wall.assistance_s += acted.elapsed().as_secs_f64();
-                        (
-                            Some(input),
-                            IkTargets::palm(hand, command.palm),
-                            command.gripper,
-                        )
-                    }
-                    // Without an assistance the controller's hand is the palm target.
-                    (Command::Controllers(input), None) => (
-                        Some(input),
-                        IkTargets::palm(hand, FrameTarget::pose(&input.hand)),
-                        input.gripper,
-                    ),
-                    (Command::Stream { targets, gripper }, _) => (None, targets, gripper),
-                }
-            });
-            targets = palm_command;
-            palm_target = targets.palm_of(hand).copied();
-            match gripper {
-                Some(GripperAction::Close) if !gripper_closed => {
-                    plant.set_gripper(hand, GripperCommand::Closed);
-                    gripper_closed = true;
-                    attempts.close(t, plant.last_grasp_attempt(hand), &palm_now);
-                }
-                Some(GripperAction::Open) if gripper_closed => {
-                    plant.set_gripper(hand, GripperCommand::Open);
-                    gripper_closed = false;
-                    attempts.open(t);
-                }
-                _ => {}
-            }
-            push_now = spec
-                .push
-                .filter(|p| (p.from_s..p.until_s).contains(&t))
-                .map(|p| p.force);
-            if tick.is_multiple_of(HISTORY_EVERY_TICKS) {
-                let hand_input =
-                    input.unwrap_or_else(|| crate::assist::OperatorInput::hand_only(palm_now));
-                if let (Some(track), Some(door)) = (scene_track.as_mut(), door.as_ref()) {
-                    let preview = autonomy
-                        .as_ref()
-                        .and_then(|a| a.preview().map(|p| (p, a.reference())));
-                    track.push(
-                        plant.configuration().as_slice(),
-                        chain.ghost_configuration().as_slice(),
-                        door.get(),
-                        &hand_input,
-                        preview,
-                    );
-                }
-                if keep_history {
-                    let state = door.as_ref().map(|d| *d.get());
-                    history.push(TrialSample {
-                        time_s: t,
-                        hand: hand_input.hand,
-                        palm_target: palm_target.map_or(palm_now, |p| p.to_pose()),
-                        palm: palm_now,
-                        ghost_palm: {
-                            crate::robot::forward_kinematics(
-                                model,
-                                &mut ghost_data,
-                                chain.ghost_configuration(),
-                            );
-                            crate::robot::update_frame_placement(model, &mut ghost_data, palm)
-                                .to_isometry()
-                        },
-                        state: panel_after(autonomy.as_ref()),
-                        gripper_closed,
-                        lever_angle_rad: state.map_or(0.0, |s| s.handle_angle_rad),
-                        leaf_angle_rad: state.map_or(0.0, |s| s.opening_angle_rad),
-                        latched: state.is_some_and(|s| s.latched),
-                        blend_weight: autonomy.as_ref().and_then(Autonomy::blend_weight),
-                    });
-                }
-            }
         }
+    }
+
+    /// One control tick: the driver sees the scene and acts, sealed from ground truth with the
+    /// assistance; the commands are held until the next control tick; the gripper begins and
+    /// ends attempts; a history sample is kept at 50 Hz.
+    fn control_tick(&mut self, tick: u64, t: f64, operator: &mut dyn Operator) {
+        let panel = self
+            .autonomy
+            .as_ref()
+            .map_or(AssistState::Disengaged, Autonomy::state);
+        let preview_shown = panel == AssistState::Previewing;
+        let mut preview_path = std::mem::take(&mut self.preview_path);
+        preview_path.clear();
+        if let Some(p) = self
+            .autonomy
+            .as_ref()
+            .and_then(Autonomy::preview)
+            .filter(|_| preview_shown)
+        {
+            preview_path.extend_from_slice(&p.palm_spline);
+        }
+        let scene = self.scene(t, panel, preview_shown.then_some(preview_path.as_slice()));
+        let palm_now = scene.palm;
+        let object = self.camera.as_ref().and_then(DoorCamera::estimate);
+        let hand = self.hand;
+        let (wall, autonomy) = (&mut self.wall, &mut self.autonomy);
+        let ghost_q = self.chain.ghost_configuration();
+        let (input, targets, gripper) = sealed(|| {
+            let started = Instant::now();
+            let command = operator.act(&scene);
+            let acted = Instant::now();
+            wall.operator_s += (acted - started).as_secs_f64();
+            match (command, autonomy.as_mut()) {
+                (Command::Controllers(input), Some(autonomy)) => {
+                    let command = autonomy.step(
+                        tick,
+                        &input,
+                        &RobotView {
+                            object: object.as_ref(),
+                            palm: &palm_now,
+                            ghost_q,
+                        },
+                    );
+                    wall.assistance_s += acted.elapsed().as_secs_f64();
+                    (
+                        Some(input),
+                        IkTargets::palm(hand, command.palm),
+                        command.gripper,
+                    )
+                }
+                // Without an assistance the controller's hand is the palm target.
+                (Command::Controllers(input), None) => (
+                    Some(input),
+                    IkTargets::palm(hand, FrameTarget::pose(&input.hand)),
+                    input.gripper,
+                ),
+                (Command::Stream { targets, gripper }, _) => (None, targets, gripper),
+            }
+        });
+        self.preview_path = preview_path;
+        self.targets = targets;
+        self.palm_target = targets.palm_of(hand).copied();
+        self.apply_gripper(gripper, t, &palm_now);
+        self.push = self
+            .spec
+            .push
+            .filter(|p| (p.from_s..p.until_s).contains(&t))
+            .map(|p| p.force);
+        if tick.is_multiple_of(HISTORY_EVERY_TICKS) {
+            let sample = Sample {
+                time_s: t,
+                input: input.unwrap_or_else(|| OperatorInput::hand_only(palm_now)),
+                palm: palm_now,
+                palm_target: self.palm_target,
+                gripper_closed: self.gripper_closed,
+                autonomy: self.autonomy.as_ref(),
+                door: self.door.as_ref().map(|(_, truth)| truth.get()),
+                ghost_q: self.chain.ghost_configuration(),
+            };
+            let palm = self.frames.palms[hand.index()];
+            self.measures.sample(self.model, &*self.plant, palm, sample);
+        }
+    }
+
+    /// A gripper command: a close begins an attempt, an open ends it.
+    fn apply_gripper(&mut self, gripper: Option<GripperAction>, t: f64, palm_now: &Pose) {
+        let hand = self.hand;
+        match gripper {
+            Some(GripperAction::Close) if !self.gripper_closed => {
+                self.plant.set_gripper(hand, GripperCommand::Closed);
+                self.gripper_closed = true;
+                let grasp = self.plant.last_grasp_attempt(hand);
+                self.measures.attempts.close(t, grasp, palm_now);
+            }
+            Some(GripperAction::Open) if self.gripper_closed => {
+                self.plant.set_gripper(hand, GripperCommand::Open);
+                self.gripper_closed = false;
+                self.measures.attempts.open(t);
+            }
+            _ => {}
+        }
+    }
+
+    /// The chain's work before base tick `tick` at `t` (with the push, if any) and the step.
+    fn step(&mut self, tick: u64, t: f64) -> Result<(), RunError> {
         let started = Instant::now();
-        let known_wrench = match (spec.push, push_now) {
+        let known_wrench = match (self.spec.push, self.push) {
             (Some(push), Some(force)) if push.known_to_wbc => Some((
-                frames.palms[push.side.index()],
+                self.frames.palms[push.side.index()],
                 Force {
                     linear: force,
                     angular: Vector3::zeros(),
@@ -441,25 +395,25 @@ pub fn run_trial(
             )),
             _ => None,
         };
-        chain.control(
-            model,
-            &mut *plant,
+        self.chain.control(
+            self.model,
+            &mut *self.plant,
             tick,
             t,
-            &targets,
+            &self.targets,
             known_wrench,
-            &mut figures,
-            spec.record.wbc_tick_times,
+            &mut self.measures.figures,
+            self.spec.record.wbc_tick_times,
         )?;
-        if let Some(push) = spec.push {
-            match push_now {
+        if let Some(push) = self.spec.push {
+            match self.push {
                 Some(force) => {
                     // Force at the palm: moment about the palm body's origin.
-                    let palm_frame = frames.palms[push.side.index()];
-                    let body = model.frames()[palm_frame].body;
-                    let at = plant.frame_pose(palm_frame).translation.vector;
-                    let origin = plant.body_pose(body).translation.vector;
-                    plant.set_external_wrench(
+                    let palm = self.frames.palms[push.side.index()];
+                    let body = self.model.frames()[palm].body;
+                    let at = self.plant.frame_pose(palm).translation.vector;
+                    let origin = self.plant.body_pose(body).translation.vector;
+                    self.plant.set_external_wrench(
                         body,
                         Force {
                             linear: force,
@@ -467,113 +421,70 @@ pub fn run_trial(
                         },
                     )?;
                 }
-                None => plant.clear_external_wrenches(),
+                None => self.plant.clear_external_wrenches(),
             }
         }
         let controlled = Instant::now();
-        plant.step();
-        wall.plant_s += controlled.elapsed().as_secs_f64();
-        wall.control_s += (controlled - started).as_secs_f64();
-        ticks_run = tick + 1;
-
-        // Metrics on the measured state after the step.
-        let t = ticks_run as f64 * plant_dt;
-        balance.record(model, &*plant, chain.support_polygon(), &mut figures);
-        if let Some(settle) = settle.as_mut() {
-            settle.record(t, &*plant, &frames);
-        }
-        let palm_after = plant.frame_pose(palm);
-        if let Some(target) = palm_target {
-            let reference = target.to_pose();
-            let position_error =
-                (palm_after.translation.vector - reference.translation.vector).norm();
-            palm_tracking.max_position_error_m =
-                palm_tracking.max_position_error_m.max(position_error);
-            palm_tracking.max_orientation_error_rad = palm_tracking
-                .max_orientation_error_rad
-                .max(geodesic_angle(&palm_after.rotation, &reference.rotation));
-            if plant.held_door(hand).is_some() {
-                palm_tracking.max_position_error_grasped_m = palm_tracking
-                    .max_position_error_grasped_m
-                    .max(position_error);
-            }
-        }
-        if let (Some(id), Some(truth), Some(door_figures)) =
-            (door_id, door.as_mut(), door_figures.as_mut())
-        {
-            if let Some(state) = plant.door_state(id) {
-                truth.set(state);
-            }
-            let state = truth.get();
-            door_figures.max_opening_rad =
-                door_figures.max_opening_rad.max(state.opening_angle_rad);
-            door_figures.max_handle_angle_rad = door_figures
-                .max_handle_angle_rad
-                .max(state.handle_angle_rad);
-            if !state.latched && door_figures.unlatched_at_s.is_none() {
-                door_figures.unlatched_at_s = Some(t);
-            }
-            let opened = state.opening_angle_rad >= success_angle;
-            attempts.observe(state, &palm_after, opened);
-            if opened {
-                door_figures.opened_at_s = Some(t);
-                opened_at = Some(t);
-                break;
-            }
-        }
-        if figures.fell && spec.stop_on_fall {
-            break;
-        }
-        if spec.stop_at_recognition && autonomy.as_ref().is_some_and(|a| a.recognized().is_some()) {
-            break;
-        }
+        self.plant.step();
+        self.wall.plant_s += controlled.elapsed().as_secs_f64();
+        self.wall.control_s += (controlled - started).as_secs_f64();
+        Ok(())
     }
-    let elapsed = ticks_run as f64 * plant_dt;
-    figures.simulated_seconds = elapsed;
-    figures.wall_seconds = trial_started.elapsed().as_secs_f64();
-    wall.total_s = figures.wall_seconds;
-    figures.real_time_factor = figures.simulated_seconds / figures.wall_seconds.max(1e-9);
-    figures.wbc_failures = chain.wbc_failures();
-    if let Some(settle) = &settle {
-        settle.finish(
-            model,
-            &*plant,
-            &frames,
-            chain.ghost_configuration(),
-            &mut figures,
+
+    /// The metrics after the step that ended at `t`.
+    fn measure(&mut self, t: f64) -> Next {
+        self.measures.after_step(
+            t,
+            self.model,
+            &*self.plant,
+            &self.frames,
+            self.hand,
+            self.palm_target.as_ref(),
+            self.chain.support_polygon(),
+            self.door.as_mut().map(|(id, truth)| (*id, truth)),
+        )
+    }
+
+    /// The outcome after `ticks_run` base ticks (`opened_at`: when the door opened).
+    fn finish(mut self, ticks_run: u64, opened_at: Option<f64>, started: Instant) -> TrialOutcome {
+        let elapsed = ticks_run as f64 * self.dt;
+        let time_limit_s = self.spec.time_limit_s;
+        let figures = &mut self.measures.figures;
+        figures.simulated_seconds = elapsed;
+        figures.wall_seconds = started.elapsed().as_secs_f64();
+        self.wall.total_s = figures.wall_seconds;
+        figures.real_time_factor = figures.simulated_seconds / figures.wall_seconds.max(1e-9);
+        figures.wbc_failures = self.chain.wbc_failures();
+        self.measures.finish(
+            self.model,
+            &*self.plant,
+            &self.frames,
+            self.chain.ghost_configuration(),
         );
+        let measures = self.measures;
+        let fell = measures.figures.fell;
+        TrialOutcome {
+            start_pose: self.start_pose,
+            seed: self.spec.seed,
+            time_limit_s,
+            hand: self.hand,
+            completed: opened_at.is_some(),
+            time_on_task_s: opened_at.unwrap_or(if fell { elapsed } else { time_limit_s }),
+            fell,
+            attempts: measures.attempts.attempts,
+            door: measures.door,
+            palm: measures.palm,
+            assistance: self.autonomy.as_ref().map(|a| AssistanceRecord {
+                events: a.events().to_vec(),
+                log: a.log().to_vec(),
+                preview_max_deviation_m: a.preview().map(|p| p.max_deviation_m),
+                max_tracking_deviation_m: a.tracking_deviation_m().1,
+                progress_at_end: a.progress(),
+            }),
+            history: measures.history,
+            scene: measures.scene,
+            figures: measures.figures,
+            wall: self.wall,
+        }
     }
-    Ok(TrialOutcome {
-        start_pose: start.name.clone(),
-        seed: spec.seed,
-        time_limit_s,
-        hand,
-        completed: opened_at.is_some(),
-        time_on_task_s: opened_at.unwrap_or(if figures.fell { elapsed } else { time_limit_s }),
-        fell: figures.fell,
-        attempts: attempts.attempts,
-        door: door_figures,
-        palm: palm_tracking,
-        assistance: autonomy.as_ref().map(|a| AssistanceRecord {
-            events: a.events().to_vec(),
-            log: a.log().to_vec(),
-            preview_max_deviation_m: a.preview().map(|p| p.max_deviation_m),
-            max_tracking_deviation_m: a.tracking_deviation_m().1,
-            progress_at_end: a.progress(),
-        }),
-        history,
-        scene: scene_track,
-        figures,
-        wall,
-    })
-}
-
-/// History samples in `steps` base ticks.
-fn history_len(steps: u64) -> usize {
-    (steps / HISTORY_EVERY_TICKS + 1) as usize
-}
-
-/// The assistance's state after its step (disengaged without one).
-fn panel_after(autonomy: Option<&Autonomy>) -> AssistState {
-    autonomy.map_or(AssistState::Disengaged, Autonomy::state)
 }
