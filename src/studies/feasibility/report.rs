@@ -9,8 +9,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use super::plan::{PAPER_TABLE_II, Shard, StudyPlan, TrialRecord};
 use super::shards::trials_csv;
-use super::{PAPER_TABLE_II, Shard, StudyPlan, TrialRecord};
 use crate::files::{WriteError, write_atomically};
 use crate::operator::Method;
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb};

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::{MAX_OPERATORS, Shard, StudyPlan, TrialKey, TrialRecord};
+use super::plan::{MAX_OPERATORS, Shard, StudyPlan, TrialKey, TrialRecord};
 use crate::operator::Method;
 use crate::sim::PlantBackend;
 
