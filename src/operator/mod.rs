@@ -68,6 +68,8 @@ pub struct SettleGoals {
 }
 
 /// What a driver sends at one control tick.
+// Returned by value once per control tick: boxing the larger variant would allocate every tick.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Command {
     /// The VR controllers: the tracked hand, its trigger, the assistance's buttons and
