@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use teleassist::studies::feasibility::{StudyReport, merge_shards, write_report};
+use teleassist::studies::feasibility::{StudyReport, merge_shards, shards_in_dir, write_report};
 
 use crate::CliError;
 
@@ -11,6 +11,7 @@ pub struct Args {
     /// The shard files (`study --shard k/n` writes OUT/trials-shard-K-of-N.csv).
     #[arg(required = true)]
     shards: Vec<PathBuf>,
+    /// Where the results go; a directory holding another study's shards or results is refused.
     #[arg(long, default_value = "results/feasibility")]
     out: PathBuf,
 }
@@ -27,6 +28,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .collect::<Result<Vec<_>, _>>()?;
     teleassist::plot::ensure_font()?;
     let (plan, records) = merge_shards(&texts)?;
+    // Results written over another study's shards or results would leave a directory that
+    // holds two studies: refuse before writing.
+    shards_in_dir(&args.out, &plan, None)?;
     let report = StudyReport::new(plan, records);
     write_report(&args.out, &report)?;
     print!("{}", report.table());

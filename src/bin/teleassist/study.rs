@@ -8,7 +8,8 @@ use teleassist::record;
 use teleassist::runtime::{TrialSetup, WallTimes};
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
-    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, run_study, trials_csv, write_report,
+    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, index_ranges, run_study,
+    shard_file_name, shards_in_dir, trials_csv, write_report,
 };
 use teleassist::studies::operator_trial::OperatorTrial;
 
@@ -32,9 +33,14 @@ pub struct Args {
     #[arg(long)]
     threads: Option<usize>,
     /// Run only slice k of n (e.g. 2/8) and write its rows to OUT/trials-shard-K-of-N.csv
-    /// for `teleassist merge`.
-    #[arg(long)]
+    /// for `teleassist merge`; an OUT holding another study's shards or results is refused.
+    #[arg(long, conflicts_with = "plan_shards")]
     shard: Option<String>,
+    /// Run nothing: print the plan split N ways (trials, the largest shard, the time limit) and
+    /// which shards OUT already holds and which are missing, as `key=value` lines, the indices
+    /// as `sbatch --array` takes them (scripts/slurm/submit.sh resubmits only the missing).
+    #[arg(long, value_name = "N", conflicts_with = "record")]
+    plan_shards: Option<u64>,
     /// Simulated seconds per trial (default: the scenario's limit).
     #[arg(long, allow_hyphen_values = true)]
     time_limit: Option<f64>,
@@ -71,7 +77,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         ));
     }
     let profiles = load_profiles(&args.profiles)?;
-    if shard.is_none() {
+    if shard.is_none() && args.plan_shards.is_none() {
         // The report's figure needs a font: say so now, not after the trials.
         teleassist::plot::ensure_font()?;
     }
@@ -94,6 +100,15 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             .unwrap_or(f64::NAN),
         plant: args.plant,
     };
+    let out = args.out.as_path();
+    if let Some(count) = args.plan_shards {
+        return print_shard_plan(&plan, count, out);
+    }
+    if let Some(shard) = shard {
+        // A directory holding another study's shards, or this study split another number of
+        // ways, would merge into nothing: refuse before running anything.
+        shards_in_dir(out, &plan, Some(shard.count))?;
+    }
     let slice = shard.unwrap_or(Shard::WHOLE);
     let bar = progress::bar(plan.shard_keys(slice).len() as u64, "trials");
     let record_dir = args.record.as_deref();
@@ -134,13 +149,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     })?;
     bar.finish_and_clear();
     let records: Vec<_> = trials.iter().map(|t| t.record.clone()).collect();
-    let out = args.out.as_path();
     let out_error = |e: &dyn std::fmt::Display| CliError::argument("--out", out.display(), e);
     let wrote = if let Some(shard) = shard {
-        let path = out.join(format!(
-            "trials-shard-{}-of-{}.csv",
-            shard.index, shard.count
-        ));
+        let path = out.join(shard_file_name(shard));
         std::fs::create_dir_all(out).map_err(|e| out_error(&e))?;
         write_atomically(&path, trials_csv(&plan, shard, &records).as_bytes())
             .map_err(|e| out_error(&e))?;
@@ -179,5 +190,28 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         share(wall.operator_s),
         share(wall.total_s - wall.plant_s - wall.control_s - wall.assistance_s - wall.operator_s),
     );
+    Ok(())
+}
+
+/// `--plan-shards N`: the plan split N ways and what `out` holds of it, for job scripts.
+fn print_shard_plan(plan: &StudyPlan, count: u64, out: &std::path::Path) -> Result<(), CliError> {
+    if count == 0 || count > plan.trial_count() {
+        return Err(CliError::argument(
+            "--plan-shards",
+            count,
+            format!(
+                "expected 1 to {} shards (one trial or more a shard)",
+                plan.trial_count()
+            ),
+        ));
+    }
+    let present = shards_in_dir(out, plan, Some(count))?;
+    let missing: Vec<u64> = (1..=count).filter(|k| !present.contains(k)).collect();
+    println!("trials={}", plan.trial_count());
+    println!("shards={count}");
+    println!("shard_trials={}", plan.shard_len(Shard { index: 1, count }));
+    println!("time_limit_s={}", plan.time_limit_s);
+    println!("present={}", index_ranges(&present));
+    println!("missing={}", index_ranges(&missing));
     Ok(())
 }

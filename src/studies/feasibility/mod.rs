@@ -28,7 +28,10 @@ mod report;
 mod shards;
 
 pub use report::{Cell, Comparison, Measure, PaperCell, StudyReport, write_report};
-pub use shards::{ShardError, merge_shards, parse_trials_csv, trials_csv};
+pub use shards::{
+    ShardError, index_ranges, merge_shards, parse_trials_csv, plan_differences, shard_file_name,
+    shard_of_file_name, shards_in_dir, trials_csv,
+};
 
 use super::operator_trial::{OperatorTrial, OperatorTrialSpec, population_key, run_operator_trial};
 use crate::operator::{Method, OperatorProfile};

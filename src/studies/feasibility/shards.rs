@@ -1,8 +1,11 @@
 //! The trials CSV that shards and merges go through: the plan in `#` lines, then one row per
 //! trial in plan order ([`trials_csv`]); [`parse_trials_csv`] reads one back with every field
-//! checked, and [`merge_shards`] joins the shards `1/n … n/n` of one plan.
+//! checked, and [`merge_shards`] joins the shards `1/n … n/n` of one plan. [`shards_in_dir`]
+//! says which shards an output directory already holds and refuses one that holds another
+//! study's files, so that job arrays can resubmit only the missing shards.
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use super::{MAX_OPERATORS, Shard, StudyPlan, TrialKey, TrialRecord};
 use crate::operator::Method;
@@ -11,18 +14,49 @@ use crate::sim::PlantBackend;
 const CSV_MAGIC: &str = "# teleassist feasibility study trials";
 const CSV_COLUMNS: &str = "population,operator,start,method,seed,completed,time_on_task_s,attempts,failed_attempts,missed_grasp,turned_but_latched,both,not_pushed_open,fell_back_to_dc,fell,max_opening_rad";
 
+/// The plan's header fields, named and written as in the CSV (one place for the writer and for
+/// the messages that say how two plans differ).
+fn plan_fields(plan: &StudyPlan) -> [(&'static str, String); 8] {
+    [
+        ("scenario", plan.scenario.clone()),
+        ("profiles", plan.profiles.join(" ")),
+        ("populations", plan.populations.join(" ")),
+        ("operators", plan.operators.to_string()),
+        ("seed", plan.seed.to_string()),
+        ("starts", plan.starts.join(" ")),
+        ("time_limit_s", plan.time_limit_s.to_string()),
+        ("plant", plan.plant.to_string()),
+    ]
+}
+
+/// How plan `theirs` differs from plan `ours`, field by field (`seed 2 where OURS has 1, …`,
+/// `ours` naming the second); empty when they are the same plan.
+pub fn plan_differences(theirs: &StudyPlan, ours: &StudyPlan, ours_name: &str) -> String {
+    let shown = |v: &str| {
+        if v.is_empty() || v.contains(char::is_whitespace) {
+            format!("{v:?}")
+        } else {
+            v.to_string()
+        }
+    };
+    plan_fields(theirs)
+        .into_iter()
+        .zip(plan_fields(ours))
+        .filter(|((_, a), (_, b))| a != b)
+        .map(|((name, a), (_, b))| {
+            format!("{name} {} where {ours_name} has {}", shown(&a), shown(&b))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// The rows of `records` (plan order) as CSV, the plan and the shard in `#` lines before.
 pub fn trials_csv(plan: &StudyPlan, shard: Shard, records: &[TrialRecord]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{CSV_MAGIC}");
-    let _ = writeln!(s, "# scenario = {}", plan.scenario);
-    let _ = writeln!(s, "# profiles = {}", plan.profiles.join(" "));
-    let _ = writeln!(s, "# populations = {}", plan.populations.join(" "));
-    let _ = writeln!(s, "# operators = {}", plan.operators);
-    let _ = writeln!(s, "# seed = {}", plan.seed);
-    let _ = writeln!(s, "# starts = {}", plan.starts.join(" "));
-    let _ = writeln!(s, "# time_limit_s = {}", plan.time_limit_s);
-    let _ = writeln!(s, "# plant = {}", plan.plant);
+    for (name, value) in plan_fields(plan) {
+        let _ = writeln!(s, "# {name} = {value}");
+    }
     let _ = writeln!(s, "# shard = {shard}");
     let _ = writeln!(s, "{CSV_COLUMNS}");
     let flag = |b: bool| if b { "yes" } else { "no" };
@@ -240,7 +274,7 @@ pub fn merge_shards(
     for (path, text) in shards {
         parsed.push((path, parse_trials_csv(path, text)?));
     }
-    let Some((_, (plan, first, _))) = parsed.first() else {
+    let Some((first_path, (plan, first, _))) = parsed.first() else {
         return Err(whole("no shard files given".into()));
     };
     let (plan, count) = (plan.clone(), first.count);
@@ -249,30 +283,183 @@ pub fn merge_shards(
             return Err(ShardError {
                 path: path.to_string(),
                 line: 0,
-                message: "its plan (scenario, profiles, operators, seed, starts or time limit) differs from the first shard's".into(),
+                message: format!(
+                    "a shard of another study than {first_path}: {}",
+                    plan_differences(other, &plan, first_path)
+                ),
             });
         }
         if shard.count != count {
             return Err(ShardError {
                 path: path.to_string(),
                 line: 0,
-                message: format!("shard {shard} of a study split {count} ways"),
+                message: format!(
+                    "shard {shard} of the study split {} ways; {first_path} splits it {count} ways",
+                    shard.count
+                ),
             });
         }
     }
-    let mut indices: Vec<u64> = parsed.iter().map(|(_, (_, s, _))| s.index).collect();
-    indices.sort_unstable();
-    if indices != (1..=count).collect::<Vec<_>>() {
+    let mut given: Vec<Vec<&str>> = vec![Vec::new(); count as usize];
+    for (path, (_, shard, _)) in &parsed {
+        given[(shard.index - 1) as usize].push(path);
+    }
+    let missing: Vec<u64> = (1..=count)
+        .filter(|&k| given[(k - 1) as usize].is_empty())
+        .collect();
+    let mut problems = Vec::new();
+    if missing.len() > 10 {
+        problems.push(format!("missing {} of {count}", index_ranges(&missing)));
+    } else if !missing.is_empty() {
+        let names: Vec<String> = missing.iter().map(|k| format!("{k}/{count}")).collect();
+        problems.push(format!("missing {}", names.join(", ")));
+    }
+    for (k, paths) in given.iter().enumerate() {
+        if paths.len() > 1 {
+            problems.push(format!(
+                "{}/{count} given {} times ({})",
+                k + 1,
+                paths.len(),
+                paths.join(", ")
+            ));
+        }
+    }
+    if !problems.is_empty() {
         return Err(whole(format!(
-            "expected shards 1/{count} … {count}/{count} once each, found {}",
-            indices
-                .iter()
-                .map(|i| format!("{i}/{count}"))
-                .collect::<Vec<_>>()
-                .join(", ")
+            "expected shards 1/{count} … {count}/{count} once each: {}",
+            problems.join("; ")
         )));
     }
     let mut records: Vec<TrialRecord> = parsed.into_iter().flat_map(|(_, (_, _, r))| r).collect();
     records.sort_by_key(|r| r.key);
     Ok((plan, records))
+}
+
+/// The file `study --shard k/n` writes in its output directory: `trials-shard-K-of-N.csv`.
+pub fn shard_file_name(shard: Shard) -> String {
+    format!("trials-shard-{}-of-{}.csv", shard.index, shard.count)
+}
+
+/// The shard a file name is written for by [`shard_file_name`], if it is one.
+pub fn shard_of_file_name(name: &str) -> Option<Shard> {
+    let (k, n) = name
+        .strip_prefix("trials-shard-")?
+        .strip_suffix(".csv")?
+        .split_once("-of-")?;
+    let shard = Shard::parse(&format!("{k}/{n}")).ok()?;
+    // Only the exact spelling: `trials-shard-01-of-4.csv` is not what a study writes.
+    (shard_file_name(shard) == name).then_some(shard)
+}
+
+/// Indices as ranges, the way `sbatch --array` takes them: `1-3,5,7-8`.
+pub fn index_ranges(indices: &[u64]) -> String {
+    let mut ranges: Vec<(u64, u64)> = Vec::new();
+    for &i in indices {
+        match ranges.last_mut() {
+            Some((_, last)) if *last + 1 == i => *last = i,
+            _ => ranges.push((i, i)),
+        }
+    }
+    ranges
+        .iter()
+        .map(|&(a, b)| {
+            if a == b {
+                a.to_string()
+            } else {
+                format!("{a}-{b}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The shards of `plan` split `count` ways that the output directory `dir` already holds
+/// (ascending; none when `dir` does not exist). Every shard file there and a merged
+/// `trials.csv` must be this plan's, and each shard file must hold the shard its name says:
+/// a directory holding another study's files (or this study split another number of ways) is
+/// an error naming the file and how it differs, before anything runs or is written. With
+/// `count` `None` any split of this plan is accepted (a merge's output directory).
+pub fn shards_in_dir(
+    dir: &Path,
+    plan: &StudyPlan,
+    count: Option<u64>,
+) -> Result<Vec<u64>, ShardError> {
+    let error = |path: &Path, message: String| ShardError {
+        path: path.display().to_string(),
+        line: 0,
+        message,
+    };
+    let entries = match std::fs::read_dir(dir) {
+        Ok(entries) => entries,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(error(dir, format!("cannot list the directory: {e}"))),
+    };
+    let mut files = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|e| error(dir, format!("cannot list the directory: {e}")))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let shard = if name == "trials.csv" {
+            Shard::WHOLE
+        } else if let Some(shard) = shard_of_file_name(&name) {
+            shard
+        } else {
+            continue;
+        };
+        files.push((name, shard));
+    }
+    // Sorted, so that of several bad files the same one is named every time: shards first.
+    files.sort_by_key(|(name, shard)| {
+        (
+            *shard == Shard::WHOLE,
+            shard.count,
+            shard.index,
+            name.clone(),
+        )
+    });
+    let mut present = Vec::new();
+    for (name, named) in files {
+        let path = dir.join(&name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| error(&path, format!("cannot be read: {e}")))?;
+        let (theirs, shard, _) = parse_trials_csv(&path.display().to_string(), &text)?;
+        let is_results = name == "trials.csv";
+        if theirs != *plan {
+            let what = if is_results {
+                "the results of another study"
+            } else {
+                "a shard of another study"
+            };
+            return Err(error(
+                &path,
+                format!(
+                    "{what}: {}; use another output directory, or remove that study's files",
+                    plan_differences(&theirs, plan, "this study"),
+                ),
+            ));
+        }
+        if is_results {
+            continue;
+        }
+        if shard != named {
+            return Err(error(
+                &path,
+                format!("named for shard {named} but holds shard {shard}: renamed or edited"),
+            ));
+        }
+        match count {
+            Some(count) if shard.count != count => {
+                return Err(error(
+                    &path,
+                    format!(
+                        "shard {shard} of this study split {} ways, not {count}; use another output directory, or remove the {}-way shards",
+                        shard.count, shard.count
+                    ),
+                ));
+            }
+            _ => present.push(shard.index),
+        }
+    }
+    present.sort_unstable();
+    present.dedup();
+    Ok(present)
 }
