@@ -110,7 +110,7 @@ done
 took "Slurm up: node $host ($topology), partition ci"
 
 cargo build --release --quiet
-bin=target/release/teleassist
+bin=${CARGO_TARGET_DIR:-target}/release/teleassist
 study=(study scenarios/door-feasibility.toml --operators 1 --time-limit 4)
 # The one-process run, beside the cluster's (the CPUs are shared either way).
 "$bin" "${study[@]}" --out "$work/one" > "$work/one.log" 2>&1 &
