@@ -1,5 +1,5 @@
 //! The exact optimum of a small strictly convex box QP, the reference of the QP solvers'
-//! tests. Included with `#[path = "support/box_qp.rs"] mod box_qp;`.
+//! tests (tests/control/control_qp.rs, tests/control/control_active_set.rs).
 
 use nalgebra::DVector;
 use teleassist::control::QpProblem;

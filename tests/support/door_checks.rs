@@ -1,25 +1,21 @@
-//! The issue-5 acceptance of the scripted door opening, as functions of the plant backend,
-//! with their thresholds: tests/sim_door_opening.rs runs them on rapier,
-//! tests/mujoco_plant.rs on MuJoCo.
-
-#![allow(dead_code)]
-
-use std::path::PathBuf;
+//! The acceptance of the scripted door opening, as functions of the plant backend, with
+//! their thresholds: tests/trials/sim_door_opening.rs runs them on rapier,
+//! tests/mujoco/mujoco_plant.rs on MuJoCo.
 
 use teleassist::sim::PlantBackend;
 use teleassist::studies::door_opening::DOOR_TIME_LIMIT_S;
 use teleassist::studies::door_opening::{DoorRunFigures, DoorRunOptions, run_door_opening};
 
-/// Issue 5 balance thresholds: no fall (pelvis height change < 5 cm), no foot slip > 2 cm.
+/// Balance while opening: no fall (pelvis height change < 5 cm), no foot slip > 2 cm.
 pub const MAX_PELVIS_HEIGHT_CHANGE: f64 = 0.05;
 pub const MAX_FOOT_SLIP: f64 = 0.02;
 /// Slack on the joint position limits: rapier solves its limit constraints, it does not
-/// project onto them (tests/sim_wbc.rs).
+/// project onto them (tests/control/sim_wbc.rs).
 pub const POSITION_LIMIT_SLACK: f64 = 1e-3;
 
 /// Opens the first door of `scenario` from `start` on `backend`, printing the figures.
 pub fn open_on(scenario: &str, start: &str, backend: PlantBackend) -> DoorRunFigures {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(scenario);
+    let path = super::root().join(scenario);
     let mut options = DoorRunOptions::default();
     options.settings.plant.backend = backend;
     let f = run_door_opening(&path, start, &options)
@@ -28,8 +24,8 @@ pub fn open_on(scenario: &str, start: &str, backend: PlantBackend) -> DoorRunFig
     f
 }
 
-/// The issue-5 door runs: the feasibility door from each start, the other doors from the
-/// centre (scenario, start).
+/// The door runs: the feasibility door from each start, the other doors from the centre
+/// (scenario, start).
 pub const DOOR_RUNS: [(&str, &str); 7] = [
     ("scenarios/door-feasibility.toml", "left"),
     ("scenarios/door-feasibility.toml", "centre"),

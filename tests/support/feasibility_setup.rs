@@ -1,14 +1,11 @@
 //! The feasibility scenario's assisted-door set-up, built once per test binary (learning the
-//! door's ProMPs takes about a second), and the repository root the tests read files from.
+//! door's ProMPs takes about a second).
 
-use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use teleassist::runtime::{TrialSettings, TrialSetup};
 
-pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use super::root;
 
 pub fn setup() -> &'static TrialSetup {
     static SETUP: OnceLock<TrialSetup> = OnceLock::new();

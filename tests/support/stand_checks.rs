@@ -1,18 +1,14 @@
 //! The plant-level stand checks, as functions of the plant backend, with their thresholds:
-//! tests/sim_stand.rs runs them on rapier, tests/mujoco_plant.rs on MuJoCo.
+//! tests/world/sim_stand.rs runs them on rapier, tests/mujoco/mujoco_plant.rs on MuJoCo.
 
-#![allow(dead_code)]
-
-use std::path::PathBuf;
 use std::time::Instant;
 
-use nalgebra::DVector;
 use teleassist::control::{JointHold, JointHoldGains};
-use teleassist::robot::{Data, Model, center_of_mass, frames_forward_kinematics};
+use teleassist::robot::{
+    Data, Model, NOMINAL_PELVIS_HEIGHT, center_of_mass, frames_forward_kinematics,
+    nominal_configuration,
+};
 use teleassist::sim::{Plant, PlantBackend, PlantConfig, Side, build_plant};
-
-/// Pelvis height of the nominal standing pose, soles at z = 0 (robots/nadia/README.md).
-pub const NOMINAL_PELVIS_HEIGHT: f64 = 1.001;
 /// Position error at which the hold PD reaches a joint's effort limit, rad.
 pub const SATURATION_ERROR: f64 = 0.1;
 /// Damping ratio of the hold PD on the lightest load of each joint.
@@ -47,17 +43,9 @@ pub struct StandReport {
     worst_torque_ratio: f64,
 }
 
-pub fn nominal_configuration(model: &Model) -> DVector<f64> {
-    let mut q = model.neutral_configuration();
-    q[2] = NOMINAL_PELVIS_HEIGHT;
-    q
-}
-
 /// nadia at the nominal pose on the ground, with the joint hold that keeps it there.
 pub fn standing_robot(backend: PlantBackend) -> (Model, Box<dyn Plant>, JointHold) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
-    let text = std::fs::read_to_string(&path).expect("robots/nadia/nadia.urdf is readable");
-    let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
+    let (model, text) = super::nadia_urdf();
     let config = PlantConfig {
         backend,
         ..PlantConfig::default()

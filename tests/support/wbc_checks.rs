@@ -1,8 +1,6 @@
-//! The issue-4 acceptance of the control chain, as functions of the plant backend, with
-//! their thresholds: tests/sim_wbc.rs runs them on rapier, tests/mujoco_plant.rs on MuJoCo,
-//! so both plants are held to the same numbers.
-
-#![allow(dead_code)]
+//! The acceptance of the control chain, as functions of the plant backend, with their
+//! thresholds: tests/control/sim_wbc.rs runs them on rapier, tests/mujoco/mujoco_plant.rs on
+//! MuJoCo, so both plants are held to the same numbers.
 
 use teleassist::operator::Script;
 use teleassist::robot::nadia_urdf_path;
@@ -11,11 +9,12 @@ use teleassist::sim::PlantBackend;
 use teleassist::studies::scripted::{ScriptOptions, run_script};
 
 /// Slack on the joint position limits: rapier solves its limit constraints, it does not
-/// project onto them (tests/sim_stand.rs).
+/// project onto them (tests/world/sim_stand.rs).
 pub const POSITION_LIMIT_SLACK: f64 = 1e-3;
 /// Slack on the torque ratio for the interior-point tolerance of the torque rows.
 pub const TORQUE_RATIO_SLACK: f64 = 1e-6;
-/// Issue 4 thresholds.
+/// Stand: CoM drift and pelvis height change; feet: slip and lift; reaches: palm position and
+/// orientation error from 2 s on; punch: chest orientation error at the end.
 pub const STAND_COM_DRIFT: f64 = 5e-3;
 pub const STAND_PELVIS_HEIGHT: f64 = 1e-2;
 pub const MAX_SLIP: f64 = 2e-3;

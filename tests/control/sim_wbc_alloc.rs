@@ -1,0 +1,86 @@
+//! The whole-body controller's tick allocates nothing itself (developers' rules): assembly,
+//! the lazy-constraint check, inverse dynamics and the safe hold. Clarabel allocates inside
+//! every solve (src/control/qp.rs), so the solver here replays a solution Clarabel computed
+//! beforehand, through the same `QpSolver` interface, without allocating.
+//!
+//! One test in this binary, so that the counting allocator sees only this thread's work.
+
+use nalgebra::DVector;
+use teleassist::control::{
+    ClarabelQp, IkTargets, QpProblem, QpSolution, QpSolver, QpStatus, WbcCommand, WbcReferences,
+    WbcSettings, WholeBodyController,
+};
+use teleassist::robot::nominal_configuration;
+
+use crate::support::counting_alloc::allocations_so_far;
+use crate::support::nadia;
+
+/// Solves with Clarabel while `recording`, then replays the last solution (or a failure).
+struct ReplaySolver {
+    clarabel: ClarabelQp,
+    recorded: Option<QpSolution>,
+    fail: bool,
+}
+
+impl QpSolver for ReplaySolver {
+    fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
+        if self.fail {
+            solution.status = QpStatus::Infeasible;
+            return solution.status;
+        }
+        match &self.recorded {
+            Some(recorded) => {
+                solution.x.copy_from(&recorded.x);
+                solution.status = recorded.status;
+                solution.iterations = recorded.iterations;
+                solution.objective = recorded.objective;
+            }
+            None => {
+                self.clarabel.solve(problem, solution);
+            }
+        }
+        solution.status
+    }
+}
+
+#[test]
+fn wbc_tick_allocates_nothing() {
+    let model = nadia();
+    let q = nominal_configuration(&model);
+    let v = DVector::zeros(model.nv());
+    let targets = IkTargets::default();
+    let references = WbcReferences {
+        ghost_q: &q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let solver = ReplaySolver {
+        clarabel: ClarabelQp::default(),
+        recorded: None,
+        fail: false,
+    };
+    let mut wbc = WholeBodyController::with_solver(&model, WbcSettings::default(), solver, &q)
+        .expect("the WBC builds");
+    let first = wbc.compute_torques(&q, &v, &references).clone();
+    assert_eq!(first.command, WbcCommand::Solved);
+    // Replay Clarabel's solution of this tick's full QP (the lazy check accepts it).
+    let mut recorded = QpSolution::new(wbc.problem().n());
+    ClarabelQp::default().solve(wbc.problem(), &mut recorded);
+    assert!(recorded.status.has_solution());
+    wbc.solver_mut().recorded = Some(recorded);
+    let mut checksum = 0.0;
+    let before = allocations_so_far();
+    for _ in 0..5 {
+        let out = wbc.compute_torques(&q, &v, &references);
+        checksum += out.tau[0];
+    }
+    wbc.solver_mut().fail = true;
+    for _ in 0..15 {
+        let out = wbc.compute_torques(&q, &v, &references);
+        checksum += out.tau[0];
+    }
+    let allocations = allocations_so_far() - before;
+    assert!(checksum.is_finite());
+    assert_eq!(wbc.output().command, WbcCommand::JointHold);
+    assert_eq!(allocations, 0, "the WBC tick allocated {allocations} times");
+}

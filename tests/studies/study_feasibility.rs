@@ -1,0 +1,143 @@
+//! The feasibility study's harness on a small study (src/studies/feasibility): one
+//! thread and two threads write the same bytes, and two shards merged equal one run. The study
+//! is small so that it runs in a debug test: one operator per population, one start pose,
+//! trials cut at 3 simulated seconds (the paper's protocol is the README's main command).
+
+use teleassist::operator::load_profile;
+use teleassist::runtime::{RunError, TrialSettings, TrialSetup};
+use teleassist::studies::feasibility::{
+    Shard, StudyPlan, StudyReport, merge_shards, run_study, trials_csv,
+};
+
+use crate::support::{self, root};
+
+fn report_files(report: &StudyReport) -> [String; 3] {
+    [
+        report.markdown(),
+        report.trials_csv(),
+        report.summary_json(),
+    ]
+}
+
+#[test]
+fn thread_count_and_shards_do_not_change_a_byte() {
+    let scenario = root().join("scenarios/door-feasibility.toml");
+    let setup = TrialSetup::door_assistance(&scenario, TrialSettings::default()).expect("setup");
+    let profile_files = ["operators/expert.toml", "operators/novice.toml"];
+    let profiles: Vec<_> = profile_files
+        .iter()
+        .map(|p| load_profile(&root().join(p)).expect("profile"))
+        .collect();
+    let plan = StudyPlan {
+        scenario: "scenarios/door-feasibility.toml".into(),
+        profiles: profile_files.iter().map(|p| p.to_string()).collect(),
+        populations: profiles.iter().map(|p| p.name.clone()).collect(),
+        operators: 1,
+        seed: 5,
+        starts: vec!["right".into()],
+        time_limit_s: 3.0,
+        plant: teleassist::sim::PlantBackend::Rapier,
+    };
+    let run = |threads: usize, shard: Shard| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        pool.install(|| {
+            run_study::<RunError>(&setup, &plan, &profiles, shard, false, &|_, _| Ok(()))
+        })
+        .expect("study runs")
+        .into_iter()
+        .map(|t| t.record)
+        .collect::<Vec<_>>()
+    };
+    let one = StudyReport::new(plan.clone(), run(1, Shard::WHOLE));
+    assert_eq!(one.records.len(), 4);
+    // 3 s is too short to open the door: every trial runs to its limit.
+    assert!(
+        one.records
+            .iter()
+            .all(|r| r.time_on_task_ms == 3000 && !r.completed)
+    );
+    let two = StudyReport::new(plan.clone(), run(2, Shard::WHOLE));
+    assert_eq!(report_files(&one), report_files(&two));
+
+    let shards: Vec<(String, String)> = [2, 1]
+        .into_iter()
+        .map(|k| {
+            let shard = Shard { index: k, count: 2 };
+            (
+                format!("shard-{k}.csv"),
+                trials_csv(&plan, shard, &run(2, shard)),
+            )
+        })
+        .collect();
+    let (merged_plan, merged) = merge_shards(&shards).expect("the two shards merge");
+    assert_eq!(
+        report_files(&StudyReport::new(merged_plan, merged)),
+        report_files(&one)
+    );
+}
+
+fn teleassist(args: &[&str]) -> (bool, String) {
+    let out = support::teleassist(args);
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_command_lines_get_one_clear_error_and_write_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("results");
+    let out_arg = out.to_str().expect("utf-8 path");
+    let scenario = "scenarios/door-feasibility.toml";
+    for (args, expected) in [
+        (
+            vec!["--shard", "3/2"],
+            "--shard \"3/2\": expected 1 ≤ k ≤ n, got 3/2",
+        ),
+        (vec!["--shard", "two"], "--shard \"two\": expected k/n"),
+        (
+            vec!["--operators", "0"],
+            "--operators \"0\": expected 1..=1000000 operators",
+        ),
+        (
+            vec!["--threads", "0"],
+            "--threads \"0\": expected at least 1 thread",
+        ),
+        (
+            vec!["--time-limit", "-1"],
+            "--time-limit \"-1\": expected a positive number",
+        ),
+        (
+            vec![
+                "--profiles",
+                "operators/expert.toml",
+                "operators/expert.toml",
+            ],
+            "population `expert` is given twice",
+        ),
+        (
+            vec!["--profiles", "operators/missing.toml"],
+            "operators/missing.toml",
+        ),
+    ] {
+        let mut all = vec!["study", scenario, "--out", out_arg];
+        all.extend(args.iter().copied());
+        let (ok, stderr) = teleassist(&all);
+        assert!(!ok, "{all:?} succeeded");
+        assert!(stderr.contains(expected), "{all:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    }
+    // A file that is not a shard, and a missing one.
+    let bogus = dir.path().join("bogus.csv");
+    std::fs::write(&bogus, "population,operator\nexpert,1\n").expect("write");
+    let bogus_arg = bogus.to_str().expect("utf-8 path");
+    let (ok, stderr) = teleassist(&["merge", bogus_arg, "--out", out_arg]);
+    assert!(!ok && stderr.contains("bogus.csv:1: expected"), "{stderr}");
+    let (ok, stderr) = teleassist(&["merge", "no-such-shard.csv", "--out", out_arg]);
+    assert!(!ok && stderr.contains("no-such-shard.csv"), "{stderr}");
+    assert!(!out.exists(), "nothing may be written on error");
+}

@@ -1,0 +1,114 @@
+//! The punch RMS study (paper Table I) on the shipped scenario's cached models, and the files
+//! `teleassist punch` writes.
+
+use std::path::{Path, PathBuf};
+
+use teleassist::plot::PlotError;
+use teleassist::studies::punch::{
+    PAPER_TABLE_I, PARTS, PunchData, PunchStudyError, PunchStudyOptions, cached_punch_files,
+    load_or_train_punches, run_punch, run_punch_study,
+};
+use teleassist::studies::statistics::mean_sd;
+
+use crate::support::root;
+
+fn scenario() -> PathBuf {
+    root().join("scenarios/punch-rms.toml")
+}
+
+/// The models the repository caches (trained into a temporary directory if they are absent,
+/// so the test never writes into the repository).
+fn data(scratch: &Path) -> PunchData {
+    let cached = root().join("results/models");
+    let models = if cached_punch_files(&scenario(), &cached)
+        .expect("stem")
+        .iter()
+        .all(|f| f.is_file())
+    {
+        cached
+    } else {
+        scratch.to_path_buf()
+    };
+    load_or_train_punches(&scenario(), &models).expect("punch models")
+}
+
+#[test]
+fn conditioning_on_the_first_third_beats_the_prior() {
+    let scratch = tempfile::tempdir().expect("tempdir");
+    let data = data(scratch.path());
+    assert_eq!(data.training().count(), 27);
+    assert_eq!(data.tests().count(), 10);
+    let results = run_punch_study(&data, &PunchStudyOptions::default()).expect("study");
+    assert_eq!(results.len(), 10);
+    for r in &results {
+        // About a third observed, never the whole punch.
+        assert!(3 * r.observed >= r.samples - 1 && 3 * r.observed <= r.samples + 1);
+        for part in PARTS {
+            let p = &r.parts[part];
+            // Every observed orientation pins the part's turn: lower error for every test.
+            assert!(
+                p.estimated_speed.orientation_rms < p.prior.orientation_rms,
+                "{} {part}: {:?} vs prior {:?}",
+                r.name(),
+                p.estimated_speed,
+                p.prior
+            );
+        }
+    }
+    // The hand's position: lower on average (a third of a punch does not always tell where
+    // it goes; tests.csv has the tests where it does not).
+    let mean = |f: fn(&teleassist::studies::punch::PartResult) -> f64| {
+        mean_sd(
+            &results
+                .iter()
+                .map(|r| f(&r.parts[PARTS[0]]))
+                .collect::<Vec<_>>(),
+        )
+        .0
+    };
+    assert!(mean(|p| p.estimated_speed.position_rms) < mean(|p| p.prior.position_rms));
+    assert!(mean(|p| p.own_timing.position_rms) < mean(|p| p.prior.position_rms));
+}
+
+#[test]
+fn punch_writes_the_table_beside_the_papers_and_the_same_bytes_twice() {
+    let scratch = tempfile::tempdir().expect("tempdir");
+    let models = root().join("results/models");
+    let models = if cached_punch_files(&scenario(), &models)
+        .expect("stem")
+        .iter()
+        .all(|f| f.is_file())
+    {
+        models
+    } else {
+        scratch.path().join("models")
+    };
+    let out = |k: usize| scratch.path().join(format!("out{k}"));
+    let first = match run_punch(&scenario(), &models, &out(1)) {
+        Err(PunchStudyError::Plot(PlotError::NoFont { .. })) => {
+            eprintln!("skipped: no TrueType font (install fonts-dejavu-core)");
+            assert!(!out(1).exists(), "nothing is written without the figure");
+            return;
+        }
+        other => other.expect("punch"),
+    };
+    run_punch(&scenario(), &models, &out(2)).expect("punch again");
+    for (name, m, sd) in PAPER_TABLE_I {
+        let row = first
+            .table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("row {name}"));
+        assert!(row.contains(&format!("{m:.2} ({sd:.2})")), "{row}");
+    }
+    for file in ["table.md", "tests.csv", "fig6-punch.png", "fig6-punch.svg"] {
+        let a = std::fs::read(out(1).join(file)).expect(file);
+        let b = std::fs::read(out(2).join(file)).expect(file);
+        assert!(a.len() > 100, "{file} is nearly empty");
+        assert!(a == b, "{file} differs between two runs");
+    }
+    let csv = std::fs::read_to_string(out(1).join("tests.csv")).expect("csv");
+    assert_eq!(csv.lines().count(), 1 + 10 * PARTS.len());
+    let png = std::fs::read(out(1).join("fig6-punch.png")).expect("png");
+    assert!(png.starts_with(b"\x89PNG"));
+}

@@ -1,0 +1,135 @@
+//! Trials of synthetic operators on the rapier plant (issue 7; src/study/trial.rs): the same
+//! seed gives the same trial byte for byte, different operators differ, and an assisted trial
+//! goes through the real path — recognition, conditioning, preview, joystick, blending,
+//! template — with the operator and the assistance sealed from ground truth.
+
+use teleassist::assist::{AssistState, LogEntry};
+use teleassist::operator::{Method, OperatorAction, OperatorProfile, load_profile};
+use teleassist::runtime::truth::sealed_calls;
+use teleassist::studies::operator_trial::operator_trial_spec;
+use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, run_operator_trial};
+
+use crate::support::feasibility_setup::setup;
+use crate::support::root;
+
+fn expert() -> OperatorProfile {
+    load_profile(&root().join("operators/expert.toml")).expect("expert profile")
+}
+
+/// A trial with its time history, short enough for a debug test.
+fn spec(operator: u64, start: &str, method: Method, limit_s: f64) -> OperatorTrialSpec {
+    OperatorTrialSpec {
+        time_limit_s: Some(limit_s),
+        record_history: true,
+        ..operator_trial_spec(&expert(), operator, start, method)
+    }
+}
+
+/// Everything of an outcome that is simulated (not the wall-clock figures).
+fn simulated(trial: &OperatorTrial) -> String {
+    let o = &trial.outcome;
+    format!(
+        "{}{:?}{:?}{:?}{}{}",
+        o.history_csv(),
+        o.attempts,
+        trial.operator_log,
+        o.assistance,
+        o.time_on_task_s,
+        o.completed
+    )
+}
+
+#[test]
+fn same_seed_same_trial_byte_for_byte_and_other_operators_differ() {
+    let a = run_operator_trial(setup(), &spec(1, "right", Method::Direct, 6.0)).expect("trial");
+    let b = run_operator_trial(setup(), &spec(1, "right", Method::Direct, 6.0)).expect("trial");
+    assert!(!a.outcome.history.is_empty());
+    assert_eq!(simulated(&a), simulated(&b));
+    let c = run_operator_trial(setup(), &spec(2, "right", Method::Direct, 6.0)).expect("trial");
+    assert_ne!(a.outcome.history_csv(), c.outcome.history_csv());
+    // The history is the full 50 Hz record of the trial.
+    assert_eq!(a.outcome.history.len(), 300);
+    assert!(
+        a.outcome
+            .history
+            .windows(2)
+            .all(|w| w[1].time_s > w[0].time_s)
+    );
+}
+
+#[test]
+fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
+    let seals_before = sealed_calls();
+    let trial =
+        run_operator_trial(setup(), &spec(1, "right", Method::Assisted, 25.0)).expect("trial");
+    let o = &trial.outcome;
+    let assistance = o.assistance.as_ref().expect("the assistance ran");
+    // Every control tick ran the operator and the assistance sealed (a read of the door's
+    // ground truth inside would have panicked): 200 Hz over the trial.
+    let ticks = (o.figures.simulated_seconds * 200.0).floor() as u64;
+    assert!(
+        sealed_calls() - seals_before >= ticks,
+        "{} seals for {ticks} ticks",
+        sealed_calls() - seals_before
+    );
+    assert!(o.completed, "{}", trial.render());
+    assert!(!trial.fell_back_to_dc, "{}", trial.render());
+    // The interface went Available → Armed → Generating → Previewing → Executing → Affordance.
+    let states: Vec<AssistState> = assistance.events.iter().map(|e| e.to).collect();
+    for state in [
+        AssistState::Available,
+        AssistState::Armed,
+        AssistState::Generating,
+        AssistState::Previewing,
+        AssistState::Executing,
+        AssistState::Affordance,
+    ] {
+        assert!(states.contains(&state), "{state:?} missing: {states:?}");
+    }
+    // Recognized the lever task (index 0 of the door's library) from the operator's motion...
+    let recognized = assistance
+        .log
+        .iter()
+        .find_map(|e| match e {
+            LogEntry::Recognized(r) => Some(r.clone()),
+            _ => None,
+        })
+        .expect("a recognition");
+    assert_eq!(recognized.task, 0);
+    assert!(recognized.observed_samples >= 2);
+    // ...the operator judged the preview and accepted it, then drove the joystick...
+    assert!(
+        trial
+            .operator_log
+            .iter()
+            .any(|e| matches!(e.action, OperatorAction::AcceptPreview { .. }))
+    );
+    assert!(o.history.iter().any(|h| h.state == AssistState::Executing));
+    // ...and the template closed the hand on the lever, which opened the door.
+    assert!(
+        assistance
+            .log
+            .iter()
+            .any(|e| matches!(e, LogEntry::Gripper { .. }))
+    );
+    assert_eq!(o.attempts.len(), 1);
+    assert!(o.attempts[0].grasped && o.attempts[0].opened_door);
+    // The operator's hand stood still while the robot executed: the robot's motion came from
+    // the reference, not from the hand.
+    let executing: Vec<_> = o
+        .history
+        .iter()
+        .filter(|h| h.state == AssistState::Affordance)
+        .collect();
+    assert!(executing.len() > 10);
+    let hand_travel = (executing[executing.len() - 1].hand.translation.vector
+        - executing[0].hand.translation.vector)
+        .norm();
+    let palm_travel = (executing[executing.len() - 1].palm.translation.vector
+        - executing[0].palm.translation.vector)
+        .norm();
+    assert!(
+        hand_travel < 0.01 && palm_travel > 0.1,
+        "hand {hand_travel} m, palm {palm_travel} m"
+    );
+}
