@@ -1,12 +1,12 @@
 //! Cost of one IK tick (assembly + QP solve + integration + foot projection) on nadia.urdf
-//! with Clarabel and with the warm-started active-set solver (DESIGN §6.2; issue 4
-//! "Benchmarks"), and of the solve alone.
+//! with Clarabel and with the warm-started active-set solver (DESIGN §6.2), and of the solve
+//! alone.
 //!
 //! - Criterion medians on a fixed state 0.3 s into a step reach (arms moving), as before. The
 //!   active-set solver re-solving one state starts from that state's own active set, so its
 //!   criterion figure is the best case of warm start; `*_active_set_cold` disables it.
 //! - Criterion gives no p99, so `ik_reach_percentiles` times every tick of whole minimum-jerk
-//!   reaches (the run of tests/control_ik.rs: 2 s, 400 ticks, repeated) with each solver in
+//!   reaches (the run of tests/control/control_ik.rs: 2 s, 400 ticks, repeated) with each solver in
 //!   the same process and prints p50, p99 and max per solver and their ratio. Two reaches:
 //!   the handle reach (no inequality active) and a reach 1.3 m forward, beyond the arm, that
 //!   leans the CoM onto the shrunk support polygon (CoM rows and joint limits active).
@@ -14,7 +14,6 @@
 //!   31 two-sided torque rows), solve only, both solvers, for the WBC's budget.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -24,13 +23,13 @@ use teleassist::control::{
     ActiveSetQp, ActiveSetSettings, ClarabelQp, FrameTarget, IkSettings, IkSolver, IkTargets,
     MinimumJerkPose, QpProblem, QpSolution, QpSolver,
 };
-use teleassist::robot::{Data, Model, frames_forward_kinematics};
+use teleassist::robot::{
+    Data, Model, frames_forward_kinematics, nadia_urdf_path, nominal_configuration,
+};
 
 fn nadia() -> (Model, DVector<f64>) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
-    let model = Model::from_urdf_file(&path).expect("nadia.urdf loads");
-    let mut q = model.neutral_configuration();
-    q[2] = 1.001; // nominal pelvis height, robots/nadia/README.md
+    let model = Model::from_urdf_file(nadia_urdf_path()).expect("nadia.urdf loads");
+    let q = nominal_configuration(&model);
     (model, q)
 }
 
@@ -40,7 +39,7 @@ fn palm_pose(model: &Model, q: &DVector<f64>, frame: &str) -> Isometry3<f64> {
     data.o_m_f[model.frame_index(frame).expect("palm frame")].to_isometry()
 }
 
-/// The reach goal of tests/control_ik.rs: 0.35 m forward on the arm's side at 1.0 m, the hand
+/// The reach goal of tests/control/control_ik.rs: 0.35 m forward on the arm's side at 1.0 m, the hand
 /// pitched forward.
 fn handle_goal(start: &Isometry3<f64>, side: f64) -> Isometry3<f64> {
     let pitch_forward =
@@ -51,7 +50,7 @@ fn handle_goal(start: &Isometry3<f64>, side: f64) -> Isometry3<f64> {
     )
 }
 
-/// The reach targets of tests/control_ik.rs for one or both palms, as fixed (step) targets.
+/// The reach targets of tests/control/control_ik.rs for one or both palms, as fixed (step) targets.
 fn reach_targets(model: &Model, q: &DVector<f64>, both: bool) -> IkTargets {
     let target =
         |frame: &str, side: f64| FrameTarget::pose(&handle_goal(&palm_pose(model, q, frame), side));

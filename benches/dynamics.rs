@@ -7,7 +7,6 @@
 //! One fixed state, seeded, joints inside their limits.
 
 use std::hint::black_box;
-use std::path::PathBuf;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -17,7 +16,7 @@ use rand_chacha::ChaCha8Rng;
 use teleassist::pose::so3_exp;
 use teleassist::robot::{
     Data, Model, ReferenceFrame, ccrba_with_drift, compute_joint_jacobians, crba, frame_jacobian,
-    frames_forward_kinematics, randomize_joint_positions, rnea,
+    frames_forward_kinematics, nadia_urdf_path, randomize_joint_positions, rnea,
 };
 
 const FRAMES: [&str; 6] = [
@@ -49,8 +48,7 @@ fn state(model: &Model) -> (DVector<f64>, DVector<f64>, DVector<f64>) {
 }
 
 fn dynamics(c: &mut Criterion) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("robots/nadia/nadia.urdf");
-    let model = match Model::from_urdf_file(&path) {
+    let model = match Model::from_urdf_file(nadia_urdf_path()) {
         Ok(model) => model,
         Err(e) => {
             eprintln!("skipping dynamics benchmarks: {e}");

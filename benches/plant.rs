@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use teleassist::control::{JointHold, JointHoldGains};
-use teleassist::robot::Model;
+use teleassist::robot::{Model, nadia_urdf_path, nominal_configuration};
 use teleassist::scenario::load_scenario;
 use teleassist::sim::{Plant, PlantBackend, PlantConfig, build_plant};
 
@@ -21,15 +21,14 @@ fn root() -> PathBuf {
 }
 
 fn standing_robot(backend: PlantBackend, with_door: bool) -> (Model, JointHold, Box<dyn Plant>) {
-    let text = std::fs::read_to_string(root().join("robots/nadia/nadia.urdf"))
-        .expect("robots/nadia/nadia.urdf is readable");
+    let text =
+        std::fs::read_to_string(nadia_urdf_path()).expect("robots/nadia/nadia.urdf is readable");
     let model = Model::from_urdf_str(&text).expect("nadia.urdf is a valid model");
     let config = PlantConfig {
         backend,
         ..PlantConfig::default()
     };
-    let mut q = model.neutral_configuration();
-    q[2] = 1.001; // nominal pelvis height, robots/nadia/README.md
+    let q = nominal_configuration(&model);
     let gains = JointHoldGains::from_effort_limits(&model, &q, config.armature, 0.1, 1.0)
         .expect("valid gain rule");
     let controller = JointHold::new(&model, q.clone(), gains, ["LEFT_SOLE", "RIGHT_SOLE"])

@@ -1,4 +1,4 @@
-//! ProMP benchmarks (issue 2): learn, condition, recognize, mean trajectory.
+//! ProMP benchmarks: learn, condition, recognize, mean trajectory.
 //!
 //! Run with `cargo bench --bench promp`; `bash scripts/bench_promp.sh` also times the same
 //! operations in movement_primitives (scripts/mp_bench.py) and writes results/bench.md.

@@ -1,5 +1,5 @@
 //! Cost of one whole-body QP tick (assembly + Clarabel solve + inverse dynamics) on nadia.urdf
-//! (DESIGN §6.2; issue 4 "Benchmarks"), and the real-time factor of the scripted reach run
+//! (DESIGN §6.2), and the real-time factor of the scripted reach run
 //! (IK 200 Hz → WBC 500 Hz → rapier 1 kHz, one core).
 //!
 //! - criterion: the tick at a mid-reach state (the IK ghost 0.5 s into the right-palm reach,
@@ -120,7 +120,7 @@ fn bench_wbc(c: &mut Criterion) {
         ClarabelQp::default(),
     );
     // The same ticks with the warm-started active-set solver (`control::active_set`), checked
-    // against Clarabel on every WBC problem of tests/control_active_set.rs; the standalone
+    // against Clarabel on every WBC problem of tests/control/control_active_set.rs; the standalone
     // solve is a cold one.
     let cold = ActiveSetQp::new(ActiveSetSettings {
         warm_start: false,
