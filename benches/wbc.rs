@@ -25,7 +25,7 @@ use teleassist::robot::{Data, Model, frames_forward_kinematics};
 use teleassist::robot::{nadia_urdf_path, nominal_configuration};
 use teleassist::studies::scripted::{ScriptOptions, run_script};
 
-/// The ghost 0.5 s into the reach of `study::scripted` and the targets of that tick.
+/// The ghost 0.5 s into the reach of `studies::scripted` and the targets of that tick.
 fn mid_reach_state(model: &Model) -> (DVector<f64>, DVector<f64>, IkTargets) {
     let q0 = nominal_configuration(model);
     let mut data = Data::new(model);

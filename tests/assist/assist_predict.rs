@@ -101,7 +101,7 @@ fn the_side_a_reach_starts_from_is_recognized() {
         }
     }
     println!("right {right}, wrong {wrong}, ambiguous {ambiguous} of 60");
-    // ≥ 95 % right (the bar for recognition in context); a wrong call costs a
+    // ≥ 95 % right (the bar for recognition in context); a wrong call costs a
     // rejected preview, an ambiguous one only more observation.
     assert!(
         wrong <= 3,

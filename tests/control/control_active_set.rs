@@ -1,9 +1,9 @@
-//! The dense active-set solver (src/control/active_set.rs) checked against Clarabel, the
-//! reference (issue 4): small problems with known answers, the exact enumeration optimum of
+//! The dense active-set solver (src/control/active_set/) checked against Clarabel, the
+//! reference: small problems with known answers, the exact enumeration optimum of
 //! box QPs, random strictly convex QPs of 1–80 variables (feasible and infeasible), its own KKT
 //! conditions, every IK problem of real reach runs, warm against cold start, the IK driven by
-//! it, and no allocation per solve. A counting global allocator is installed for the last
-//! check; it only counts.
+//! it, and no allocation per solve (counted by the binary's allocator,
+//! tests/support/counting_alloc.rs).
 
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use teleassist::control::ik::{LEFT_PALM, RIGHT_PALM, SOLE_CORNERS};
@@ -400,7 +400,7 @@ fn random_problem(
 /// The active-set solution of `problem` agrees with Clarabel's: same status; when solved, the
 /// objective within 1e-6 (1 + |f|), x within 1e-3 (1 + ‖x‖∞) — Clarabel stops at a duality gap
 /// of 1e-8 and may leave a bound with a near-zero multiplier ~1e-4 away (see
-/// tests/control_qp.rs) — and the active-set point feasible to 1e-8 and KKT to 1e-8.
+/// tests/control/control_qp.rs) — and the active-set point feasible to 1e-8 and KKT to 1e-8.
 fn agrees_with_clarabel(
     problem: &QpProblem,
     solver: &mut ActiveSetQp,
@@ -562,7 +562,7 @@ impl Reach {
     }
 }
 
-/// The reach of issue 4 (tests/control_ik.rs): 0.35 m forward on the arm's side at 1.0 m,
+/// The handle reach of tests/control/control_ik.rs: 0.35 m forward on the arm's side at 1.0 m,
 /// the hand pitched forward.
 fn handle_reach(model: &Model, frame: &'static str, side: f64) -> Reach {
     let pitch = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
@@ -716,7 +716,7 @@ fn warm_start_needs_fewer_iterations_on_consecutive_ik_ticks_and_gives_the_cold_
 }
 
 /// Final palm errors of an IK run driven by `solver` (nominal start, 3 s), with the checks of
-/// tests/control_ik.rs at every tick: solved, feet fixed, joint limits.
+/// tests/control/control_ik.rs at every tick: solved, feet fixed, joint limits.
 fn reach_errors<S: QpSolver>(model: &Model, solver: S, reach: &Reach) -> (f64, f64, DVector<f64>) {
     let settings = IkSettings::default();
     let dt = settings.dt;

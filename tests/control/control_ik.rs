@@ -20,7 +20,7 @@ fn pose_of(model: &Model, data: &mut Data, q: &DVector<f64>, frame: &str) -> Iso
     data.o_m_f[index].to_isometry()
 }
 
-/// The reach targets of issue 4: 0.35 m forward of the pelvis on the arm's side at handle
+/// The reach targets: 0.35 m forward of the pelvis on the arm's side at handle
 /// height (1.0 m), hand pitched forward (palm still facing medially).
 fn reach_target(start: &Isometry3<f64>, side: f64) -> Isometry3<f64> {
     let pitch_forward =

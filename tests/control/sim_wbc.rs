@@ -1,9 +1,9 @@
-//! Issue 4 acceptance on the rapier plant: the control chain (IK 200 Hz → whole-body QP
-//! 500 Hz → RapierPlant 1 kHz) stands, reaches with one and both arms, withstands a 40 N push
+//! The control chain on the rapier plant (IK 200 Hz → whole-body QP 500 Hz → RapierPlant
+//! 1 kHz) stands, reaches with one and both arms, withstands a 40 N push
 //! and punches, with joint position, velocity and torque limits holding at every tick; and an
 //! infeasible task set yields a reported status and a safe hold.
 //!
-//! Every figure is measured on the plant at every 1 ms tick by `study::scripted::run_script`
+//! Every figure is measured on the plant at every 1 ms tick by `studies::scripted::run_script`
 //! (maxima over the run), so asserting a maximum asserts every tick. `--nocapture` prints the
 //! figures.
 

@@ -3,7 +3,8 @@
 //! every solve (src/control/qp.rs), so the solver here replays a solution Clarabel computed
 //! beforehand, through the same `QpSolver` interface, without allocating.
 //!
-//! One test in this binary, so that the counting allocator sees only this thread's work.
+//! The binary's counting allocator (tests/support/counting_alloc.rs) counts this thread's
+//! allocations only, so the tests running beside this one do not disturb the count.
 
 use nalgebra::DVector;
 use teleassist::control::{

@@ -29,7 +29,7 @@ use teleassist::promp::{Basis, LearnOptions, Learned, PhaseAlignment, ProMP, Via
 
 use crate::support::root;
 
-/// Agreement required by issue 2.
+/// Agreement required with movement_primitives (`rel` of the module doc).
 const TOLERANCE: f64 = 1e-8;
 
 #[derive(Debug, Deserialize)]
@@ -169,7 +169,10 @@ fn fixture_is_from_movement_primitives_0_9_1_and_varied() {
     let fixture = fixture();
     assert_eq!(fixture.generator.movement_primitives, "0.9.1");
     let problems = &fixture.problems;
-    assert!(problems.len() >= 3, "issue 2 asks for at least 3 problems");
+    assert!(
+        problems.len() >= 3,
+        "the cross-check needs at least 3 problems"
+    );
     let mut dims: Vec<usize> = problems.iter().map(|p| p.n_dims).collect();
     dims.sort_unstable();
     dims.dedup();

@@ -1,4 +1,4 @@
-//! Laws of the ProMP engine (issue 2 acceptance (a)–(h)), each checked on 256 random problems:
+//! Laws of the ProMP engine, (a)–(h), each checked on 256 random problems:
 //! dimensions 1–7, basis 5–30 functions (both presets), 2–30 demonstrations of 10 more samples
 //! than basis functions up to 60, drawn around a random weight vector. (i)–(j): the factored
 //! code path (`Σ_w = U Uᵀ`, taken by learned models) agrees with the dense one.
@@ -130,7 +130,7 @@ proptest! {
     /// with `S = H Σ_w Hᵀ + σ² I`; checked first, for every case. That miss is below 1e-6 only
     /// when no eigenvalue of `H Σ_w Hᵀ` is small but non-zero: with few demonstrations two
     /// via-points can constrain a direction the demonstrations barely span (a miss of 1.3e-6
-    /// was found at an eigenvalue of 3.6e-9). The issue's bound is checked on the cases
+    /// was found at an eigenvalue of 3.6e-9). The 1e-6 bound is checked on the cases
     /// without eigenvalues in `(1e-12, 1e-3) · λ_max`.
     #[test]
     fn a_noise_free_conditioning_passes_through_via_points(

@@ -1,4 +1,4 @@
-//! Cross-check of kinematics and dynamics against Pinocchio (issue 3, "Against Pinocchio").
+//! Cross-check of kinematics and dynamics against Pinocchio.
 //!
 //! `fixtures/pinocchio_nadia.json` was written by `scripts/pin_fixture.py` (Pinocchio 3.9.0)
 //! on `robots/nadia/nadia.urdf`; this test reads only the fixture and the URDF. Every quantity
@@ -25,7 +25,7 @@ use teleassist::robot::{
 
 use crate::support::root;
 
-/// Absolute agreement required for every entry (issue 3: 1e-9 in SI units).
+/// Absolute agreement required for every entry, in SI units.
 const TOLERANCE: f64 = 1e-9;
 
 #[derive(Debug, Deserialize)]
@@ -383,7 +383,7 @@ fn nadia_kinematics_and_dynamics_agree_with_pinocchio() {
 
 #[test]
 fn nadia_fixture_covers_the_required_quantities() {
-    // The issue asks for ≥ 20 configurations and these frames; a regenerated fixture with
+    // The cross-check needs ≥ 20 configurations and these frames; a regenerated fixture with
     // fewer would silently weaken the check above.
     let fixture = load_fixture(&root().join("fixtures/pinocchio_nadia.json"));
     assert!(fixture.cases.len() >= 20, "{} cases", fixture.cases.len());

@@ -1,12 +1,12 @@
 //! The MuJoCo plant (cargo feature `mujoco`) held to the rapier plant's acceptance numbers:
-//! the plant-level stand and contact read-out (tests/sim_stand.rs), the control chain's
-//! stand, reaches, push and punch (tests/sim_wbc.rs) and the scripted door openings
-//! (tests/sim_door_opening.rs), each through the same functions and thresholds as
+//! the plant-level stand and contact read-out (tests/world/sim_stand.rs), the control chain's
+//! stand, reaches, push and punch (tests/control/sim_wbc.rs) and the scripted door openings
+//! (tests/trials/sim_door_opening.rs), each through the same functions and thresholds as
 //! on rapier, from tests/support. Then what is MuJoCo's own: the scene it compiles, grasps
 //! that hold their pose, and bit-identical runs.
 //!
 //! Run by `.ci/run` after scripts/fetch-mujoco.sh: `cargo test --features mujoco --test
-//! mujoco_plant`.
+//! mujoco`.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -223,7 +223,7 @@ fn the_latch_holds_until_the_lever_turns() {
 
 /// The standing robot, settled 0.3 s under the joint hold, with the feasibility door placed
 /// beside it so that the lever's nominal grasp frame is at the left palm (the door moved to
-/// the robot, as in tests/sim_grasp.rs), shifted by `shift`. Returns the plant (at the
+/// the robot, as in tests/world/sim_grasp.rs), shifted by `shift`. Returns the plant (at the
 /// settled state), the door and the hold.
 fn door_at_left_palm(shift: Vector3<f64>) -> (Model, MujocoPlant, DoorId, JointHold) {
     let (model, text) = nadia_urdf();
@@ -312,7 +312,7 @@ fn load_lever(
     plant.door_state(id).expect("door").handle_angle_rad
 }
 
-/// The grasp acceptance of tests/sim_grasp.rs on MuJoCo, with its numbers: closing on the
+/// The grasp acceptance of tests/world/sim_grasp.rs on MuJoCo, with its numbers: closing on the
 /// grasp frame attaches (no offset), the held lever resists 1 N·m (free it would turn to
 /// τ/k = 0.4 rad), the palm stays on the grip, and opening releases without a kick.
 #[test]
@@ -458,7 +458,7 @@ fn a_step_and_the_read_outs_allocate_nothing() {
     assert_eq!(allocations, 0, "{allocations} allocations in 10 ticks");
 }
 
-/// Punch targets on MuJoCo, as tests/sim_punch.rs checks them on rapier: the robot in the
+/// Punch targets on MuJoCo, as tests/world/sim_punch.rs checks them on rapier: the robot in the
 /// air, a 10 cm cube 1 cm in front (+X) of its left hand, the whole robot flying at 3 m/s
 /// along +X: one touch by the hand, at the step it crosses the gap, with the hand's normal
 /// speed, a hit.

@@ -1,4 +1,4 @@
-//! The command-line forms of issue 2 end to end: `train`, `condition`, `recognize`.
+//! The ProMP command-line forms end to end: `train`, `condition`, `recognize`.
 
 use std::path::Path;
 use std::process::Output;

@@ -1,4 +1,4 @@
-//! MCAP recording (issue 8; src/record): a recorded DC-AA trial read back with the `mcap`
+//! MCAP recording (src/record): a recorded DC-AA trial read back with the `mcap`
 //! crate has the channels, schemas and message counts the trial implies; the same trial gives
 //! the same bytes; hostile and truncated files are errors, and a tiny file claiming a huge
 //! record allocates nothing large; sampling the scene allocates nothing.

@@ -1,4 +1,4 @@
-//! Laws of the study statistics (src/study/statistics.rs) as properties: the bootstrap interval
+//! Laws of the study statistics (src/studies/statistics.rs) as properties: the bootstrap interval
 //! of a mean stays within the data and is ordered, and the paired sign-flip test is a
 //! probability that does not care about the sign convention or the unit of the differences.
 

@@ -13,8 +13,9 @@ use teleassist::studies::scripted::{ScriptOptions, run_script};
 pub const POSITION_LIMIT_SLACK: f64 = 1e-3;
 /// Slack on the torque ratio for the interior-point tolerance of the torque rows.
 pub const TORQUE_RATIO_SLACK: f64 = 1e-6;
-/// Stand: CoM drift and pelvis height change; feet: slip and lift; reaches: palm position and
-/// orientation error from 2 s on; punch: chest orientation error at the end.
+/// The acceptance thresholds: stand (CoM drift, pelvis height change), feet (slip, lift),
+/// reaches (palm position and orientation error from 2 s on), punch (chest orientation error
+/// at the end).
 pub const STAND_COM_DRIFT: f64 = 5e-3;
 pub const STAND_PELVIS_HEIGHT: f64 = 1e-2;
 pub const MAX_SLIP: f64 = 2e-3;

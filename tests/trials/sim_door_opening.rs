@@ -1,6 +1,6 @@
-//! Issue 5 acceptance, "the robot can physically do the task": the whole-body controller,
+//! The robot can physically do the task: the whole-body controller,
 //! given the scripted ground-truth reach–grasp–turn–push sequence (the affordance template
-//! placed with the true door, `study::door_opening`), opens the feasibility door from each of
+//! placed with the true door, `studies::door_opening`), opens the feasibility door from each of
 //! its three start poses within 30 s of simulated time, and each of the four other doors from
 //! its centre pose, without falling, slipping or leaving the joint limits, through a real grasp
 //! and a released latch.

@@ -1,7 +1,8 @@
 //! Per camera tick the fiducial estimator allocates nothing (developers' rules): visibility
 //! with ray casts against moving occluders, noise sampling, filtering, estimate read-out.
 //!
-//! One test in this binary, so that the counting allocator sees only this thread's work.
+//! The binary's counting allocator (tests/support/counting_alloc.rs) counts this thread's
+//! allocations only, so the tests running beside this one do not disturb the count.
 
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;

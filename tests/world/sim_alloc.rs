@@ -2,7 +2,8 @@
 //! the plant's state read-outs. (Rapier's own step allocates inside the library: its
 //! multibody LU factorization is rebuilt every substep.)
 //!
-//! One test in this binary, so that the counting allocator sees only this thread's work.
+//! The binary's counting allocator (tests/support/counting_alloc.rs) counts this thread's
+//! allocations only, so the tests running beside this one do not disturb the count.
 
 use teleassist::control::{JointHold, JointHoldGains};
 use teleassist::robot::nominal_configuration;

@@ -4,7 +4,8 @@
 //! target are reported beside the bare plant's (both are rapier's internal ones: the plant's
 //! own per-step door and target code only reads poses and, on a latch change, edits a joint).
 //!
-//! One test in this binary, so that the counting allocator sees only this thread's work.
+//! The binary's counting allocator (tests/support/counting_alloc.rs) counts this thread's
+//! allocations only, so the tests running beside this one do not disturb the count.
 
 use teleassist::robot::{Force, standing_configuration};
 use teleassist::scenario::WorldObject;

@@ -1,4 +1,4 @@
-//! Issue 5, punch targets: a hand entering a target at or above the threshold speed registers
+//! Punch targets: a hand entering a target at or above the threshold speed registers
 //! a hit with the hand's speed along the face normal; below the threshold it is a touch, not a
 //! hit; the pad is a sensor (the fist passes without being slowed); a touch is registered once
 //! per entry; a reset forgets them.

@@ -1,5 +1,5 @@
-//! Issue 4, "Stand": from the nominal pose (robots/nadia/README.md) the robot stands on the
-//! rapier plant under joint PD + two-sole gravity compensation ([`JointHold`]).
+//! Standing on the rapier plant: from the nominal pose (robots/nadia/README.md) the robot
+//! stands under joint PD + two-sole gravity compensation ([`JointHold`]).
 //! Targets: CoM horizontal drift < 5 mm, pelvis height within 1 cm, no foot slips more than
 //! 2 mm or lifts; joint position, velocity and torque limits hold at every tick.
 //!
