@@ -3,7 +3,7 @@
 # example-robot-data 6.0.0 (romeo.urdf, g1_29dof_rev_1_0.urdf) must load through our loader and
 # agree with Pinocchio like nadia.urdf does. Installs the wheels (scripts/pin_venv.sh), writes
 # Pinocchio fixtures into a temporary directory (nothing of these robots is committed) and runs
-# tests/robot_pinocchio.rs on them through TELEASSIST_PIN_PAIRS.
+# tests/models/robot_pinocchio.rs on them through TELEASSIST_PIN_PAIRS.
 #
 # Usage: bash scripts/check_external_urdfs.sh   (from anywhere; exit status = the test's)
 set -euo pipefail
@@ -32,6 +32,6 @@ trap 'rm -rf "$tmp"' EXIT
 
 status=0
 TELEASSIST_PIN_PAIRS="$romeo=$tmp/romeo.json;$g1=$tmp/g1.json" \
-  cargo test --test robot_pinocchio env_selected_urdfs_agree_with_pinocchio -- --nocapture || status=$?
+  cargo test --test models robot_pinocchio::env_selected_urdfs_agree_with_pinocchio -- --nocapture || status=$?
 echo "check_external_urdfs: $(( $(date +%s) - start )) s, exit $status"
 exit $status

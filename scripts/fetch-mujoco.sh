@@ -56,4 +56,4 @@ fi
 echo "MuJoCo $version is in $dest"
 echo "cargo finds it there (.cargo/config.toml, build.rs); another location can be named with"
 echo "  export TELEASSIST_MUJOCO_DIR=/path/with/lib/and/include"
-echo "next: cargo test --features mujoco --test mujoco_plant"
+echo "next: cargo test --features mujoco --test mujoco"

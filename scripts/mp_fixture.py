@@ -6,7 +6,7 @@ Regenerate (from the repository root):
     pip install -r scripts/requirements-mp.txt
     python3 scripts/mp_fixture.py            # writes fixtures/promp_mp_fixture.json
 
-The output is deterministic for a given seed and package versions. `tests/promp_crosscheck.rs`
+The output is deterministic for a given seed and package versions. `tests/models/promp_crosscheck.rs`
 reads only the JSON; no Python runs at test time.
 
 What is computed with movement_primitives (DFKI, `movement_primitives.promp.ProMP`):

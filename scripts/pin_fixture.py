@@ -7,7 +7,7 @@ tau = rnea(q, v, a), generalized gravity g(q), placements of the chosen frames w
 Jacobians in the LOCAL, WORLD and LOCAL_WORLD_ALIGNED senses, centre of mass c, its velocity,
 its Jacobian, the centroidal momentum matrix A_G (ccrba), the centroidal momentum h_G = A_G v
 and the drift dA_G v (dccrba times v; checked against computeCentroidalMomentumTimeVariation
-with a = 0). tests/robot_pinocchio.rs reads it; no Python runs at test time.
+with a = 0). tests/models/robot_pinocchio.rs reads it; no Python runs at test time.
 
 Conventions are Pinocchio's: q = [x, y, z, qx, qy, qz, qw, joints], v = [base linear velocity
 in the base frame, base angular velocity in the base frame, joint rates]; spatial vectors are
