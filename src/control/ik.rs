@@ -85,7 +85,7 @@ pub struct IkSettings {
     /// Gain pulling the joints toward the privileged posture, 1/s. Default 2 (a 0.5 s time
     /// constant: slower than the tasks, which it must not fight). The kinetic-energy term
     /// weighs the same joint rates, so the effective pull is slower still: an elbow covers
-    /// 30 % of a 0.5 rad offset in 1 s (`tests/control_ik.rs`).
+    /// 30 % of a 0.5 rad offset in 1 s (`tests/control/control_ik.rs`).
     pub posture_gain: f64,
     /// Weight of `‖q̇‖²`, which makes the Hessian positive definite. Default 1e-4.
     pub regularization: f64,
@@ -93,7 +93,7 @@ pub struct IkSettings {
     /// the tasks it prefers the light distal links to the 99 kg body: with identity
     /// regularization alone, the floating base and the spine (held by no task) are as cheap
     /// as an elbow, and the ghost leans its whole body 0.4 rad back into a reach, pushing the
-    /// CoM onto the polygon's edge. Measured on the reach of `tests/control_ik.rs`: chest
+    /// CoM onto the polygon's edge. Measured on the reach of `tests/control/control_ik.rs`: chest
     /// tilt 0.45 rad at 0, 0.38 at 0.1, 0.22 at 1, 0.05 at 10, with palm errors ≤ 0.6 mm.
     pub kinetic_energy_weight: f64,
     /// Margin by which the support polygon is shrunk for the CoM, m. Default 0.045 (IHMC:

@@ -17,7 +17,7 @@
 //! controllers' ticks, [`crate::control::ActiveSetQp`] (a warm-started dense Goldfarb–Idnani
 //! dual active-set method, strictly convex problems only) solves the same problems exactly on
 //! their active set, allocation-free, and is checked against Clarabel in
-//! tests/control_active_set.rs; select it with `IkSolver::with_solver`.
+//! tests/control/control_active_set.rs; select it with `IkSolver::with_solver`.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

@@ -367,7 +367,7 @@ impl WholeBodyController<ClarabelQp> {
 }
 
 /// Position error of the hold PD at which it reaches a joint's effort limit, rad, and its
-/// damping ratio: the rule of the plant's stand test (`tests/sim_stand.rs`).
+/// damping ratio: the rule of the plant's stand test (`tests/world/sim_stand.rs`).
 const HOLD_SATURATION_ERROR: f64 = 0.1;
 const HOLD_DAMPING_RATIO: f64 = 1.0;
 

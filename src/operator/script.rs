@@ -165,7 +165,7 @@ struct Plan {
 }
 
 fn reach_goal(start: &Isometry3<f64>, side: f64) -> Isometry3<f64> {
-    // Hand pitched forward, palm still facing medially (tests/control_ik.rs).
+    // Hand pitched forward, palm still facing medially (tests/control/control_ik.rs).
     let pitch_forward =
         UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
     Isometry3::from_parts(

@@ -56,7 +56,7 @@
 //! Fixed-size spatial algebra ([`spatial`]), per-body constants precomputed in [`Model`]
 //! (axis-aligned revolute joints take a cheaper transform), the tree's sparsity (ancestor
 //! walks, contiguous subtrees), and no allocation after [`Data::new`]
-//! (`tests/robot_no_alloc.rs`). `benches/dynamics.rs` compares with Pinocchio.
+//! (`tests/models/robot_no_alloc.rs`). `benches/dynamics.rs` compares with Pinocchio.
 
 mod centroidal;
 mod com;

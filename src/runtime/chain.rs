@@ -27,7 +27,7 @@ use crate::sim::Plant;
 ///
 /// Both QPs use the warm-started active-set solver ([`ActiveSetQp`]): 9–15× faster than Clarabel
 /// on these problems and allocation-free, and checked against Clarabel on every IK and WBC
-/// problem of `tests/control_active_set.rs`.
+/// problem of `tests/control/control_active_set.rs`.
 pub struct ControlChain {
     ik: IkSolver<ActiveSetQp>,
     wbc: WholeBodyController<ActiveSetQp>,

@@ -8,6 +8,7 @@ mod support;
 mod promp_cli;
 mod promp_jobs;
 mod record_mcap;
+mod slurm_merge;
 mod study_feasibility;
 mod study_figures;
 mod study_punch;

@@ -7,16 +7,13 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::support::root;
 use teleassist::operator::Method;
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
     Shard, StudyPlan, TrialRecord, index_ranges, merge_shards, plan_differences, shard_file_name,
     shard_of_file_name, shards_in_dir, trials_csv,
 };
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The plan of `study scenarios/door-feasibility.toml --operators 1 --time-limit 4` (12 trials).
 fn plan() -> StudyPlan {
