@@ -16,4 +16,6 @@ pub use hold::{JointHold, JointHoldGains};
 pub use ik::{FrameTarget, IkError, IkOutput, IkSettings, IkSolver, IkTargets};
 pub use qp::{ClarabelQp, ClarabelSettings, QpProblem, QpSolution, QpSolver, QpStatus};
 pub use reference::MinimumJerkPose;
-pub use wbc::{WbcCommand, WbcError, WbcOutput, WbcReferences, WbcSettings, WholeBodyController};
+pub use wbc::{
+    WbcCommand, WbcError, WbcOutput, WbcReferences, WbcSettings, WbcTickTimes, WholeBodyController,
+};

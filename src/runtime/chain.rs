@@ -11,6 +11,7 @@ use nalgebra::{DVector, Vector2};
 
 use super::error::RunError;
 use super::metrics::TrialFigures;
+use super::profile::WallTimes;
 use crate::control::ik::{LEFT_PALM, RIGHT_PALM};
 use crate::control::{
     ActiveSetQp, IkSettings, IkSolver, IkTargets, QpStatus, WbcCommand, WbcReferences, WbcSettings,
@@ -150,7 +151,8 @@ impl ControlChain {
 
     /// The chain's work before plant tick `tick` at time `t`: on IK ticks a new IK solve for
     /// `targets`, on WBC ticks new torques on the plant (with `known_wrench` fed forward).
-    /// Counts into `figures`; records the tick's wall time when `record_tick_times`.
+    /// Counts into `figures` and times its IK and WBC ticks into `wall`; records each WBC
+    /// tick's wall time when `record_tick_times`.
     #[allow(clippy::too_many_arguments)]
     pub fn control(
         &mut self,
@@ -161,12 +163,15 @@ impl ControlChain {
         targets: &IkTargets,
         known_wrench: Option<(FrameIndex, Force)>,
         figures: &mut TrialFigures,
+        wall: &mut WallTimes,
         record_tick_times: bool,
     ) -> Result<(), RunError> {
         if tick.is_multiple_of(self.ik_every) {
             self.targets = *targets;
             self.ghost_from.copy_from(&self.ghost_q);
+            let ik_start = Instant::now();
             let output = self.ik.solve_tick(model, &self.ghost_from, &self.targets);
+            wall.ik_s += ik_start.elapsed().as_secs_f64();
             if output.is_hold() {
                 figures.ik_failures += 1;
             }
@@ -200,6 +205,8 @@ impl ControlChain {
                     .compute_torques(plant.configuration(), plant.velocity(), &references);
             let tick_seconds = tick_start.elapsed().as_secs_f64();
             figures.wbc_wall_seconds += tick_seconds;
+            wall.wbc_ticks += 1;
+            wall.wbc_full_qp_ticks += u64::from(output.full_qp_solved);
             if record_tick_times {
                 figures.wbc_tick_seconds.push(tick_seconds);
             }
@@ -213,6 +220,7 @@ impl ControlChain {
             figures.wbc_joint_hold_ticks += u64::from(output.command == WbcCommand::JointHold);
             figures.max_effort_ratio = figures.max_effort_ratio.max(output.effort_ratio);
             plant.set_joint_torques(&output.tau)?;
+            wall.wbc += self.wbc.tick_times();
         }
         Ok(())
     }

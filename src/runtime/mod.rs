@@ -16,8 +16,8 @@
 //!
 //! Beside it: the control chain ([`chain`]), what a trial measures (`measure.rs`, with the
 //! balance figures of [`metrics`] and the [`attempts`]), ground truth sealed from the driver
-//! and the assistance ([`truth`]), what it keeps for looking at afterwards ([`scene`]), and one
-//! error ([`RunError`]).
+//! and the assistance ([`truth`]), what it keeps for looking at afterwards ([`scene`]), where the
+//! wall-clock time goes (`profile.rs`), and one error ([`RunError`]).
 
 pub mod attempts;
 mod camera;
@@ -26,6 +26,7 @@ mod error;
 mod measure;
 pub mod metrics;
 mod outcome;
+mod profile;
 mod run;
 pub mod scene;
 mod setup;
@@ -36,7 +37,8 @@ pub use attempts::{Attempt, FailureKind, PUSHED_M};
 pub use chain::ControlChain;
 pub use error::RunError;
 pub use metrics::{BalanceMonitor, FALL_DROP, LIFT_THRESHOLD, TrialFigures};
-pub use outcome::{AssistanceRecord, DoorFigures, PalmTracking, TrialOutcome, WallTimes};
+pub use outcome::{AssistanceRecord, DoorFigures, PalmTracking, TrialOutcome};
+pub use profile::{TrialProfile, WallTimes};
 pub use run::run_trial;
 pub use scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
 pub use setup::{SetupAssistance, SetupDoor, TrialSettings, TrialSetup};

@@ -4,6 +4,7 @@
 
 use super::attempts::{Attempt, FailureKind};
 use super::metrics::TrialFigures;
+use super::profile::TrialProfile;
 use super::scene::{SceneTrack, TrialSample};
 use crate::assist::{Event, LogEntry};
 use crate::pose::Pose;
@@ -34,7 +35,7 @@ pub struct TrialOutcome {
     pub figures: TrialFigures,
     /// Where the wall-clock time went (measurement only: not deterministic, never written to
     /// a results file).
-    pub wall: WallTimes,
+    pub profile: TrialProfile,
 }
 
 /// The door's figures of a trial (after each step; angles in rad, times in s).
@@ -68,31 +69,6 @@ pub struct AssistanceRecord {
     /// Largest distance between the commanded and the measured palm while executing.
     pub max_tracking_deviation_m: f64,
     pub progress_at_end: f64,
-}
-
-/// Wall-clock seconds a trial spent in each part of its loop.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct WallTimes {
-    /// The plant's steps.
-    pub plant_s: f64,
-    /// The control chain: IK at 200 Hz and the whole-body QP at 500 Hz.
-    pub control_s: f64,
-    /// The assistance: the autonomy's step (recognition, conditioning, blending, template).
-    pub assistance_s: f64,
-    /// The driver's `act`.
-    pub operator_s: f64,
-    /// Everything: the four above plus perception, the displayed scene, metrics and history.
-    pub total_s: f64,
-}
-
-impl std::ops::AddAssign for WallTimes {
-    fn add_assign(&mut self, other: WallTimes) {
-        self.plant_s += other.plant_s;
-        self.control_s += other.control_s;
-        self.assistance_s += other.assistance_s;
-        self.operator_s += other.operator_s;
-        self.total_s += other.total_s;
-    }
 }
 
 impl TrialOutcome {

@@ -12,7 +12,8 @@ use super::camera::DoorCamera;
 use super::chain::ControlChain;
 use super::error::RunError;
 use super::measure::{Frames, Measures, Next, Sample};
-use super::outcome::{AssistanceRecord, TrialOutcome, WallTimes};
+use super::outcome::{AssistanceRecord, TrialOutcome};
+use super::profile::TrialProfile;
 use super::scene::HISTORY_EVERY_TICKS;
 use super::setup::TrialSetup;
 use super::spec::TrialSpec;
@@ -50,7 +51,9 @@ pub fn run_trial(
     let mut opened_at = None;
     let mut ticks_run = 0;
     for tick in 0..trial.steps {
+        let tick_start = Instant::now();
         let t = tick as f64 * trial.dt;
+        trial.holding = trial.plant.held_door(trial.hand).is_some();
         trial.observe(tick);
         if trial.chain.is_ik_tick(tick) {
             trial.control_tick(tick, t, operator);
@@ -58,7 +61,11 @@ pub fn run_trial(
         trial.step(tick, t)?;
         ticks_run = tick + 1;
         let t = ticks_run as f64 * trial.dt;
-        match trial.measure(t) {
+        let next = trial.measure(t);
+        let wall = trial.profile.phase_mut(trial.holding);
+        wall.simulated_s += trial.dt;
+        wall.total_s += tick_start.elapsed().as_secs_f64();
+        match next {
             Next::Opened => {
                 opened_at = Some(t);
                 break;
@@ -103,7 +110,10 @@ struct Trial<'a> {
     /// The preview path as displayed (a copy: the autonomy steps while the driver looks).
     preview_path: Vec<Pose>,
     measures: Measures,
-    wall: WallTimes,
+    /// Whether the operated hand held a door's handle when this tick began (the phase of the
+    /// profile).
+    holding: bool,
+    profile: TrialProfile,
 }
 
 impl<'a> Trial<'a> {
@@ -224,7 +234,8 @@ impl<'a> Trial<'a> {
             gripper_closed: false,
             preview_path: Vec::with_capacity(256),
             measures,
-            wall: WallTimes::default(),
+            holding: false,
+            profile: TrialProfile::default(),
         })
     }
 
@@ -272,12 +283,14 @@ impl<'a> Trial<'a> {
     /// The head camera's frame of this base tick, if it takes one.
     fn observe(&mut self, tick: u64) {
         if let (Some(camera), Some((_, truth))) = (self.camera.as_mut(), self.door.as_ref()) {
+            let started = Instant::now();
             camera.observe(
                 tick,
                 &*self.plant,
                 &truth.get().leaf_pose,
                 &mut self.perception_rng,
             );
+            self.profile.phase_mut(self.holding).perception_s += started.elapsed().as_secs_f64();
         }
     }
 
@@ -285,6 +298,7 @@ impl<'a> Trial<'a> {
     /// assistance; the commands are held until the next control tick; the gripper begins and
     /// ends attempts; a history sample is kept at 50 Hz.
     fn control_tick(&mut self, tick: u64, t: f64, operator: &mut dyn Operator) {
+        let seen = Instant::now();
         let panel = self
             .autonomy
             .as_ref()
@@ -304,7 +318,9 @@ impl<'a> Trial<'a> {
         let palm_now = scene.palm;
         let object = self.camera.as_ref().and_then(DoorCamera::estimate);
         let hand = self.hand;
-        let (wall, autonomy) = (&mut self.wall, &mut self.autonomy);
+        let wall = self.profile.phase_mut(self.holding);
+        wall.perception_s += seen.elapsed().as_secs_f64();
+        let autonomy = &mut self.autonomy;
         let ghost_q = self.chain.ghost_configuration();
         let (input, targets, gripper) = sealed(|| {
             let started = Instant::now();
@@ -348,6 +364,7 @@ impl<'a> Trial<'a> {
             .filter(|p| (p.from_s..p.until_s).contains(&t))
             .map(|p| p.force);
         if tick.is_multiple_of(HISTORY_EVERY_TICKS) {
+            let started = Instant::now();
             let sample = Sample {
                 time_s: t,
                 input: input.unwrap_or_else(|| OperatorInput::hand_only(palm_now)),
@@ -360,6 +377,7 @@ impl<'a> Trial<'a> {
             };
             let palm = self.frames.palms[hand.index()];
             self.measures.sample(self.model, &*self.plant, palm, sample);
+            self.profile.phase_mut(self.holding).recording_s += started.elapsed().as_secs_f64();
         }
     }
 
@@ -403,6 +421,7 @@ impl<'a> Trial<'a> {
             &self.targets,
             known_wrench,
             &mut self.measures.figures,
+            self.profile.phase_mut(self.holding),
             self.spec.record.wbc_tick_times,
         )?;
         if let Some(push) = self.spec.push {
@@ -426,14 +445,16 @@ impl<'a> Trial<'a> {
         }
         let controlled = Instant::now();
         self.plant.step();
-        self.wall.plant_s += controlled.elapsed().as_secs_f64();
-        self.wall.control_s += (controlled - started).as_secs_f64();
+        let wall = self.profile.phase_mut(self.holding);
+        wall.plant_s += controlled.elapsed().as_secs_f64();
+        wall.control_s += (controlled - started).as_secs_f64();
         Ok(())
     }
 
     /// The metrics after the step that ended at `t`.
     fn measure(&mut self, t: f64) -> Next {
-        self.measures.after_step(
+        let started = Instant::now();
+        let next = self.measures.after_step(
             t,
             self.model,
             &*self.plant,
@@ -442,7 +463,9 @@ impl<'a> Trial<'a> {
             self.palm_target.as_ref(),
             self.chain.support_polygon(),
             self.door.as_mut().map(|(id, truth)| (*id, truth)),
-        )
+        );
+        self.profile.phase_mut(self.holding).metrics_s += started.elapsed().as_secs_f64();
+        next
     }
 
     /// The outcome after `ticks_run` base ticks (`opened_at`: when the door opened).
@@ -452,7 +475,6 @@ impl<'a> Trial<'a> {
         let figures = &mut self.measures.figures;
         figures.simulated_seconds = elapsed;
         figures.wall_seconds = started.elapsed().as_secs_f64();
-        self.wall.total_s = figures.wall_seconds;
         figures.real_time_factor = figures.simulated_seconds / figures.wall_seconds.max(1e-9);
         figures.wbc_failures = self.chain.wbc_failures();
         self.measures.finish(
@@ -484,7 +506,7 @@ impl<'a> Trial<'a> {
             history: measures.history,
             scene: measures.scene,
             figures: measures.figures,
-            wall: self.wall,
+            profile: self.profile,
         }
     }
 }

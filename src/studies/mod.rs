@@ -5,7 +5,7 @@
 //! ([`operator_trial`]) and many ([`operator_sweep`]), the feasibility study of paper Table II
 //! ([`feasibility`]: plan, shards, report), the punch study of Table I ([`punch`]), the paper's
 //! Figs. 4 and 5 ([`figures`]), the ProMP reports ([`promp_reports`]), with the statistics they
-//! share ([`statistics`]).
+//! share ([`statistics`]) and the table of where a trial's wall time went ([`profile`]).
 
 pub mod assist_sweep;
 pub mod door_opening;
@@ -13,6 +13,7 @@ pub mod feasibility;
 pub mod figures;
 pub mod operator_sweep;
 pub mod operator_trial;
+pub mod profile;
 pub mod promp_reports;
 pub mod punch;
 pub mod scripted;

@@ -36,6 +36,9 @@ pub struct OperatorTrialSpec {
     /// Also keep what an MCAP recording draws ([`crate::runtime::SceneTrack`], one entry per
     /// history sample; implies `record_history`).
     pub record_scene: bool,
+    /// Keep each WBC tick's wall time ([`crate::runtime::TrialFigures::wbc_tick_seconds`]),
+    /// for a profile.
+    pub record_tick_times: bool,
 }
 
 /// The trial of operator `operator` (1-based) of `profile`'s population by `method` from
@@ -55,6 +58,7 @@ pub fn operator_trial_spec(
         time_limit_s: None,
         record_history: false,
         record_scene: false,
+        record_tick_times: false,
     }
 }
 
@@ -102,7 +106,7 @@ pub fn run_operator_trial(
         record: Recording {
             history: spec.record_history,
             scene: spec.record_scene,
-            wbc_tick_times: false,
+            wbc_tick_times: spec.record_tick_times,
         },
         ..TrialSpec::new(&spec.start_pose, time_limit_s, spec.seed)
     };

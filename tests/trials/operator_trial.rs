@@ -3,11 +3,14 @@
 //! goes through the real path — recognition, conditioning, preview, joystick, blending,
 //! template — with the operator and the assistance sealed from ground truth.
 
+use std::sync::OnceLock;
+
 use teleassist::assist::{AssistState, LogEntry};
 use teleassist::operator::{Method, OperatorAction, OperatorProfile, load_profile};
 use teleassist::runtime::truth::sealed_calls;
 use teleassist::studies::operator_trial::operator_trial_spec;
 use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, run_operator_trial};
+use teleassist::studies::profile::profile_table;
 
 use crate::support::feasibility_setup::setup;
 use crate::support::root;
@@ -57,21 +60,30 @@ fn same_seed_same_trial_byte_for_byte_and_other_operators_differ() {
     );
 }
 
+/// Expert 1's DC-AA trial from the right (with each WBC tick's wall time), run once for the
+/// tests that read it, and how many sealed calls it made.
+fn assisted() -> &'static (OperatorTrial, u64) {
+    static TRIAL: OnceLock<(OperatorTrial, u64)> = OnceLock::new();
+    TRIAL.get_or_init(|| {
+        let seals_before = sealed_calls();
+        let spec = OperatorTrialSpec {
+            record_tick_times: true,
+            ..spec(1, "right", Method::Assisted, 25.0)
+        };
+        let trial = run_operator_trial(setup(), &spec).expect("trial");
+        (trial, sealed_calls() - seals_before)
+    })
+}
+
 #[test]
 fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
-    let seals_before = sealed_calls();
-    let trial =
-        run_operator_trial(setup(), &spec(1, "right", Method::Assisted, 25.0)).expect("trial");
+    let (trial, seals) = assisted();
     let o = &trial.outcome;
     let assistance = o.assistance.as_ref().expect("the assistance ran");
     // Every control tick ran the operator and the assistance sealed (a read of the door's
     // ground truth inside would have panicked): 200 Hz over the trial.
     let ticks = (o.figures.simulated_seconds * 200.0).floor() as u64;
-    assert!(
-        sealed_calls() - seals_before >= ticks,
-        "{} seals for {ticks} ticks",
-        sealed_calls() - seals_before
-    );
+    assert!(*seals >= ticks, "{seals} seals for {ticks} ticks");
     assert!(o.completed, "{}", trial.render());
     assert!(!trial.fell_back_to_dc, "{}", trial.render());
     // The interface went Available → Armed → Generating → Previewing → Executing → Affordance.
@@ -132,4 +144,47 @@ fn assisted_trial_goes_through_the_real_path_sealed_from_ground_truth() {
         hand_travel < 0.01 && palm_travel > 0.1,
         "hand {hand_travel} m, palm {palm_travel} m"
     );
+}
+
+#[test]
+fn the_profile_splits_the_trial_at_the_grasp_and_its_parts_nest_in_the_ticks() {
+    let (trial, _) = assisted();
+    let o = &trial.outcome;
+    let (free, holding, whole) = (o.profile.free, o.profile.holding, o.profile.total());
+    // The hand held the lever for part of the trial, and the phases tile it.
+    assert!(
+        free.simulated_s > 1.0 && holding.simulated_s > 0.5,
+        "{free:?} {holding:?}"
+    );
+    assert!((whole.simulated_s - o.figures.simulated_seconds).abs() < 1e-9);
+    // Every WBC tick is counted in its phase, with its fallbacks and its wall time.
+    assert_eq!(whole.wbc_ticks, o.figures.wbc_ticks);
+    assert_eq!(whole.wbc_full_qp_ticks, o.figures.wbc_full_qp_solves);
+    assert_eq!(o.figures.wbc_tick_seconds.len() as u64, o.figures.wbc_ticks);
+    // The parts are disjoint stretches of each tick, the WBC's phases stretches of its ticks,
+    // IK and WBC stretches of the control chain.
+    for phase in [free, holding] {
+        assert!(phase.other_s() >= 0.0, "{phase:?}");
+        assert!(
+            phase.ik_s + phase.wbc.total_s() <= phase.control_s,
+            "{phase:?}"
+        );
+        assert!(phase.plant_s > 0.0 && phase.wbc.assembly_s > 0.0 && phase.metrics_s > 0.0);
+    }
+    let wbc = whole.wbc.total_s();
+    assert!(
+        wbc <= o.figures.wbc_wall_seconds,
+        "{wbc} > {}",
+        o.figures.wbc_wall_seconds
+    );
+    assert!(whole.assistance_s > 0.0 && whole.operator_s > 0.0);
+    let table = profile_table(&o.profile, &o.figures.wbc_tick_seconds);
+    for row in [
+        "| plant step |",
+        "| WBC: full QP (fallback) |",
+        "| **total** |",
+        "p99",
+    ] {
+        assert!(table.contains(row), "{row} missing:\n{table}");
+    }
 }

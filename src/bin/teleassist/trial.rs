@@ -17,6 +17,7 @@ use teleassist::studies::door_opening::{DoorRunOptions, run_door_opening};
 use teleassist::studies::operator_trial::{
     OperatorTrialSpec, operator_trial_spec, run_operator_trial,
 };
+use teleassist::studies::profile::profile_table;
 use teleassist::studies::scripted::{ScriptOptions, run_script};
 use teleassist::training::DoorTask;
 
@@ -70,6 +71,11 @@ pub struct Args {
     /// its channels and message counts.
     #[arg(long, requires = "operator", value_name = "DIR")]
     record: Option<PathBuf>,
+    /// After the operator trial, print where its wall time went: each part of the loop in
+    /// wall ms per simulated s, hand free and holding the handle, and the WBC tick's
+    /// percentiles.
+    #[arg(long, requires = "operator")]
+    profile: bool,
     /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
     #[arg(long, default_value = "rapier", value_parser = parse_plant)]
     plant: PlantBackend,
@@ -163,6 +169,7 @@ fn operator(scenario: &Path, start: &str, profile: &Path, args: &Args) -> Result
         time_limit_s: args.duration,
         record_history: args.history.is_some(),
         record_scene: args.record.is_some(),
+        record_tick_times: args.profile,
         ..operator_trial_spec(&profile, args.operator_index, start, args.method.into())
     };
     let trial = run_operator_trial(&setup, &spec)?;
@@ -175,6 +182,15 @@ fn operator(scenario: &Path, start: &str, profile: &Path, args: &Args) -> Result
         profile.name, args.operator_index
     );
     print!("{}", trial.render());
+    if args.profile {
+        print!(
+            "\n{}",
+            profile_table(
+                &trial.outcome.profile,
+                &trial.outcome.figures.wbc_tick_seconds
+            )
+        );
+    }
     if let Some(dir) = &args.record {
         let record_error =
             |e: &dyn std::fmt::Display| CliError::argument("--record", dir.display(), e);

@@ -151,6 +151,7 @@ impl StudyPlan {
             time_limit_s: Some(self.time_limit_s),
             record_history: false,
             record_scene: false,
+            record_tick_times: false,
         }
     }
 }
