@@ -17,8 +17,8 @@ use crate::random::uniform;
 /// How the demonstrator varies its demonstrations.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DemonstrationSpec {
-    /// Demonstrations per task. Default 20 (paper: fewer than 30 in all; issue 7: 20 door
-    /// reaches).
+    /// Demonstrations per task. Default 20 (paper: fewer than 30 in all), the number of door
+    /// reaches each task's ProMP is learned from.
     pub per_task: usize,
     pub seed: u64,
     /// Start positions within this distance of a scenario start pose (uniform square), m.

@@ -174,7 +174,10 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     for t in &trials {
         wall += t.trial.outcome.profile.total();
     }
-    let simulated = wall.simulated_s;
+    let simulated: f64 = trials
+        .iter()
+        .map(|t| t.trial.outcome.figures.simulated_seconds)
+        .sum();
     let share = |x: f64| 100.0 * x / wall.total_s.max(1e-9);
     println!(
         "wrote {wrote}: {} trials, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",
