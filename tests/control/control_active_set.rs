@@ -15,9 +15,10 @@ use teleassist::control::{
 use teleassist::pose::geodesic_angle;
 use teleassist::robot::{Data, Model, frames_forward_kinematics, nominal_configuration};
 
-use crate::support::box_qp::box_qp_by_enumeration;
+use crate::support::box_qp::{box_qp_by_enumeration, random_box_qp};
 use crate::support::counting_alloc::allocations_during;
 use crate::support::nadia;
+use crate::support::qp_cases::{self, close};
 
 fn solve_with(solver: &mut impl QpSolver, problem: &QpProblem) -> QpSolution {
     let mut solution = QpSolution::new(problem.n());
@@ -103,10 +104,6 @@ fn kkt_residual(problem: &QpProblem, solver: &ActiveSetQp, x: &DVector<f64>) -> 
     worst.max(gradient.amax() / scale)
 }
 
-fn close(a: &DVector<f64>, b: &[f64], tol: f64) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < tol)
-}
-
 #[test]
 fn unconstrained_minimizer_solves_p_x_equals_minus_q() {
     let mut problem = QpProblem::new(3, 0, 0);
@@ -133,30 +130,19 @@ fn unconstrained_minimizer_solves_p_x_equals_minus_q() {
 
 #[test]
 fn equality_constrained_minimum_norm_point_is_the_projection() {
-    let mut problem = QpProblem::new(3, 1, 0);
-    problem.p.fill_with_identity();
-    problem.a_eq.fill(1.0);
-    problem.b_eq[0] = 3.0;
+    let (problem, expected) = qp_cases::projection_onto_a_plane();
     let solution = solve(&problem);
     assert_eq!(solution.status, QpStatus::Solved);
-    assert!(
-        close(&solution.x, &[1.0, 1.0, 1.0], 1e-12),
-        "{}",
-        solution.x
-    );
+    assert!(close(&solution.x, &expected, 1e-12), "{}", solution.x);
 }
 
 #[test]
 fn active_bounds_clip_the_unconstrained_minimizer() {
-    let mut problem = QpProblem::new(2, 0, 0);
-    problem.p.fill_with_identity();
-    problem.q = DVector::from_row_slice(&[-2.0, 3.0]);
-    problem.x_lower.fill(-1.0);
-    problem.x_upper.fill(1.0);
+    let (problem, expected) = qp_cases::clipped_by_bounds();
     let mut solver = ActiveSetQp::default();
     let solution = solve_with(&mut solver, &problem);
     assert_eq!(solution.status, QpStatus::Solved);
-    assert!(close(&solution.x, &[1.0, -1.0], 1e-12), "{}", solution.x);
+    assert!(close(&solution.x, &expected, 1e-12), "{}", solution.x);
     let (active, multipliers) = solver.active_set();
     assert_eq!(active.len(), 2);
     // The multipliers are the gradient's pull against each bound: 1 and 2.
@@ -172,15 +158,10 @@ fn active_bounds_clip_the_unconstrained_minimizer() {
 
 #[test]
 fn two_sided_inequality_rows_hold_at_the_optimum() {
-    let mut problem = QpProblem::new(2, 0, 2);
-    problem.p.fill_with_identity();
-    problem.q = DVector::from_row_slice(&[-1.0, -1.0]);
-    problem.c = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, -1.0]);
-    problem.l = DVector::from_row_slice(&[0.0, 0.4]);
-    problem.u = DVector::from_row_slice(&[1.0, f64::INFINITY]);
+    let (problem, expected) = qp_cases::two_sided_rows();
     let solution = solve(&problem);
     assert_eq!(solution.status, QpStatus::Solved);
-    assert!(close(&solution.x, &[0.7, 0.3], 1e-12), "{}", solution.x);
+    assert!(close(&solution.x, &expected, 1e-12), "{}", solution.x);
 }
 
 #[test]
@@ -200,10 +181,7 @@ fn equal_lower_and_upper_sides_act_as_an_equality() {
 
 #[test]
 fn contradictory_equalities_are_reported_infeasible() {
-    let mut problem = QpProblem::new(2, 2, 0);
-    problem.p.fill_with_identity();
-    problem.a_eq = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-    problem.b_eq = DVector::from_row_slice(&[1.0, 2.0]);
+    let mut problem = qp_cases::contradictory_equalities();
     let solution = solve(&problem);
     assert_eq!(solution.status, QpStatus::Infeasible);
     assert!(solution.objective.is_nan());
@@ -216,28 +194,15 @@ fn contradictory_equalities_are_reported_infeasible() {
 
 #[test]
 fn bounds_excluding_an_inequality_row_are_reported_infeasible() {
-    let mut problem = QpProblem::new(2, 0, 1);
-    problem.p.fill_with_identity();
-    problem.c.fill(1.0);
-    problem.l[0] = 3.0;
-    problem.x_lower.fill(0.0);
-    problem.x_upper.fill(1.0);
-    assert_eq!(solve(&problem).status, QpStatus::Infeasible);
+    assert_eq!(
+        solve(&qp_cases::bounds_excluding_a_row()).status,
+        QpStatus::Infeasible
+    );
 }
 
 #[test]
 fn malformed_data_and_indefinite_hessians_are_refused_without_panic() {
-    let mut problem = QpProblem::new(2, 0, 0);
-    problem.p.fill_with_identity();
-    problem.q[0] = f64::NAN;
-    assert_eq!(solve(&problem).status, QpStatus::InvalidProblem);
-    problem.q[0] = 0.0;
-    problem.x_lower[1] = 2.0;
-    problem.x_upper[1] = 1.0;
-    assert_eq!(solve(&problem).status, QpStatus::InvalidProblem);
-    let mut wrong = QpProblem::new(2, 0, 0);
-    wrong.p = DMatrix::identity(3, 3);
-    assert_eq!(solve(&wrong).status, QpStatus::InvalidProblem);
+    qp_cases::assert_malformed_data_is_refused(solve);
     // Semidefinite and indefinite P: not strictly convex, a reported status.
     let mut singular = QpProblem::new(2, 0, 0);
     singular.p[(0, 0)] = 1.0;
@@ -259,10 +224,7 @@ fn malformed_data_and_indefinite_hessians_are_refused_without_panic() {
 #[test]
 fn solver_is_reusable_after_an_infeasible_problem_and_a_size_change() {
     let mut solver = ActiveSetQp::default();
-    let mut problem = QpProblem::new(2, 2, 0);
-    problem.p.fill_with_identity();
-    problem.a_eq = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-    problem.b_eq = DVector::from_row_slice(&[1.0, 2.0]);
+    let mut problem = qp_cases::contradictory_equalities();
     assert_eq!(
         solve_with(&mut solver, &problem).status,
         QpStatus::Infeasible
@@ -464,14 +426,7 @@ mod properties {
             q in proptest::collection::vec(-3.0f64..3.0, 4),
             half_widths in proptest::collection::vec(0.1f64..2.0, 4),
         ) {
-            let a = DMatrix::from_row_slice(4, 4, &a);
-            let mut problem = QpProblem::new(4, 0, 0);
-            problem.p = &a * a.transpose() + DMatrix::identity(4, 4);
-            problem.q = DVector::from_row_slice(&q);
-            for (i, w) in half_widths.iter().enumerate() {
-                problem.x_lower[i] = -w;
-                problem.x_upper[i] = *w;
-            }
+            let problem = random_box_qp(&a, &q, &half_widths);
             let solution = solve(&problem);
             prop_assert_eq!(solution.status, QpStatus::Solved);
             let exact = box_qp_by_enumeration(&problem);

@@ -1,8 +1,22 @@
 //! The exact optimum of a small strictly convex box QP, the reference of the QP solvers'
 //! tests (tests/control/control_qp.rs, tests/control/control_active_set.rs).
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use teleassist::control::QpProblem;
+
+/// The box QP of the solvers' property tests: P = AAᵀ + I (A 4 × 4, row-major in `a`),
+/// the linear term `q`, and bounds `±half_widths`.
+pub fn random_box_qp(a: &[f64], q: &[f64], half_widths: &[f64]) -> QpProblem {
+    let a = DMatrix::from_row_slice(4, 4, a);
+    let mut problem = QpProblem::new(4, 0, 0);
+    problem.p = &a * a.transpose() + DMatrix::identity(4, 4);
+    problem.q = DVector::from_row_slice(q);
+    for (i, w) in half_widths.iter().enumerate() {
+        problem.x_lower[i] = -w;
+        problem.x_upper[i] = *w;
+    }
+    problem
+}
 
 /// The optimum of a strictly convex box QP: it is the minimizer of the face it lies on, so the
 /// best in-box face minimizer over all 3ⁿ faces (each coordinate free, at lower or at upper).

@@ -10,6 +10,7 @@ pub mod box_qp;
 pub mod counting_alloc;
 pub mod door_checks;
 pub mod feasibility_setup;
+pub mod qp_cases;
 pub mod stand_checks;
 pub mod wbc_checks;
 pub mod world;
