@@ -761,6 +761,60 @@ fn solves_allocate_nothing_once_the_workspace_is_sized() {
     assert_eq!(allocations, 0);
 }
 
+/// The whole-body controller solves each tick's QP without its inequality rows and, when
+/// their check fails, with them: one solver alternating between two sizes. After the first
+/// pair nothing is allocated, and the second solve of a pair, which starts from the first
+/// one's factorization with the equalities in it, gives the bits a fresh solver gives.
+#[test]
+fn alternating_sizes_allocate_nothing_and_reuse_the_equality_factorization_exactly() {
+    let model = nadia();
+    let problems = ik_problems(
+        &model,
+        ClarabelQp::default(),
+        &[far_reach(&model)],
+        false,
+        1.0,
+    );
+    assert!(problems[0].c.nrows() > 0 && problems[0].a_eq.nrows() > 0);
+    let without_rows = |full: &QpProblem| {
+        let mut relaxed = QpProblem::new(full.n(), full.a_eq.nrows(), 0);
+        relaxed.p.copy_from(&full.p);
+        relaxed.q.copy_from(&full.q);
+        relaxed.a_eq.copy_from(&full.a_eq);
+        relaxed.b_eq.copy_from(&full.b_eq);
+        relaxed.x_lower.copy_from(&full.x_lower);
+        relaxed.x_upper.copy_from(&full.x_upper);
+        relaxed
+    };
+    let pairs: Vec<_> = problems.iter().map(|p| (without_rows(p), p)).collect();
+    let n = problems[0].n();
+    let mut solver = ActiveSetQp::default();
+    let mut solution = QpSolution::new(n);
+    solver.solve(&pairs[0].0, &mut solution);
+    solver.solve(pairs[0].1, &mut solution);
+    let mut alternating = DMatrix::zeros(n, pairs.len());
+    let allocations = allocations_during(|| {
+        for (k, (relaxed, full)) in pairs.iter().enumerate() {
+            assert_eq!(solver.solve(relaxed, &mut solution), QpStatus::Solved);
+            assert_eq!(solver.solve(full, &mut solution), QpStatus::Solved);
+            // The size changed, so the warm start was forgotten: a cold start.
+            assert_eq!(solver.last_start(), SolveStart::Cold);
+            alternating.column_mut(k).copy_from(&solution.x);
+        }
+    });
+    assert_eq!(allocations, 0, "{allocations} allocations");
+    for (k, (_, full)) in pairs.iter().enumerate() {
+        let fresh = solve(full);
+        for i in 0..n {
+            assert_eq!(
+                alternating[(i, k)].to_bits(),
+                fresh.x[i].to_bits(),
+                "problem {k}, x[{i}]"
+            );
+        }
+    }
+}
+
 /// Every whole-body QP along two reaches, solved by the active-set solver (warm-started tick
 /// to tick, as in a controller) and by Clarabel. The WBC runs open loop on the IK's ghost with
 /// the measured state perturbed each tick (joints ±0.02 rad, base ±5 mm and ±0.01 rad,

@@ -40,6 +40,15 @@ pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
     (sums[0] + sums[1]) + (sums[2] + sums[3]) + tail
 }
 
+/// `aᵀb` over `start..` when every product before `start` is zero (a column's skyline): the
+/// same bits as [`dot`] over the whole length, because the range starts at a multiple of four
+/// (each product stays in its partial sum) and adding a zero product leaves a sum unchanged.
+pub(super) fn dot_from(a: &[f64], b: &[f64], start: usize) -> f64 {
+    let len = a.len().min(b.len());
+    let aligned = (start - start % 4).min(len);
+    dot(&a[aligned..len], &b[aligned..len])
+}
+
 pub(super) fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
@@ -70,6 +79,68 @@ pub(super) fn cholesky_solve(u: &[f64], n: usize, k: usize, b: &mut [f64]) {
     back_substitute(u, n, k, b);
 }
 
+/// The first row of each column of a symmetric matrix's upper triangle that is not zero (the
+/// diagonal when none above it is): its skyline, which its Cholesky factor keeps (no fill
+/// above it). `entry(row, col)` reads the upper triangle, `row ≤ col < skyline.len()`.
+pub(super) fn skyline_of(entry: impl Fn(usize, usize) -> f64, skyline: &mut [usize]) {
+    for (col, first) in skyline.iter_mut().enumerate() {
+        *first = (0..col).find(|&row| entry(row, col) != 0.0).unwrap_or(col);
+    }
+}
+
+/// Factors `P = UᵀU` into the leading k × k upper triangle of `u` (column-major, stride n)
+/// over P's `skyline` ([`skyline_of`]), reading `P`'s upper triangle through `entry`, with
+/// `shift` added to the diagonal. Only the products inside the skyline are formed; the
+/// result has the bits of the dense column-oriented factorization. False at a pivot ≤
+/// `pivot_floor` (or NaN): not positive definite.
+pub(super) fn skyline_cholesky(
+    entry: impl Fn(usize, usize) -> f64,
+    skyline: &[usize],
+    shift: f64,
+    pivot_floor: f64,
+    n: usize,
+    u: &mut [f64],
+) -> bool {
+    for (col, &first) in skyline.iter().enumerate() {
+        // Above the skyline P is zero, and so is U (dividing a zero keeps it).
+        for row in 0..first {
+            u[row + col * n] = entry(row, col) / u[row + row * n];
+        }
+        for row in first..col {
+            let start = first.max(skyline[row]);
+            let dot = dot_from(
+                &u[row * n..row * n + row],
+                &u[col * n..col * n + row],
+                start,
+            );
+            u[row + col * n] = (entry(row, col) - dot) / u[row + row * n];
+        }
+        let column = &u[col * n..col * n + col];
+        let pivot = entry(col, col) + shift - dot_from(column, column, first);
+        if pivot.is_nan() || pivot <= pivot_floor {
+            return false;
+        }
+        u[col + col * n] = pivot.sqrt();
+    }
+    true
+}
+
+/// [`cholesky_solve`] for a factor from [`skyline_cholesky`]: the products outside the
+/// skyline are zero and are not formed.
+pub(super) fn skyline_cholesky_solve(u: &[f64], n: usize, skyline: &[usize], b: &mut [f64]) {
+    let k = skyline.len();
+    for i in 0..k {
+        b[i] = (b[i] - dot_from(&u[i * n..i * n + i], &b[..i], skyline[i])) / u[i + i * n];
+    }
+    for col in (0..k).rev() {
+        b[col] /= u[col + col * n];
+        let factor = b[col];
+        for i in skyline[col]..col {
+            b[i] -= factor * u[i + col * n];
+        }
+    }
+}
+
 /// Columns `a`, `b` of the n-row column-major `m` become `c·a + s·b`, `−s·a + c·b`.
 pub(super) fn rotate_columns(m: &mut [f64], n: usize, a: usize, b: usize, c: f64, s: f64) {
     let (left, right) = m.split_at_mut(b * n);
@@ -79,5 +150,79 @@ pub(super) fn rotate_columns(m: &mut [f64], n: usize, a: usize, b: usize, c: f64
         let (xa, xb) = (*x, *y);
         *x = c * xa + s * xb;
         *y = -s * xa + c * xb;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A symmetric, diagonally dominant (so positive definite) n × n matrix, column-major,
+    /// zero above a random skyline and at random places below it.
+    fn skyline_matrix(n: usize, firsts: &[usize], values: &[f64], holes: &[bool]) -> Vec<f64> {
+        let mut p = vec![0.0; n * n];
+        for col in 0..n {
+            let first = firsts[col] % (col + 1);
+            for row in first..col {
+                let k = row + col * n;
+                if !holes[k] {
+                    p[k] = values[k];
+                    p[col + row * n] = values[k];
+                }
+            }
+        }
+        for col in 0..n {
+            let off: f64 = (0..n)
+                .filter(|&r| r != col)
+                .map(|r| p[r + col * n].abs())
+                .sum();
+            p[col + col * n] = 1.0 + off + values[col + col * n].abs();
+        }
+        p
+    }
+
+    /// The dense column-oriented Cholesky the skyline version must reproduce bit for bit.
+    fn dense_cholesky(p: &[f64], n: usize) -> Vec<f64> {
+        let mut u = vec![0.0; n * n];
+        for col in 0..n {
+            for row in 0..col {
+                let dot = dot(&u[row * n..row * n + row], &u[col * n..col * n + row]);
+                u[row + col * n] = (p[row + col * n] - dot) / u[row + row * n];
+            }
+            let column = &u[col * n..col * n + col];
+            u[col + col * n] = (p[col + col * n] - dot(column, column)).sqrt();
+        }
+        u
+    }
+
+    proptest! {
+        #[test]
+        fn skyline_factor_and_solve_equal_the_dense_ones(
+            n in 1usize..24,
+            firsts in prop::collection::vec(0usize..24, 24),
+            values in prop::collection::vec(-3.0f64..3.0, 24 * 24),
+            holes in prop::collection::vec(prop::bool::weighted(0.3), 24 * 24),
+            rhs in prop::collection::vec(-5.0f64..5.0, 24),
+        ) {
+            let p = skyline_matrix(n, &firsts, &values, &holes);
+            let entry = |row: usize, col: usize| p[row + col * n];
+            let mut skyline = vec![0; n];
+            skyline_of(entry, &mut skyline);
+            let mut u = vec![0.0; n * n];
+            prop_assert!(skyline_cholesky(entry, &skyline, 0.0, 0.0, n, &mut u));
+            let dense = dense_cholesky(&p, n);
+            for col in 0..n {
+                for row in 0..=col {
+                    let k = row + col * n;
+                    prop_assert_eq!(u[k].to_bits(), dense[k].to_bits(), "U[{}, {}]", row, col);
+                }
+            }
+            let mut by_skyline = rhs[..n].to_vec();
+            let mut by_dense = rhs[..n].to_vec();
+            skyline_cholesky_solve(&u, n, &skyline, &mut by_skyline);
+            cholesky_solve(&dense, n, n, &mut by_dense);
+            prop_assert_eq!(by_skyline, by_dense);
+        }
     }
 }

@@ -1,7 +1,8 @@
 //! A dense, warm-started active-set solver for the strictly convex QPs of the controllers,
 //! behind the [`QpSolver`] interface (DESIGN §6.2), as IHMC's controller core solves its QPs.
 //! Its parts: the factorization updates (`factorization.rs`: Householder and Givens), the
-//! warm fast path (`warm.rs`) and the dense kernels (`dense.rs`).
+//! warm fast path (`warm.rs`), the saved start with the equalities factored
+//! (`equality_start.rs`) and the dense kernels (`dense.rs`, skyline Cholesky included).
 //!
 //! # Algorithm
 //!
@@ -78,14 +79,31 @@
 //! Schur complement of the m active rows (m·n_f² + m³/3) and one O(n·n_in) scan of the other
 //! rows. Otherwise: the Cholesky of P (n³/3) and `U⁻¹` (n³/6), plus O(n²) per active-set
 //! change and O(n·n_in) per iteration to find the most violated row. Measured figures:
-//! results/bench.md (IK tick). Workspace is sized on the first solve of a (n, n_eq, n_in) and reused:
-//! no allocation per solve after that (a size change reallocates and forgets the warm start).
+//! results/bench.md (IK tick, WBC tick).
+//!
+//! Two savings keep every result bit for bit (the tests compare them with the plain
+//! computation):
+//!
+//! - The Cholesky factorizations and solves form only the products inside `P`'s skyline (the
+//!   first non-zero row of each column; `dense.rs`): the whole-body QP's ρ block is diagonal,
+//!   so 32 of its 69 columns cost nothing. The dot products start at a multiple of four, so
+//!   each product lands in the partial sum it would have had.
+//! - A cold start whose `P` and equality rows are those of the last cold start (bit for bit)
+//!   starts from its saved factorization with the equalities in it (`equality_start.rs`):
+//!   the whole-body QP without its torque rows and then with them, in one tick.
+//!
+//! Workspace is sized on the first solve of a (n, n_eq, n_in) and reused: no allocation per
+//! solve after that. A size change resizes the buffers in place (no allocation once the
+//! largest size has been seen) and forgets the warm start.
 
 mod dense;
+mod equality_start;
 mod factorization;
 mod warm;
 
-use dense::{axpy, back_substitute, dot, norm, objective};
+use equality_start::EqualityStart;
+
+use dense::{axpy, back_substitute, dot, norm, objective, skyline_cholesky, skyline_of};
 
 use crate::control::qp::{QpProblem, QpSolution, QpSolver, QpStatus};
 
@@ -186,6 +204,10 @@ pub struct ActiveSetQp {
     free_solves: Vec<f64>,
     schur: Vec<f64>,
     schur_rhs: Vec<f64>,
+    /// The skyline of `P` and of `P_FF` (first non-zero row of each column's upper part).
+    skyline: Vec<usize>,
+    free_skyline: Vec<usize>,
+    equality_start: EqualityStart,
 }
 
 impl Default for ActiveSetQp {
@@ -234,6 +256,9 @@ impl ActiveSetQp {
             free_solves: Vec::new(),
             schur: Vec::new(),
             schur_rhs: Vec::new(),
+            skyline: Vec::new(),
+            free_skyline: Vec::new(),
+            equality_start: EqualityStart::default(),
         }
     }
 
@@ -275,37 +300,55 @@ impl ActiveSetQp {
         if (self.n, self.n_eq, self.n_in) == (n, n_eq, n_in) {
             return;
         }
+        if (self.n, self.n_eq) != (n, n_eq) {
+            self.equality_start.resize(n, n_eq);
+        }
         self.n = n;
         self.n_eq = n_eq;
         self.n_in = n_in;
-        let zeros = |len: usize| vec![0.0; len];
-        self.j0 = zeros(n * n);
-        self.j = zeros(n * n);
-        self.r = zeros(n * n);
-        self.x0 = zeros(n);
-        self.x = zeros(n);
-        self.d = zeros(n);
-        self.z = zeros(n);
-        self.dual_step = zeros(n);
-        self.work = zeros(n.max(n_eq + n));
-        self.a_eq_rows = zeros(n * n_eq);
-        self.c_rows = zeros(n * n_in);
-        self.eq_norms = zeros(n_eq);
-        self.c_norms = zeros(n_in);
-        self.row_active = vec![false; n_in];
-        self.bound_active = vec![false; n];
-        self.active = Vec::with_capacity(n);
-        self.multipliers = Vec::with_capacity(n);
-        self.redundant_equalities = Vec::with_capacity(n_eq);
-        self.warm = Vec::with_capacity(n);
-        self.warm_valid = false;
+        // Resized in place: a problem that alternates between sizes (the whole-body QP with
+        // and without its torque rows) reuses the largest buffers instead of allocating.
+        fn zeroed<T: Clone>(buffer: &mut Vec<T>, len: usize, zero: T) {
+            buffer.clear();
+            buffer.resize(len, zero);
+        }
+        fn emptied<T>(buffer: &mut Vec<T>, capacity: usize) {
+            buffer.clear();
+            buffer.reserve(capacity);
+        }
         let m = n_eq + n;
-        self.free = Vec::with_capacity(n);
-        self.free_factor = zeros(n * n);
-        self.free_rows = zeros(m * n);
-        self.free_solves = zeros(m * n);
-        self.schur = zeros(m * m);
-        self.schur_rhs = zeros(m);
+        for (buffer, len) in [
+            (&mut self.j0, n * n),
+            (&mut self.j, n * n),
+            (&mut self.r, n * n),
+            (&mut self.x0, n),
+            (&mut self.x, n),
+            (&mut self.d, n),
+            (&mut self.z, n),
+            (&mut self.dual_step, n),
+            (&mut self.work, n.max(n_eq + n)),
+            (&mut self.a_eq_rows, n * n_eq),
+            (&mut self.c_rows, n * n_in),
+            (&mut self.eq_norms, n_eq),
+            (&mut self.c_norms, n_in),
+            (&mut self.free_factor, n * n),
+            (&mut self.free_rows, m * n),
+            (&mut self.free_solves, m * n),
+            (&mut self.schur, m * m),
+            (&mut self.schur_rhs, m),
+        ] {
+            zeroed(buffer, len, 0.0);
+        }
+        zeroed(&mut self.row_active, n_in, false);
+        zeroed(&mut self.bound_active, n, false);
+        zeroed(&mut self.skyline, n, 0);
+        emptied(&mut self.active, n);
+        emptied(&mut self.multipliers, n);
+        emptied(&mut self.redundant_equalities, n_eq);
+        emptied(&mut self.warm, n);
+        emptied(&mut self.free, n);
+        emptied(&mut self.free_skyline, n);
+        self.warm_valid = false;
     }
 
     /// Copies the rows transposed (each row contiguous) and their norms.
@@ -327,29 +370,30 @@ impl ActiveSetQp {
         }
     }
 
-    /// Factors `P` and forms `U⁻¹` and `x₀`. False when `P` is not positive definite.
+    /// Factors `P` and forms `U⁻¹`. False when `P` is not positive definite.
     fn factor(&mut self, problem: &QpProblem) -> bool {
         let n = self.n;
-        // Cholesky P = UᵀU from the upper triangle, U into `r` temporarily.
-        let u = &mut self.r;
+        // Cholesky P = UᵀU from the upper triangle over its skyline (the ρ block of the
+        // whole-body QP is diagonal), U into `r` temporarily.
         let max_diagonal = (0..n).map(|i| problem.p[(i, i)]).fold(1.0f64, f64::max);
-        let pivot_floor = 1e-14 * max_diagonal;
-        for col in 0..n {
-            for row in 0..col {
-                let dot = dot(&u[row * n..row * n + row], &u[col * n..col * n + row]);
-                u[row + col * n] = (problem.p[(row, col)] - dot) / u[row + row * n];
-            }
-            let column = &u[col * n..col * n + col];
-            let pivot = problem.p[(col, col)] + self.settings.regularization - dot(column, column);
-            if pivot.is_nan() || pivot <= pivot_floor {
-                return false;
-            }
-            u[col + col * n] = pivot.sqrt();
-            for row in col + 1..n {
-                u[row + col * n] = 0.0;
-            }
+        let entry = |row: usize, col: usize| problem.p[(row, col)];
+        skyline_of(entry, &mut self.skyline);
+        let u = &mut self.r;
+        if !skyline_cholesky(
+            entry,
+            &self.skyline,
+            self.settings.regularization,
+            1e-14 * max_diagonal,
+            n,
+            u,
+        ) {
+            return false;
         }
-        // U⁻¹ column by column (back substitution, column oriented).
+        for col in 0..n {
+            u[col * n + col + 1..(col + 1) * n].fill(0.0);
+        }
+        // U⁻¹ column by column (back substitution, column oriented). A zero factor, or an
+        // entry of U above its skyline, adds a zero product: skipped, the same bits.
         let j0 = &mut self.j0;
         j0.fill(0.0);
         for col in 0..n {
@@ -358,12 +402,20 @@ impl ActiveSetQp {
             for k in (0..=col).rev() {
                 column[k] /= u[k + k * n];
                 let factor = column[k];
-                for i in 0..k {
+                if factor == 0.0 {
+                    continue;
+                }
+                for i in self.skyline[k]..k {
                     column[i] -= factor * u[i + k * n];
                 }
             }
         }
-        // x₀ = −U⁻¹U⁻ᵀq.
+        true
+    }
+
+    /// The unconstrained minimizer `x₀ = −U⁻¹U⁻ᵀq` from `U⁻¹` in `j0`.
+    fn unconstrained_minimizer(&mut self, problem: &QpProblem) {
+        let (n, j0) = (self.n, &self.j0);
         for k in 0..n {
             self.work[k] = dot(&j0[k * n..(k + 1) * n], problem.q.as_slice());
         }
@@ -371,7 +423,6 @@ impl ActiveSetQp {
         for k in 0..n {
             axpy(-self.work[k], &j0[k * n..(k + 1) * n], &mut self.x0);
         }
-        true
     }
 
     /// `(nᵀx − b)` for `constraint` at `x` and the norm of its normal.
@@ -404,23 +455,26 @@ impl ActiveSetQp {
     /// remembered rows; `iterations` counts active-set changes.
     fn run(&mut self, problem: &QpProblem, warm: bool, iterations: &mut u32) -> Outcome {
         let n = self.n;
-        self.j.copy_from_slice(&self.j0);
-        self.active.clear();
-        self.multipliers.clear();
-        self.redundant_equalities.clear();
         self.row_active.fill(false);
         self.bound_active.fill(false);
         let dependence = self.settings.dependence_tolerance;
         let dependence_squared = dependence * dependence;
 
-        for i in 0..self.n_eq {
-            let constraint = Constraint::Equality(i);
-            let total = self.compute_d(constraint);
-            if self.outside_norm_squared() <= dependence_squared * total || total == 0.0 {
-                self.redundant_equalities.push(i);
-            } else {
-                self.append_to_factorization(constraint, 0.0);
+        if !self.restore_equalities() {
+            self.j.copy_from_slice(&self.j0);
+            self.active.clear();
+            self.multipliers.clear();
+            self.redundant_equalities.clear();
+            for i in 0..self.n_eq {
+                let constraint = Constraint::Equality(i);
+                let total = self.compute_d(constraint);
+                if self.outside_norm_squared() <= dependence_squared * total || total == 0.0 {
+                    self.redundant_equalities.push(i);
+                } else {
+                    self.append_to_factorization(constraint, 0.0);
+                }
             }
+            self.save_equalities(problem);
         }
         if warm {
             for w in 0..self.warm.len() {
@@ -593,13 +647,19 @@ impl QpSolver for ActiveSetQp {
             Outcome::Solved
         } else {
             self.last_start = SolveStart::Cold;
-            if !self.factor(problem) {
-                self.active.clear();
-                self.multipliers.clear();
-                self.forget_warm_start();
-                solution.status = QpStatus::NumericalError;
-                return solution.status;
+            if self.equality_start_holds(problem) {
+                self.restore_inverse_factor();
+            } else {
+                self.forget_equality_start();
+                if !self.factor(problem) {
+                    self.active.clear();
+                    self.multipliers.clear();
+                    self.forget_warm_start();
+                    solution.status = QpStatus::NumericalError;
+                    return solution.status;
+                }
             }
+            self.unconstrained_minimizer(problem);
             let warm = self.settings.warm_start && !self.warm.is_empty();
             if warm {
                 self.last_start = SolveStart::RememberedSetIterated;

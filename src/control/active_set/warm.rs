@@ -1,7 +1,7 @@
 //! The warm fast path of [`ActiveSetQp`]: the remembered active set held as equalities and
 //! solved directly on the free variables (the module docs of [`super`], "Warm start").
 
-use super::dense::{cholesky_solve, dot};
+use super::dense::{cholesky_solve, dot, skyline_cholesky, skyline_cholesky_solve, skyline_of};
 use super::{ActiveSetQp, Constraint};
 use crate::control::qp::QpProblem;
 
@@ -60,21 +60,21 @@ impl ActiveSetQp {
         if m > n_free {
             return false;
         }
-        // P_FF = UᵀU.
+        // P_FF = UᵀU over its skyline.
         let max_diagonal = (0..n).map(|i| problem.p[(i, i)]).fold(1.0f64, f64::max);
-        let u = &mut self.free_factor;
-        for col in 0..n_free {
-            for row in 0..col {
-                let dot = dot(&u[row * n..row * n + row], &u[col * n..col * n + row]);
-                u[row + col * n] = (p(self.free[row], self.free[col]) - dot) / u[row + row * n];
-            }
-            let column = &u[col * n..col * n + col];
-            let pivot = p(self.free[col], self.free[col]) + self.settings.regularization
-                - dot(column, column);
-            if pivot.is_nan() || pivot <= 1e-14 * max_diagonal {
-                return false;
-            }
-            u[col + col * n] = pivot.sqrt();
+        let free = &self.free;
+        let entry = |row: usize, col: usize| p(free[row], free[col]);
+        self.free_skyline.resize(n_free, 0);
+        skyline_of(entry, &mut self.free_skyline);
+        if !skyline_cholesky(
+            entry,
+            &self.free_skyline,
+            self.settings.regularization,
+            1e-14 * max_diagonal,
+            n,
+            &mut self.free_factor,
+        ) {
+            return false;
         }
         // Active rows on the free variables, right-hand sides moved by the fixed variables:
         // equalities first, then the remembered rows in order.
@@ -125,15 +125,20 @@ impl ActiveSetQp {
             }
             self.work[a] = -g;
         }
-        cholesky_solve(&self.free_factor, n, n_free, &mut self.work[..n_free]);
+        skyline_cholesky_solve(
+            &self.free_factor,
+            n,
+            &self.free_skyline,
+            &mut self.work[..n_free],
+        );
         // Y = P_FF⁻¹ A_Fᵀ and the Schur complement S = A_F Y.
         for k in 0..m {
             let (rows, solves) = (&self.free_rows, &mut self.free_solves);
             solves[k * n..k * n + n_free].copy_from_slice(&rows[k * n..k * n + n_free]);
-            cholesky_solve(
+            skyline_cholesky_solve(
                 &self.free_factor,
                 n,
-                n_free,
+                &self.free_skyline,
                 &mut solves[k * n..k * n + n_free],
             );
         }
