@@ -340,10 +340,15 @@ impl<S: QpSolver> WholeBodyController<S> {
         let mut solved_relaxed = false;
         if self.settings.lazy_constraints {
             let (full, free) = (&self.problem, &mut self.problem_without_torque_rows);
-            free.p.copy_from(&full.p);
-            free.q.copy_from(&full.q);
-            free.a_eq.copy_from(&full.a_eq);
-            free.b_eq.copy_from(&full.b_eq);
+            // As slices: a memcpy, where nalgebra's `copy_from` goes element by element.
+            for (to, from) in [
+                (free.p.as_mut_slice(), full.p.as_slice()),
+                (free.q.as_mut_slice(), full.q.as_slice()),
+                (free.a_eq.as_mut_slice(), full.a_eq.as_slice()),
+                (free.b_eq.as_mut_slice(), full.b_eq.as_slice()),
+            ] {
+                to.copy_from_slice(from);
+            }
             // Only the ρ bounds stay (they are active at unloaded corners).
             let nv = self.model.nv();
             free.x_lower
