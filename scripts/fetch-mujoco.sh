@@ -7,13 +7,21 @@
 # build.rs checks them, adds them to the link path and an rpath (mujoco-rs is pointed at a
 # linker script in .cargo/mujoco-link that names the library), so after this script
 #   cargo test --features mujoco
-# builds and runs with nothing else set.
+# builds and runs with nothing else set. build.rs also runs this script itself when the
+# library is missing, so a build with the feature needs no set-up step at all.
 set -euo pipefail
 
 version=3.17.0
 root=$(cd "$(dirname "$0")/.." && pwd)
 dest="$root/third_party/mujoco-$version"
 lib="$dest/lib/libmujoco.so.$version"
+
+# One fetch at a time: two builds may run this at once through build.rs.
+mkdir -p "$root/third_party"
+if command -v flock > /dev/null; then
+    exec 9> "$root/third_party/.fetch-mujoco.lock"
+    flock 9
+fi
 
 if [ ! -f "$lib" ] || [ ! -f "$dest/include/mujoco/mujoco.h" ]; then
     tmp=$(mktemp -d)
