@@ -13,12 +13,11 @@ use crate::control::qp::QpProblem;
 #[derive(Debug, Clone, Default)]
 pub(super) struct EqualityStart {
     valid: bool,
-    /// What it was computed from: `P` (column-major, its upper triangle read), the equality
-    /// rows as [`ActiveSetQp`] copies them, and the settings that enter.
+    /// What it was computed from: `P` (column-major, its upper triangle read) and the
+    /// equality rows as [`ActiveSetQp`] copies them. The settings that enter (regularization,
+    /// dependence tolerance) are fixed at construction, so they need no copy.
     p: Vec<f64>,
     a_eq_rows: Vec<f64>,
-    regularization: f64,
-    dependence_tolerance: f64,
     /// `U⁻¹`, then `J` and `R` after the independent equalities (R's leading `active`
     /// columns), and the equalities found redundant.
     j0: Vec<f64>,
@@ -49,17 +48,12 @@ impl EqualityStart {
 
 impl ActiveSetQp {
     /// Whether the saved start was computed from this problem's `P` and equality rows (copied
-    /// by `copy_rows` already) and the current settings.
+    /// by `copy_rows` already).
     pub(super) fn equality_start_holds(&self, problem: &QpProblem) -> bool {
         let start = &self.equality_start;
         let n = self.n;
         let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
         start.valid
-            && same(start.regularization, self.settings.regularization)
-            && same(
-                start.dependence_tolerance,
-                self.settings.dependence_tolerance,
-            )
             && (0..n)
                 .all(|col| (0..=col).all(|row| same(start.p[row + col * n], problem.p[(row, col)])))
             && start
@@ -110,8 +104,6 @@ impl ActiveSetQp {
             }
         }
         start.a_eq_rows.copy_from_slice(&self.a_eq_rows);
-        start.regularization = self.settings.regularization;
-        start.dependence_tolerance = self.settings.dependence_tolerance;
         start.j0.copy_from_slice(&self.j0);
         start.j.copy_from_slice(&self.j);
         start.active = self.active.len();
