@@ -1,10 +1,10 @@
-//! Build set-up of the optional `mujoco` feature (DESIGN §6.3): checks that MuJoCo 3.17.0 is
+//! Build set-up of the `mujoco` feature, on by default (DESIGN §6.3): checks that MuJoCo 3.17.0 is
 //! where scripts/fetch-mujoco.sh puts it (`third_party/mujoco-3.17.0`, or the directory named
 //! by `TELEASSIST_MUJOCO_DIR`, with `lib/` and `include/`), adds its `lib/` to the link search
 //! path and gives every binary and test an rpath to it. Without the feature it does nothing.
 //!
 //! When the default directory has no library, the build runs scripts/fetch-mujoco.sh itself
-//! (pip downloads the PyPI wheel), so that `cargo build --features mujoco` is the whole set-up.
+//! (pip downloads the PyPI wheel), so that `cargo build` is the whole set-up.
 //! It does not fetch when told not to (`CARGO_NET_OFFLINE=true`, or
 //! `TELEASSIST_MUJOCO_FETCH=never`) or when `TELEASSIST_MUJOCO_DIR` names the directory: then,
 //! and when the fetch fails (offline), the build stops saying so and naming the script.
@@ -18,7 +18,8 @@ use std::path::{Path, PathBuf};
 const VERSION: &str = "3.17.0";
 /// `mjVERSION_HEADER` of that version's `mujoco.h`.
 const HEADER_VERSION: &str = "3017000";
-const FIX: &str = "run scripts/fetch-mujoco.sh, which fetches MuJoCo 3.17.0 into third_party/";
+const FIX: &str = "run scripts/fetch-mujoco.sh, which fetches MuJoCo 3.17.0 into third_party/, \
+                   or build with `--no-default-features` for the rapier plant alone";
 
 fn fail(message: String) -> ! {
     eprintln!("error: {message}; {FIX}");

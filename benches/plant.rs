@@ -1,5 +1,5 @@
 //! Cost of one plant step while the robot stands under the holding controller (DESIGN §6.3),
-//! on rapier and — in a build with `--features mujoco` — on MuJoCo,
+//! on rapier and — in a build with the default `mujoco` feature — on MuJoCo,
 //! measured in the same run. The real-time factor at the 1 ms step is
 //! `1 ms / median step time` on one core.
 //!

@@ -16,9 +16,9 @@ trap 'rm -rf "$work"' EXIT
 plants=(rapier)
 if [ -d third_party/mujoco-3.17.0/lib ]; then
   plants+=(mujoco)
-  cargo build --release --quiet --features mujoco
-else
   cargo build --release --quiet
+else
+  cargo build --release --quiet --no-default-features
 fi
 bin=target/release/teleassist
 load_before="$(cut -d" " -f1-3 /proc/loadavg)"

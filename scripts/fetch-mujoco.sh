@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# Fetches the MuJoCo 3.17.0 shared library and C headers for the `mujoco` cargo feature.
+# Fetches the MuJoCo 3.17.0 shared library and C headers for the `mujoco` cargo feature (on by
+# default: MuJoCo is the default plant).
 #
 # MuJoCo's PyPI wheel carries the same `libmujoco.so.3.17.0` and headers as the release
 # archive; pip is on every machine this project runs on, so the wheel is the one download.
 # The library and headers go to third_party/mujoco-3.17.0/{lib,include} (ignored by git);
 # build.rs checks them, adds them to the link path and an rpath (mujoco-rs is pointed at a
 # linker script in .cargo/mujoco-link that names the library), so after this script
-#   cargo test --features mujoco
+#   cargo test
 # builds and runs with nothing else set. build.rs also runs this script itself when the
-# library is missing, so a build with the feature needs no set-up step at all.
+# library is missing, so a build needs no set-up step at all.
 set -euo pipefail
 
 version=3.17.0
@@ -64,4 +65,4 @@ fi
 echo "MuJoCo $version is in $dest"
 echo "cargo finds it there (.cargo/config.toml, build.rs); another location can be named with"
 echo "  export TELEASSIST_MUJOCO_DIR=/path/with/lib/and/include"
-echo "next: cargo test --features mujoco --test mujoco"
+echo "next: cargo test"

@@ -5,6 +5,7 @@
 //! torques ([`wbc`]), and the joint PD + gravity hold it falls back on ([`hold`]).
 
 pub mod active_set;
+mod dense;
 pub mod hold;
 pub mod ik;
 pub mod qp;

@@ -6,14 +6,27 @@ use crate::scenario::schema::WorldObject;
 use nalgebra::DVector;
 
 /// Which physics engine steps the robot and the world.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PlantBackend {
-    /// rapier's reduced-coordinate multibody ([`RapierPlant`]), the default.
-    #[default]
+    /// rapier's reduced-coordinate multibody ([`RapierPlant`]): the default of a build without
+    /// the `mujoco` feature.
     Rapier,
-    /// MuJoCo 3.17.0 (`MujocoPlant`, cargo feature `mujoco`).
+    /// MuJoCo 3.17.0 (`MujocoPlant`, cargo feature `mujoco`, on by default): the default plant.
     Mujoco,
+}
+
+impl Default for PlantBackend {
+    /// MuJoCo when the build has it: it steps the same scene 6–9× faster than rapier
+    /// (results/bench.md) and gives the same study to within the cross-check's intervals
+    /// (results/plant-crosscheck.md). rapier otherwise.
+    fn default() -> Self {
+        if cfg!(feature = "mujoco") {
+            PlantBackend::Mujoco
+        } else {
+            PlantBackend::Rapier
+        }
+    }
 }
 
 impl PlantBackend {
@@ -44,7 +57,7 @@ impl std::fmt::Display for PlantBackend {
 /// Settings of the plant, for either backend. Defaults follow DESIGN §6.3.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantConfig {
-    /// The physics engine (rapier by default).
+    /// The physics engine ([`PlantBackend::default`]: MuJoCo when built with it).
     pub backend: PlantBackend,
     /// Fixed step, s (1 ms).
     pub dt: f64,
@@ -77,7 +90,7 @@ pub struct PlantConfig {
 impl Default for PlantConfig {
     fn default() -> Self {
         Self {
-            backend: PlantBackend::Rapier,
+            backend: PlantBackend::default(),
             dt: 1e-3,
             armature: 0.02,
             joint_damping: 0.1,
@@ -162,7 +175,7 @@ pub fn build_plant(
         #[cfg(not(feature = "mujoco"))]
         PlantBackend::Mujoco => Err(PlantError::BackendUnavailable {
             backend: "mujoco",
-            fix: "build with `--features mujoco` after running scripts/fetch-mujoco.sh",
+            fix: "build with the `mujoco` feature (the default; this build has `--no-default-features`)",
         }),
     }
 }

@@ -3,10 +3,12 @@
 //! box QPs, random strictly convex QPs of 1–80 variables (feasible and infeasible), its own KKT
 //! conditions, every IK problem of real reach runs, warm against cold start, the IK driven by
 //! it, and no allocation per solve (counted by the binary's allocator,
-//! tests/support/counting_alloc.rs).
+//! tests/support/counting_alloc.rs). And the whole-body QP's relaxed solve on its structure
+//! ([`RelaxedWbcQp`]) against the general solver on the same problems.
 
 use nalgebra::{DMatrix, DVector, Isometry3, Translation3, UnitQuaternion, Vector3};
 use teleassist::control::ik::{LEFT_PALM, RIGHT_PALM, SOLE_CORNERS};
+use teleassist::control::wbc::RelaxedWbcQp;
 use teleassist::control::{
     ActiveSetQp, ActiveSetSettings, ClarabelQp, ClarabelSettings, Constraint, FrameTarget,
     IkSettings, IkSolver, IkTargets, MinimumJerkPose, QpProblem, QpSolution, QpSolver, QpStatus,
@@ -404,6 +406,45 @@ fn agrees_with_clarabel(
     Ok(())
 }
 
+/// A random QP with the relaxed whole-body QP's structure: `nv` free variables with
+/// `P_q = M Mᵀ/nv + μ I`, `n_rho` bounded ones with a diagonal Hessian (weights over four
+/// decades, as ρ's 1e-5 against the tasks'), `n_eq` equality rows of which only the first
+/// `coupled` see the bounded variables, bounds anywhere in [−1, 1], a cost that pushes many
+/// of the bounded variables onto their bounds.
+fn random_relaxed_problem(
+    seed: u64,
+    nv: usize,
+    n_rho: usize,
+    n_eq: usize,
+    coupled: usize,
+) -> QpProblem {
+    let mut rng = SplitMix(seed);
+    let n = nv + n_rho;
+    let mut problem = QpProblem::new(n, n_eq, 0);
+    let m = DMatrix::from_fn(nv, nv, |_, _| rng.uniform(-1.0, 1.0));
+    let p_q = &m * m.transpose() / nv as f64 + DMatrix::identity(nv, nv) * rng.uniform(0.5, 1.5);
+    problem.p.view_mut((0, 0), (nv, nv)).copy_from(&p_q);
+    for i in nv..n {
+        problem.p[(i, i)] = 10f64.powf(rng.uniform(-3.0, 1.0));
+        problem.x_lower[i] = rng.uniform(-1.0, 1.0);
+    }
+    for i in 0..n {
+        problem.q[i] = rng.uniform(-3.0, 3.0);
+    }
+    for r in 0..n_eq {
+        for c in 0..nv {
+            problem.a_eq[(r, c)] = rng.uniform(-1.0, 1.0);
+        }
+        if r < coupled {
+            for c in nv..n {
+                problem.a_eq[(r, c)] = rng.uniform(-1.0, 1.0);
+            }
+        }
+        problem.b_eq[r] = rng.uniform(-1.0, 1.0);
+    }
+    problem
+}
+
 mod properties {
     use super::*;
     use proptest::prelude::*;
@@ -432,6 +473,40 @@ mod properties {
             let exact = box_qp_by_enumeration(&problem);
             // Both are exact active-set solutions: they agree to rounding.
             prop_assert!((&solution.x - &exact).amax() < 1e-9, "x {} vs exact {}", solution.x, exact);
+        }
+
+        /// Random QPs with the relaxed whole-body QP's structure: [`RelaxedWbcQp`] and the
+        /// general active-set solver are both exact, so they agree to rounding; solved twice
+        /// (the second from the first's working set) and then another problem of the same
+        /// sizes (from a wrong working set). A Hessian coupling of a bounded variable, which
+        /// the structure excludes, is refused.
+        #[test]
+        fn relaxed_wbc_solve_agrees_with_the_active_set_solver(
+            seed in any::<u64>(),
+            nv in 1usize..=40,
+            n_rho in 1usize..=32,
+            eq_fraction in 0.0f64..=1.0,
+            coupled_fraction in 0.0f64..=1.0,
+        ) {
+            let n_eq = ((eq_fraction * nv as f64) as usize).min(nv);
+            let coupled = (coupled_fraction * n_eq as f64) as usize;
+            let mut ours = RelaxedWbcQp::new(nv, n_rho, n_eq, coupled);
+            let mut general = ActiveSetQp::default();
+            for (k, problem_seed) in [seed, seed, seed ^ 0x5DEE_CE66].into_iter().enumerate() {
+                let problem = random_relaxed_problem(problem_seed, nv, n_rho, n_eq, coupled);
+                let mine = solve_with(&mut ours, &problem);
+                let theirs = solve_with(&mut general, &problem);
+                prop_assert_eq!(mine.status, QpStatus::Solved, "solve {}", k);
+                prop_assert_eq!(theirs.status, QpStatus::Solved, "solve {}", k);
+                let scale = 1.0 + theirs.x.amax();
+                prop_assert!((&mine.x - &theirs.x).amax() <= 1e-8 * scale, "solve {}: {} vs {}", k, mine.x, theirs.x);
+                prop_assert!((mine.objective - theirs.objective).abs() <= 1e-10 * (1.0 + theirs.objective.abs()), "solve {}", k);
+                prop_assert!(max_violation(&problem, &mine.x) <= 1e-9, "solve {}", k);
+            }
+            let mut coupled_hessian = random_relaxed_problem(seed, nv, n_rho, n_eq, coupled);
+            coupled_hessian.p[(0, nv)] = 0.1;
+            coupled_hessian.p[(nv, 0)] = 0.1;
+            prop_assert_eq!(solve_with(&mut ours, &coupled_hessian).status, QpStatus::InvalidProblem);
         }
 
         /// Random strictly convex QPs of 1–80 variables with equalities, two-sided rows and
@@ -815,44 +890,40 @@ fn alternating_sizes_allocate_nothing_and_reuse_the_equality_factorization_exact
     }
 }
 
-/// Every whole-body QP along two reaches, solved by the active-set solver (warm-started tick
-/// to tick, as in a controller) and by Clarabel. The WBC runs open loop on the IK's ghost with
-/// the measured state perturbed each tick (joints ±0.02 rad, base ±5 mm and ±0.01 rad,
-/// velocities ±0.1), so that the contact forces, the friction pyramids and the feet rows see
-/// the variety a closed loop gives. The WBC's own solver is Clarabel; `problem()` is its full
-/// QP (torque rows and acceleration bounds included).
-#[test]
-fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
+/// Calls `visit(run, tick, problem)` with every whole-body QP along two reaches. The WBC runs
+/// open loop on the IK's ghost with the measured state perturbed each tick (joints ±0.02 rad,
+/// base ±5 mm and ±0.01 rad, velocities ±0.1), so that the contact forces, the friction
+/// pyramids and the feet rows see the variety a closed loop gives. The WBC's own solver is
+/// Clarabel; `problem` is its full QP (torque rows and acceleration bounds included).
+fn for_each_wbc_problem_of_reach_runs(
+    model: &Model,
+    mut visit: impl FnMut(usize, usize, &QpProblem),
+) {
     use teleassist::robot::integrate;
-    let model = nadia();
     let runs = [
         (
             vec![
-                handle_reach(&model, RIGHT_PALM, -1.0),
-                handle_reach(&model, LEFT_PALM, 1.0),
+                handle_reach(model, RIGHT_PALM, -1.0),
+                handle_reach(model, LEFT_PALM, 1.0),
             ],
             true,
         ),
-        (vec![far_reach(&model)], false),
+        (vec![far_reach(model)], false),
     ];
     let mut noise = SplitMix(41);
-    let (mut compared, mut rows_active, mut bounds_active) = (0, 0, 0);
-    let mut worst = (0.0f64, 0.0f64);
     for (r, (reaches, chest)) in runs.iter().enumerate() {
         let settings = IkSettings::default();
         let dt = settings.dt;
-        let q0 = nominal_configuration(&model);
-        let mut ik = IkSolver::new(&model, settings, &q0).expect("IK builds");
+        let q0 = nominal_configuration(model);
+        let mut ik = IkSolver::new(model, settings, &q0).expect("IK builds");
         let mut wbc =
-            WholeBodyController::new(&model, WbcSettings::default(), &q0).expect("WBC builds");
+            WholeBodyController::new(model, WbcSettings::default(), &q0).expect("WBC builds");
         let mut ghost_q = q0.clone();
-        let mut solver = ActiveSetQp::default();
-        let mut reference = clarabel();
         let mut offset = DVector::zeros(model.nv());
         let mut measured_q = q0.clone();
         for tick in 0..400 {
             let targets = targets_at(reaches, *chest, (tick + 1) as f64 * dt);
-            let output = ik.solve_tick(&model, &ghost_q, &targets).clone();
+            let output = ik.solve_tick(model, &ghost_q, &targets).clone();
             ghost_q.copy_from(&output.q);
             for (i, o) in offset.iter_mut().enumerate() {
                 *o = match i {
@@ -861,7 +932,7 @@ fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
                     _ => noise.uniform(-0.02, 0.02),
                 };
             }
-            integrate(&model, &output.q, &offset, 1.0, &mut measured_q);
+            integrate(model, &output.q, &offset, 1.0, &mut measured_q);
             for (j, joint) in model.joints().iter().enumerate() {
                 measured_q[7 + j] = measured_q[7 + j].clamp(joint.lower_limit, joint.upper_limit);
             }
@@ -872,49 +943,65 @@ fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
                 targets: &targets,
             };
             wbc.compute_torques(&measured_q, &measured_v, &references);
-            let problem = wbc.problem();
-            let ours = solve_with(&mut solver, problem);
-            let theirs = solve_with(&mut reference, problem);
-            let at = format!("run {r}, tick {tick}");
-            assert_eq!(ours.status, QpStatus::Solved, "{at}");
-            assert!(
-                theirs.status.has_solution(),
-                "{at}: Clarabel {:?}",
-                theirs.status
-            );
-            // The active-set point is exact (feasible and KKT to 1e-8); Clarabel stops at a
-            // 1e-8 relative gap, so ours is never worse and within 1e-6 of its objective.
-            let (f, f_ref) = (objective(problem, &ours.x), objective(problem, &theirs.x));
-            assert!(
-                f <= f_ref + 1e-9 * (1.0 + f.abs()),
-                "{at}: {f} vs Clarabel {f_ref}"
-            );
-            assert!(
-                (f - f_ref).abs() <= 1e-6 * (1.0 + f.abs()),
-                "{at}: {f} vs {f_ref}"
-            );
-            assert!(max_violation(problem, &ours.x) <= 1e-8, "{at}");
-            assert!(kkt_residual(problem, &solver, &ours.x) <= 1e-8, "{at}");
-            // The motion agrees closely. The split of the contact force over the pyramid edges
-            // does not: with ρ weighted 1e-5, moving 1 N between edges changes the objective by
-            // ~1e-5, inside Clarabel's stopping gap, so ρ gets a 1 N bound (of ~250 N per foot).
-            let nv = model.nv();
-            let n_rho = ours.x.len() - nv;
-            let dqdd = (ours.x.rows(0, nv) - theirs.x.rows(0, nv)).amax();
-            let drho = (ours.x.rows(nv, n_rho) - theirs.x.rows(nv, n_rho)).amax();
-            assert!(dqdd < 1e-3, "{at}: q̈ differs by {dqdd} rad/s²");
-            assert!(drho < 1.0, "{at}: ρ differs by {drho} N");
-            worst = (worst.0.max(dqdd), worst.1.max(drho));
-            compared += 1;
-            for c in solver.active_set().0 {
-                match c {
-                    Constraint::Row { .. } => rows_active += 1,
-                    Constraint::Bound { .. } => bounds_active += 1,
-                    Constraint::Equality(_) => {}
-                }
-            }
+            visit(r, tick, wbc.problem());
         }
     }
+}
+
+/// Every whole-body QP along two reaches (`for_each_wbc_problem_of_reach_runs`), solved by the
+/// active-set solver (warm-started tick to tick, as in a controller) and by Clarabel.
+#[test]
+fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
+    let model = nadia();
+    let (mut compared, mut rows_active, mut bounds_active) = (0, 0, 0);
+    let mut worst = (0.0f64, 0.0f64);
+    let mut solver = ActiveSetQp::default();
+    let mut reference = clarabel();
+    for_each_wbc_problem_of_reach_runs(&model, |r, tick, problem| {
+        if tick == 0 {
+            solver.forget_warm_start();
+        }
+        let ours = solve_with(&mut solver, problem);
+        let theirs = solve_with(&mut reference, problem);
+        let at = format!("run {r}, tick {tick}");
+        assert_eq!(ours.status, QpStatus::Solved, "{at}");
+        assert!(
+            theirs.status.has_solution(),
+            "{at}: Clarabel {:?}",
+            theirs.status
+        );
+        // The active-set point is exact (feasible and KKT to 1e-8); Clarabel stops at a
+        // 1e-8 relative gap, so ours is never worse and within 1e-6 of its objective.
+        let (f, f_ref) = (objective(problem, &ours.x), objective(problem, &theirs.x));
+        assert!(
+            f <= f_ref + 1e-9 * (1.0 + f.abs()),
+            "{at}: {f} vs Clarabel {f_ref}"
+        );
+        assert!(
+            (f - f_ref).abs() <= 1e-6 * (1.0 + f.abs()),
+            "{at}: {f} vs {f_ref}"
+        );
+        assert!(max_violation(problem, &ours.x) <= 1e-8, "{at}");
+        assert!(kkt_residual(problem, &solver, &ours.x) <= 1e-8, "{at}");
+        // The motion agrees closely. The split of the contact force over the pyramid edges
+        // does not: with ρ weighted 1e-5, moving 1 N between edges changes the objective by
+        // ~1e-5, inside Clarabel's stopping gap, so ρ gets a 1 N bound (of ~250 N per foot).
+        let nv = model.nv();
+        let n_rho = ours.x.len() - nv;
+        let dqdd = (ours.x.rows(0, nv) - theirs.x.rows(0, nv)).amax();
+        let drho = (ours.x.rows(nv, n_rho) - theirs.x.rows(nv, n_rho)).amax();
+        assert!(dqdd < 1e-3, "{at}: q̈ differs by {dqdd} rad/s²");
+        assert!(drho < 1.0, "{at}: ρ differs by {drho} N");
+        worst = (worst.0.max(dqdd), worst.1.max(drho));
+        compared += 1;
+        for c in solver.active_set().0 {
+            match c {
+                Constraint::Row { .. } => rows_active += 1,
+                Constraint::Bound { .. } => bounds_active += 1,
+                Constraint::Equality(_) => {}
+            }
+        }
+    });
     eprintln!(
         "{compared} WBC problems agree (q̈ within {:.1e} rad/s², ρ within {:.2} N); active over all ticks: {rows_active} torque rows, {bounds_active} bounds",
         worst.0, worst.1
@@ -922,4 +1009,60 @@ fn every_wbc_problem_of_reach_runs_agrees_with_clarabel() {
     // Unloaded sole corners put ρ on its lower bound, and the perturbed states drive a few
     // torque rows onto their limits: both kinds of inequality were exercised.
     assert!(bounds_active > 0 && rows_active > 0);
+}
+
+/// The whole-body QP without its torque rows and q̈ bounds (what the WBC solves first with
+/// [`RelaxedWbcQp`]) of a full one.
+fn relaxed_wbc_problem(full: &QpProblem, nv: usize) -> QpProblem {
+    let mut relaxed = QpProblem::new(full.n(), full.a_eq.nrows(), 0);
+    relaxed.p.copy_from(&full.p);
+    relaxed.q.copy_from(&full.q);
+    relaxed.a_eq.copy_from(&full.a_eq);
+    relaxed.b_eq.copy_from(&full.b_eq);
+    for i in nv..full.n() {
+        relaxed.x_lower[i] = full.x_lower[i];
+    }
+    relaxed
+}
+
+/// Every relaxed whole-body QP of the reach runs, solved on its structure by [`RelaxedWbcQp`]
+/// (warm-started tick to tick, as in the controller) and as a general QP by the active-set
+/// solver: both methods are exact, so the points agree to rounding, the equalities hold and
+/// no ρ is below its bound. The bounds are active on unloaded corners, so the working set is
+/// exercised.
+#[test]
+fn every_relaxed_wbc_problem_of_reach_runs_agrees_with_the_active_set_solver() {
+    let model = nadia();
+    let nv = model.nv();
+    let mut ours = RelaxedWbcQp::new(nv, 32, 18, 6);
+    let mut general = ActiveSetQp::default();
+    let (mut compared, mut at_bound, mut changes) = (0, 0, 0);
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    for_each_wbc_problem_of_reach_runs(&model, |r, tick, full| {
+        let problem = relaxed_wbc_problem(full, nv);
+        let at = format!("run {r}, tick {tick}");
+        let mine = solve_with(&mut ours, &problem);
+        let theirs = solve_with(&mut general, &problem);
+        assert_eq!(mine.status, QpStatus::Solved, "{at}");
+        assert_eq!(theirs.status, QpStatus::Solved, "{at}");
+        let (f, f_ref) = (mine.objective, theirs.objective);
+        let df = (f - f_ref).abs() / (1.0 + f.abs());
+        let dqdd = (mine.x.rows(0, nv) - theirs.x.rows(0, nv)).amax();
+        let drho = (mine.x.rows(nv, 32) - theirs.x.rows(nv, 32)).amax();
+        assert!(df <= 1e-11, "{at}: objective {f} vs {f_ref}");
+        assert!(dqdd <= 1e-7, "{at}: q̈ differs by {dqdd} rad/s²");
+        assert!(drho <= 1e-6, "{at}: ρ differs by {drho} N");
+        assert!(max_violation(&problem, &mine.x) <= 1e-8, "{at}");
+        worst = (worst.0.max(df), worst.1.max(dqdd), worst.2.max(drho));
+        at_bound += (nv..problem.n())
+            .filter(|&i| mine.x[i] == problem.x_lower[i])
+            .count();
+        changes += mine.iterations;
+        compared += 1;
+    });
+    eprintln!(
+        "{compared} relaxed WBC problems agree (objective within {:.1e} relative, q̈ within {:.1e} rad/s², ρ within {:.1e} N); {at_bound} ρ at their bound over all ticks, {changes} working-set changes",
+        worst.0, worst.1, worst.2
+    );
+    assert!(at_bound > 0 && changes > 0);
 }

@@ -1,7 +1,8 @@
 //! The whole-body controller's tick allocates nothing itself (developers' rules): assembly,
-//! the lazy-constraint check, inverse dynamics and the safe hold. Clarabel allocates inside
-//! every solve (src/control/qp.rs), so the solver here replays a solution Clarabel computed
-//! beforehand, through the same `QpSolver` interface, without allocating.
+//! the relaxed solve and its lazy-constraint check, inverse dynamics and the safe hold.
+//! Clarabel allocates inside every solve (src/control/qp.rs), so the full QP's solver here
+//! replays a solution Clarabel computed beforehand, through the same `QpSolver` interface,
+//! without allocating.
 //!
 //! The binary's counting allocator (tests/support/counting_alloc.rs) counts this thread's
 //! allocations only, so the tests running beside this one do not disturb the count.
@@ -55,33 +56,45 @@ fn wbc_tick_allocates_nothing() {
         ghost_v: &v,
         targets: &targets,
     };
-    let solver = ReplaySolver {
-        clarabel: ClarabelQp::default(),
-        recorded: None,
-        fail: false,
+    // With the lazy rows (the default), the relaxed solve's solution passes their check; without
+    // them every tick goes to the full QP's solver, which replays Clarabel's solution of the
+    // first tick's full QP, then fails, so the hold paths run.
+    let controller = |lazy_constraints: bool| {
+        let solver = ReplaySolver {
+            clarabel: ClarabelQp::default(),
+            recorded: None,
+            fail: false,
+        };
+        let settings = WbcSettings {
+            lazy_constraints,
+            ..WbcSettings::default()
+        };
+        let mut wbc =
+            WholeBodyController::with_solver(&model, settings, solver, &q).expect("the WBC builds");
+        let first = wbc.compute_torques(&q, &v, &references).clone();
+        assert_eq!(first.command, WbcCommand::Solved);
+        let mut recorded = QpSolution::new(wbc.problem().n());
+        ClarabelQp::default().solve(wbc.problem(), &mut recorded);
+        assert!(recorded.status.has_solution());
+        wbc.solver_mut().recorded = Some(recorded);
+        wbc
     };
-    let mut wbc = WholeBodyController::with_solver(&model, WbcSettings::default(), solver, &q)
-        .expect("the WBC builds");
-    let first = wbc.compute_torques(&q, &v, &references).clone();
-    assert_eq!(first.command, WbcCommand::Solved);
-    // Replay Clarabel's solution of this tick's full QP (the lazy check accepts it).
-    let mut recorded = QpSolution::new(wbc.problem().n());
-    ClarabelQp::default().solve(wbc.problem(), &mut recorded);
-    assert!(recorded.status.has_solution());
-    wbc.solver_mut().recorded = Some(recorded);
+    let (mut lazy, mut full) = (controller(true), controller(false));
     let mut checksum = 0.0;
     let before = allocations_so_far();
     for _ in 0..5 {
-        let out = wbc.compute_torques(&q, &v, &references);
+        let out = lazy.compute_torques(&q, &v, &references);
+        assert!(!out.full_qp_solved, "the relaxed solution holds");
         checksum += out.tau[0];
+        checksum += full.compute_torques(&q, &v, &references).tau[0];
     }
-    wbc.solver_mut().fail = true;
+    full.solver_mut().fail = true;
     for _ in 0..15 {
-        let out = wbc.compute_torques(&q, &v, &references);
+        let out = full.compute_torques(&q, &v, &references);
         checksum += out.tau[0];
     }
     let allocations = allocations_so_far() - before;
     assert!(checksum.is_finite());
-    assert_eq!(wbc.output().command, WbcCommand::JointHold);
+    assert_eq!(full.output().command, WbcCommand::JointHold);
     assert_eq!(allocations, 0, "the WBC tick allocated {allocations} times");
 }

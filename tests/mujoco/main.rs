@@ -1,5 +1,5 @@
-//! The MuJoCo plant, built only with the `mujoco` feature (`required-features` in Cargo.toml):
-//! `cargo test --features mujoco --test mujoco`, after scripts/fetch-mujoco.sh.
+//! The MuJoCo plant, built only with the `mujoco` feature (`required-features` in Cargo.toml; on
+//! by default, so `cargo test` runs it).
 
 #[path = "../support/mod.rs"]
 mod support;

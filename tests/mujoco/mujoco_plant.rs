@@ -5,8 +5,7 @@
 //! on rapier, from tests/support. Then what is MuJoCo's own: the scene it compiles, grasps
 //! that hold their pose, and bit-identical runs.
 //!
-//! Run by `.ci/run` after scripts/fetch-mujoco.sh: `cargo test --features mujoco --test
-//! mujoco`.
+//! Part of `cargo test` (the `mujoco` feature is on by default; the build fetches the library).
 
 use std::f64::consts::FRAC_PI_2;
 

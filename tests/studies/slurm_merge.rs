@@ -28,7 +28,8 @@ fn plan() -> StudyPlan {
         seed: 1,
         starts: vec!["left".into(), "centre".into(), "right".into()],
         time_limit_s: 4.0,
-        plant: PlantBackend::Rapier,
+        // What the command line runs without `--plant`.
+        plant: PlantBackend::default(),
     }
 }
 

@@ -36,7 +36,7 @@ fn thread_count_and_shards_do_not_change_a_byte() {
         seed: 5,
         starts: vec!["right".into()],
         time_limit_s: 3.0,
-        plant: teleassist::sim::PlantBackend::Rapier,
+        plant: teleassist::sim::PlantBackend::default(),
     };
     let run = |threads: usize, shard: Shard| {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -1,4 +1,4 @@
-//! Trials of synthetic operators on the rapier plant (src/studies/operator_trial.rs): the same
+//! Trials of synthetic operators on the default plant (src/studies/operator_trial.rs): the same
 //! seed gives the same trial byte for byte, different operators differ, and an assisted trial
 //! goes through the real path — recognition, conditioning, preview, joystick, blending,
 //! template — with the operator and the assistance sealed from ground truth.

@@ -442,7 +442,7 @@ fn the_mujoco_plant_needs_the_feature_and_says_how() {
         Ok(_) => panic!("a build without the feature made a MuJoCo plant"),
     };
     assert!(
-        error.contains("--features mujoco") && error.contains("scripts/fetch-mujoco.sh"),
+        error.contains("`mujoco` feature") && error.contains("--no-default-features"),
         "{error}"
     );
 }

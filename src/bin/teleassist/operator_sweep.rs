@@ -4,10 +4,11 @@ use std::path::PathBuf;
 
 use teleassist::files::write_atomically;
 use teleassist::operator::Method;
-use teleassist::runtime::{TrialSettings, TrialSetup};
+use teleassist::runtime::TrialSetup;
+use teleassist::sim::PlantBackend;
 use teleassist::studies::operator_sweep::{operator_sweep, render_operator_sweep};
 
-use crate::shared::load_profiles;
+use crate::shared::{load_profiles, parse_plant, settings_on};
 use crate::{CliError, progress};
 
 #[derive(clap::Args)]
@@ -23,6 +24,9 @@ pub struct Args {
     /// Worker threads (default: all cores); the report is the same for any count.
     #[arg(long)]
     threads: Option<usize>,
+    /// Physics engine: mujoco (the default of a build with the `mujoco` feature) or rapier.
+    #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
+    plant: PlantBackend,
     #[arg(long, default_value = "results/operators.md")]
     out: PathBuf,
 }
@@ -37,7 +41,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     }
     let pool = progress::pool(args.threads)?;
     let profiles = load_profiles(&args.profiles)?;
-    let setup = TrialSetup::door_assistance(&args.scenario, TrialSettings::default())?;
+    let setup = TrialSetup::door_assistance(&args.scenario, settings_on(args.plant))?;
     let total = profiles.len() as u64 * args.operators * Method::ALL.len() as u64;
     let bar = progress::bar(total, "trials");
     let trials = pool.install(|| {
@@ -57,6 +61,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         &names,
         &populations,
         args.operators,
+        args.plant,
         &trials,
     );
     write_atomically(&args.out, report.as_bytes())

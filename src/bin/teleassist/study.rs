@@ -50,8 +50,9 @@ pub struct Args {
     /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
     #[arg(long)]
     record: Option<PathBuf>,
-    /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
-    #[arg(long, default_value = "rapier", value_parser = parse_plant)]
+    /// Physics engine: mujoco (the default of a build with the `mujoco` feature, on by default) or
+    /// rapier.
+    #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
     plant: PlantBackend,
 }
 

@@ -76,8 +76,9 @@ pub struct Args {
     /// percentiles.
     #[arg(long, requires = "operator")]
     profile: bool,
-    /// Physics engine: rapier, or mujoco (a build with `--features mujoco`).
-    #[arg(long, default_value = "rapier", value_parser = parse_plant)]
+    /// Physics engine: mujoco (the default of a build with the `mujoco` feature, on by default) or
+    /// rapier.
+    #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
     plant: PlantBackend,
 }
 

@@ -2,8 +2,8 @@
 //! and `R`: adding a row appends a column to `R` by one Householder reflection, dropping one
 //! restores the triangle by Givens rotations (the module docs of [`super`], "Algorithm").
 
-use super::dense::{axpy, back_substitute, dot, rotate_columns};
 use super::{ActiveSetQp, Constraint};
+use crate::control::dense::{axpy, back_substitute, dot, rotate_columns};
 use crate::control::qp::QpProblem;
 
 impl ActiveSetQp {

@@ -2,7 +2,7 @@
 //! behind the [`QpSolver`] interface (DESIGN §6.2), as IHMC's controller core solves its QPs.
 //! Its parts: the factorization updates (`factorization.rs`: Householder and Givens), the
 //! warm fast path (`warm.rs`), the saved start with the equalities factored
-//! (`equality_start.rs`) and the dense kernels (`dense.rs`, skyline Cholesky included).
+//! (`equality_start.rs`); its dense kernels (skyline Cholesky included) are `control/dense.rs`.
 //!
 //! # Algorithm
 //!
@@ -96,14 +96,15 @@
 //! solve after that. A size change resizes the buffers in place (no allocation once the
 //! largest size has been seen) and forgets the warm start.
 
-mod dense;
 mod equality_start;
 mod factorization;
 mod warm;
 
 use equality_start::EqualityStart;
 
-use dense::{axpy, back_substitute, dot, norm, objective, skyline_cholesky, skyline_of};
+use crate::control::dense::{
+    axpy, back_substitute, dot, norm, objective, skyline_cholesky, skyline_of,
+};
 
 use crate::control::qp::{QpProblem, QpSolution, QpSolver, QpStatus};
 

@@ -1,8 +1,10 @@
 //! The warm fast path of [`ActiveSetQp`]: the remembered active set held as equalities and
 //! solved directly on the free variables (the module docs of [`super`], "Warm start").
 
-use super::dense::{cholesky_solve, dot, skyline_cholesky, skyline_cholesky_solve, skyline_of};
 use super::{ActiveSetQp, Constraint};
+use crate::control::dense::{
+    cholesky_solve, dot, skyline_cholesky, skyline_cholesky_solve, skyline_of,
+};
 use crate::control::qp::QpProblem;
 
 impl ActiveSetQp {

@@ -43,8 +43,10 @@
 //! allocates its own workspace in every solve (see [`super::qp::ClarabelQp`]). Vectors of the
 //! wrong length panic, as in [`crate::robot`] (a programming error, not user input).
 
+mod relaxed;
 mod settings;
 
+pub use relaxed::RelaxedWbcQp;
 pub use settings::{WbcError, WbcSettings};
 
 use std::time::Instant;
@@ -70,6 +72,8 @@ const BASIS_PER_POINT: usize = 4;
 const N_RHO: usize = CONTACT_POINTS * BASIS_PER_POINT;
 /// Floating-base dynamics rows + both soles' rows.
 const N_EQ: usize = 6 + 12;
+/// The equality rows that see ρ: the floating-base dynamics.
+const N_BASE_ROWS: usize = 6;
 
 /// What the whole-body controller tracks at one tick.
 #[derive(Debug, Clone, Copy)]
@@ -164,7 +168,8 @@ struct KnownWrench {
     wrench: Force,
 }
 
-/// The whole-body momentum QP with its workspace. Generic over the [`QpSolver`].
+/// The whole-body momentum QP with its workspace. Generic over the [`QpSolver`] of the full QP;
+/// the relaxed QP of [`WbcSettings::lazy_constraints`] has its own, [`RelaxedWbcQp`].
 pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
     settings: WbcSettings,
     /// The model with the plant's armature.
@@ -174,8 +179,9 @@ pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
     data: Data,
     problem: QpProblem,
     /// The same QP without the torque rows and joint acceleration bounds (see
-    /// [`WbcSettings::lazy_constraints`]).
+    /// [`WbcSettings::lazy_constraints`]), and its solver.
     problem_without_torque_rows: QpProblem,
+    relaxed: RelaxedWbcQp,
     solution: QpSolution,
     jacobian: Matrix6xX<f64>,
     /// Column i: generalized force of a unit ρ_i, `J_cᵀ β_i` (nv × 32).
@@ -254,6 +260,7 @@ impl<S: QpSolver> WholeBodyController<S> {
             data: Data::new(&model),
             problem: QpProblem::new(nv + N_RHO, N_EQ, n),
             problem_without_torque_rows: QpProblem::new(nv + N_RHO, N_EQ, 0),
+            relaxed: RelaxedWbcQp::new(nv, N_RHO, N_EQ, N_BASE_ROWS),
             solution: QpSolution::new(nv + N_RHO),
             jacobian: Matrix6xX::zeros(nv),
             contact_map: DMatrix::zeros(nv, N_RHO),
@@ -357,7 +364,7 @@ impl<S: QpSolver> WholeBodyController<S> {
             free.x_upper
                 .rows_mut(nv, N_RHO)
                 .copy_from(&full.x_upper.rows(nv, N_RHO));
-            status = self.solver.solve(free, &mut self.solution);
+            status = self.relaxed.solve(free, &mut self.solution);
             solved_relaxed = status.has_solution() && satisfies_constraints(full, &self.solution.x);
         }
         let relaxed = Instant::now();

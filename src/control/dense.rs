@@ -1,4 +1,5 @@
-//! The dense kernels of [`super::ActiveSetQp`]: dot products with a fixed summation order,
+//! The dense kernels of the controllers' QP solvers ([`super::ActiveSetQp`] and the whole-body
+//! QP's relaxed solve, `wbc/relaxed.rs`): dot products with a fixed summation order,
 //! triangular and Cholesky solves on flat column-major buffers, Givens rotations.
 
 use crate::control::qp::QpProblem;
@@ -128,10 +129,20 @@ pub(super) fn skyline_cholesky(
 /// [`cholesky_solve`] for a factor from [`skyline_cholesky`]: the products outside the
 /// skyline are zero and are not formed.
 pub(super) fn skyline_cholesky_solve(u: &[f64], n: usize, skyline: &[usize], b: &mut [f64]) {
-    let k = skyline.len();
-    for i in 0..k {
+    skyline_forward(u, n, skyline, b);
+    skyline_backward(u, n, skyline, b);
+}
+
+/// Solves `Uᵀ v = b` in place, the first half of [`skyline_cholesky_solve`].
+pub(super) fn skyline_forward(u: &[f64], n: usize, skyline: &[usize], b: &mut [f64]) {
+    for i in 0..skyline.len() {
         b[i] = (b[i] - dot_from(&u[i * n..i * n + i], &b[..i], skyline[i])) / u[i + i * n];
     }
+}
+
+/// Solves `U v = b` in place, the second half of [`skyline_cholesky_solve`].
+pub(super) fn skyline_backward(u: &[f64], n: usize, skyline: &[usize], b: &mut [f64]) {
+    let k = skyline.len();
     for col in (0..k).rev() {
         b[col] /= u[col + col * n];
         let factor = b[col];
