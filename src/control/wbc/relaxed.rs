@@ -74,8 +74,8 @@ pub struct RelaxedWbcQp {
     y: Vec<f64>,
     /// Its Gram matrix `[A_q; q_qᵀ] P_q⁻¹ [A_qᵀ q_q]`, row-major, upper triangle.
     gram: Vec<f64>,
-    /// `S_q` (column-major n_eq × n_eq, upper triangle), rows and columns ordered coupled
-    /// (c) then uncoupled (f).
+    /// `S_q` (column-major n_eq × n_eq, both triangles): the `coupled` rows (c) first, then
+    /// the uncoupled ones (f), as in the problem.
     s_q: Vec<f64>,
     /// The multipliers' right-hand side without the ρ terms, `−b − A_q P_q⁻¹ q_q`.
     r: Vec<f64>,
