@@ -10,10 +10,11 @@
 use nalgebra::DVector;
 
 use super::data::Data;
+use super::frame_acceleration::velocity_product_accelerations;
 use super::jacobian::base_column;
-use super::kinematics::{base_twist, forward_kinematics};
+use super::kinematics::forward_kinematics;
 use super::model::Model;
-use super::spatial::{Force, Motion};
+use super::spatial::Force;
 
 /// World composite inertias `data.o_ycrb` and the CoM from `data.o_m_i`.
 pub(crate) fn world_composite_inertias(model: &Model, data: &mut Data) {
@@ -56,25 +57,19 @@ pub fn ccrba(model: &Model, data: &mut Data, q: &DVector<f64>, v: &DVector<f64>)
     data.vcom = data.hg.fixed_rows::<3>(0) / data.mass;
 }
 
-/// [`ccrba`], then the drift `data.dag_v = Ȧ_G v`.
+/// [`ccrba`], then the drift `data.dag_v = Ȧ_G v`. Leaves in `data.v` and `data.a` what
+/// [`super::compute_acceleration_drift`] would (the same pass), so that
+/// [`super::frame_acceleration_drift`] can follow it directly.
 pub fn ccrba_with_drift(model: &Model, data: &mut Data, q: &DVector<f64>, v: &DVector<f64>) {
     ccrba(model, data, q, v);
-    // Velocity-product accelerations a_k = li_m_k⁻¹ a_parent + v_k × S_k q̇_k (no gravity, q̈ = 0).
-    let nb = model.n_bodies();
+    velocity_product_accelerations(model, data, v);
     let base_inertia = &model.bodies[0].inertia;
-    let v0 = base_twist(v);
-    data.v[0] = v0;
-    data.a[0] = Motion::zero();
+    let v0 = data.v[0];
     let mut total = data.o_m_i[0].act_force(&v0.cross_force(&base_inertia.mul_motion(&v0)));
-    for k in 1..nb {
-        let body = &model.bodies[k];
-        let li_m_i = &data.li_m_i[k];
-        let joint_twist = body.motion_subspace * v[Model::dof(k)];
-        let twist = li_m_i.act_inv_motion(&data.v[body.parent]) + joint_twist;
-        let acc = li_m_i.act_inv_motion(&data.a[body.parent]) + twist.cross_motion(&joint_twist);
-        data.v[k] = twist;
-        data.a[k] = acc;
-        let f = body.inertia.mul_motion(&acc) + twist.cross_force(&body.inertia.mul_motion(&twist));
+    for k in 1..model.n_bodies() {
+        let inertia = &model.bodies[k].inertia;
+        let (twist, acc) = (data.v[k], data.a[k]);
+        let f = inertia.mul_motion(&acc) + twist.cross_force(&inertia.mul_motion(&twist));
         total += data.o_m_i[k].act_force(&f);
     }
     let drift = total.moment_about(&data.com);

@@ -24,8 +24,14 @@ pub fn compute_acceleration_drift(
     q: &DVector<f64>,
     v: &DVector<f64>,
 ) {
-    assert_eq!(v.len(), model.nv(), "v has the wrong length");
     forward_kinematics(model, data, q);
+    velocity_product_accelerations(model, data, v);
+}
+
+/// The second half of [`compute_acceleration_drift`], from `data.li_m_i`: `data.v` and the
+/// velocity-product accelerations `data.a` (also what [`super::ccrba_with_drift`] needs).
+pub(crate) fn velocity_product_accelerations(model: &Model, data: &mut Data, v: &DVector<f64>) {
+    assert_eq!(v.len(), model.nv(), "v has the wrong length");
     data.v[0] = base_twist(v);
     data.a[0] = Motion::zero();
     for k in 1..model.n_bodies() {

@@ -42,7 +42,8 @@
 //! [`forward_kinematics`]), as Pinocchio's `getFrameJacobian` does. Results: [`crba`] →
 //! `data.m` (and `data.j`), [`rnea`] → `data.tau`, [`nonlinear_effects`] → `data.nle`,
 //! [`compute_generalized_gravity`] → `data.g`, [`ccrba`] → `data.ag`, `data.hg`, `data.com`,
-//! `data.vcom`, [`ccrba_with_drift`] → also `data.dag_v`, [`jacobian_center_of_mass`] →
+//! `data.vcom`, [`ccrba_with_drift`] → also `data.dag_v` (and `data.v`, `data.a` as
+//! [`compute_acceleration_drift`] leaves them), [`jacobian_center_of_mass`] →
 //! `data.jcom`, [`compute_acceleration_drift`] → `data.v`, `data.a` at q̈ = 0 (read a frame's
 //! `J̇ v` with [`frame_acceleration_drift`]), frame placements → `data.o_m_f`.
 //!

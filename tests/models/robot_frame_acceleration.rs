@@ -8,8 +8,8 @@ use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use teleassist::robot::{
-    Data, Model, ReferenceFrame, compute_acceleration_drift, compute_frame_jacobian,
-    frame_acceleration_drift, integrate, randomize_joint_positions,
+    Data, Model, ReferenceFrame, ccrba_with_drift, compute_acceleration_drift,
+    compute_frame_jacobian, frame_acceleration_drift, integrate, randomize_joint_positions,
 };
 
 use crate::support::nadia;
@@ -90,4 +90,30 @@ fn spinning_link_has_centripetal_drift() {
         "{drift:?}"
     );
     assert!(drift.fixed_rows::<3>(3).norm() < 1e-12, "{drift:?}");
+}
+
+/// [`ccrba_with_drift`] leaves the drifts [`compute_acceleration_drift`] would, to the bit: the
+/// whole-body controller reads every frame's `J̇ v` after it without the second pass.
+#[test]
+fn centroidal_drift_leaves_the_frame_drifts_of_the_acceleration_drift() {
+    let model = nadia();
+    let (mut ours, mut theirs) = (Data::new(&model), Data::new(&model));
+    for seed in 0..8u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut q = model.neutral_configuration();
+        randomize_joint_positions(&model, &mut rng, &mut q);
+        let v = DVector::from_fn(model.nv(), |_, _| {
+            rand::RngExt::random_range(&mut rng, -1.5..1.5)
+        });
+        ccrba_with_drift(&model, &mut ours, &q, &v);
+        compute_acceleration_drift(&model, &mut theirs, &q, &v);
+        for frame in 0..model.frames().len() {
+            let (a, b) = (
+                frame_acceleration_drift(&model, &mut ours, frame),
+                frame_acceleration_drift(&model, &mut theirs, frame),
+            );
+            let bits = |x: Vector6<f64>| x.map(f64::to_bits);
+            assert_eq!(bits(a), bits(b), "seed {seed}, frame {frame}");
+        }
+    }
 }

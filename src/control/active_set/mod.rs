@@ -1,7 +1,7 @@
 //! A dense, warm-started active-set solver for the strictly convex QPs of the controllers,
 //! behind the [`QpSolver`] interface (DESIGN §6.2), as IHMC's controller core solves its QPs.
 //! Its parts: the factorization updates (`factorization.rs`: Householder and Givens), the
-//! warm fast path (`warm.rs`), the saved start with the equalities factored
+//! warm fast path (`warm.rs`), the equalities' factorization kept for a solve's second pass
 //! (`equality_start.rs`); its dense kernels (skyline Cholesky included) are `control/dense.rs`.
 //!
 //! # Algorithm
@@ -88,9 +88,9 @@
 //!   first non-zero row of each column; `dense.rs`): the whole-body QP's ρ block is diagonal,
 //!   so 32 of its 69 columns cost nothing. The dot products start at a multiple of four, so
 //!   each product lands in the partial sum it would have had.
-//! - A cold start whose `P` and equality rows are those of the last cold start (bit for bit)
-//!   starts from its saved factorization with the equalities in it (`equality_start.rs`):
-//!   the whole-body QP without its torque rows and then with them, in one tick.
+//! - A cold start that tries the remembered rows first and fails starts its second pass from
+//!   the factorization with the equalities in it that the first pass saved
+//!   (`equality_start.rs`), instead of adding every equality again.
 //!
 //! Workspace is sized on the first solve of a (n, n_eq, n_in) and reused: no allocation per
 //! solve after that. A size change resizes the buffers in place (no allocation once the
@@ -475,7 +475,10 @@ impl ActiveSetQp {
                     self.append_to_factorization(constraint, 0.0);
                 }
             }
-            self.save_equalities(problem);
+            if warm {
+                // A second pass from the equalities alone may follow.
+                self.save_equalities();
+            }
         }
         if warm {
             for w in 0..self.warm.len() {
@@ -648,17 +651,13 @@ impl QpSolver for ActiveSetQp {
             Outcome::Solved
         } else {
             self.last_start = SolveStart::Cold;
-            if self.equality_start_holds(problem) {
-                self.restore_inverse_factor();
-            } else {
-                self.forget_equality_start();
-                if !self.factor(problem) {
-                    self.active.clear();
-                    self.multipliers.clear();
-                    self.forget_warm_start();
-                    solution.status = QpStatus::NumericalError;
-                    return solution.status;
-                }
+            self.forget_equality_start();
+            if !self.factor(problem) {
+                self.active.clear();
+                self.multipliers.clear();
+                self.forget_warm_start();
+                solution.status = QpStatus::NumericalError;
+                return solution.status;
             }
             self.unconstrained_minimizer(problem);
             let warm = self.settings.warm_start && !self.warm.is_empty();

@@ -62,8 +62,7 @@ use crate::pose::so3_log;
 use crate::robot::ReferenceFrame::LocalWorldAligned;
 use crate::robot::{
     Data, Force, FrameIndex, Model, ReferenceFrame, ccrba_with_drift, center_of_mass_with_velocity,
-    compute_acceleration_drift, crba, frame_acceleration_drift, frame_jacobian, nonlinear_effects,
-    rnea,
+    crba, frame_acceleration_drift, frame_jacobian, nonlinear_effects, rnea,
 };
 
 /// Contact points (sole corners) and basis vectors per point.
@@ -178,9 +177,8 @@ pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
     frames: Frames,
     data: Data,
     problem: QpProblem,
-    /// The same QP without the torque rows and joint acceleration bounds (see
-    /// [`WbcSettings::lazy_constraints`]), and its solver.
-    problem_without_torque_rows: QpProblem,
+    /// The solver of the same QP without the torque rows and joint acceleration bounds (see
+    /// [`WbcSettings::lazy_constraints`]).
     relaxed: RelaxedWbcQp,
     solution: QpSolution,
     jacobian: Matrix6xX<f64>,
@@ -193,6 +191,9 @@ pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
     known_wrench: Option<KnownWrench>,
     /// Inverse-dynamics scratch.
     qdd: DVector<f64>,
+    /// Scratch: an objective row (nv), the torque rows' `C x` (n_joints).
+    objective_row: Vec<f64>,
+    torque_rows: Vec<f64>,
     output: WbcOutput,
     times: WbcTickTimes,
     has_solved: bool,
@@ -259,7 +260,6 @@ impl<S: QpSolver> WholeBodyController<S> {
             frames,
             data: Data::new(&model),
             problem: QpProblem::new(nv + N_RHO, N_EQ, n),
-            problem_without_torque_rows: QpProblem::new(nv + N_RHO, N_EQ, 0),
             relaxed: RelaxedWbcQp::new(nv, N_RHO, N_EQ, N_BASE_ROWS),
             solution: QpSolution::new(nv + N_RHO),
             jacobian: Matrix6xX::zeros(nv),
@@ -268,6 +268,8 @@ impl<S: QpSolver> WholeBodyController<S> {
             external: DVector::zeros(nv),
             known_wrench: None,
             qdd: DVector::zeros(nv),
+            objective_row: vec![0.0; nv],
+            torque_rows: vec![0.0; n],
             output: WbcOutput {
                 tau: DVector::zeros(n),
                 qdd: DVector::zeros(nv),
@@ -346,26 +348,13 @@ impl<S: QpSolver> WholeBodyController<S> {
         let mut status = QpStatus::Unsolved;
         let mut solved_relaxed = false;
         if self.settings.lazy_constraints {
-            let (full, free) = (&self.problem, &mut self.problem_without_torque_rows);
-            // As slices: a memcpy, where nalgebra's `copy_from` goes element by element.
-            for (to, from) in [
-                (free.p.as_mut_slice(), full.p.as_slice()),
-                (free.q.as_mut_slice(), full.q.as_slice()),
-                (free.a_eq.as_mut_slice(), full.a_eq.as_slice()),
-                (free.b_eq.as_mut_slice(), full.b_eq.as_slice()),
-            ] {
-                to.copy_from_slice(from);
-            }
-            // Only the ρ bounds stay (they are active at unloaded corners).
-            let nv = self.model.nv();
-            free.x_lower
-                .rows_mut(nv, N_RHO)
-                .copy_from(&full.x_lower.rows(nv, N_RHO));
-            free.x_upper
-                .rows_mut(nv, N_RHO)
-                .copy_from(&full.x_upper.rows(nv, N_RHO));
-            status = self.relaxed.solve(free, &mut self.solution);
-            solved_relaxed = status.has_solution() && satisfies_constraints(full, &self.solution.x);
+            // The QP without its torque rows and q̈ bounds; the ρ bounds stay (they are active
+            // at unloaded corners).
+            status = self
+                .relaxed
+                .solve_relaxation(&self.problem, &mut self.solution);
+            solved_relaxed = status.has_solution()
+                && satisfies_constraints(&self.problem, &self.solution.x, &mut self.torque_rows);
         }
         let relaxed = Instant::now();
         if !solved_relaxed {
@@ -440,13 +429,15 @@ impl<S: QpSolver> WholeBodyController<S> {
         let nv = model.nv();
         let data = &mut self.data;
         let problem = &mut self.problem;
+        let objective_row = &mut self.objective_row;
         problem.clear();
 
         // The ghost's centre of mass and its velocity.
         center_of_mass_with_velocity(model, data, references.ghost_q, references.ghost_v);
         let (ghost_com, ghost_vcom) = (data.com, data.vcom);
-        // h(q, v), then A_G and Ȧ_G v, then the body drifts, then M and the joint Jacobians
-        // (each call runs its own forward kinematics; crba leaves data.v and data.a alone).
+        // h(q, v), then A_G, Ȧ_G v and the body drifts (which frame_acceleration_drift reads),
+        // then M and the joint Jacobians (each call runs its own forward kinematics; crba
+        // leaves data.v and data.a alone).
         nonlinear_effects(model, data, q, v);
         ccrba_with_drift(model, data, q, v);
         let (com, vcom, mass) = (data.com, data.vcom, data.mass);
@@ -470,10 +461,10 @@ impl<S: QpSolver> WholeBodyController<S> {
                 |c| ag[(r, c)] / mass,
                 weight,
                 target - dag_v[r] / mass,
+                objective_row,
             );
         }
 
-        compute_acceleration_drift(model, data, q, v);
         crba(model, data, q);
 
         // Palm and chest tasks: ½ w ‖J q̈ + J̇ v − a_des‖² in LocalWorldAligned.
@@ -519,6 +510,7 @@ impl<S: QpSolver> WholeBodyController<S> {
                         |c| jacobian[(r, c)],
                         linear_weights[r],
                         a - drift[r],
+                        objective_row,
                     );
                 }
             }
@@ -535,6 +527,7 @@ impl<S: QpSolver> WholeBodyController<S> {
                         |c| jacobian[(3 + r, c)],
                         angular_weights[r],
                         a - drift[3 + r],
+                        objective_row,
                     );
                 }
             }
@@ -635,14 +628,27 @@ impl<S: QpSolver> WholeBodyController<S> {
         }
 
         // Torque rows: τ_j = M_j q̈ + h_j + d q̇_j − Σ J_c,jᵀ B ρ − τ_ext,j within ±τ_max.
+        // Column by column (both matrices are column-major): C's column is the joint rows of
+        // M's, resp. of the contact map's, negated.
+        let n_joints = model.n_joints();
+        let (m, map) = (data.m.as_slice(), self.contact_map.as_slice());
+        for (col, c_column) in problem
+            .c
+            .as_mut_slice()
+            .chunks_exact_mut(n_joints)
+            .enumerate()
+        {
+            if col < nv {
+                c_column.copy_from_slice(&m[col * nv + 6..(col + 1) * nv]);
+            } else {
+                let from = &map[(col - nv) * nv + 6..(col - nv + 1) * nv];
+                for (to, value) in c_column.iter_mut().zip(from) {
+                    *to = -value;
+                }
+            }
+        }
         for (j, joint) in model.joints().iter().enumerate() {
             let i = 6 + j;
-            for c in 0..nv {
-                problem.c[(j, c)] = data.m[(i, c)];
-            }
-            for r in 0..N_RHO {
-                problem.c[(j, nv + r)] = -self.contact_map[(i, r)];
-            }
             let offset = data.nle[i] + s.joint_damping * v[i] - self.external[i];
             let limit = joint.effort_limit * s.torque_limit_fraction;
             problem.l[j] = -limit - offset;
@@ -677,26 +683,23 @@ impl<S: QpSolver> WholeBodyController<S> {
 
         // The objectives filled the upper triangle; mirror it so that P is symmetric for any
         // solver.
-        for c in 0..problem.p.ncols() {
-            for r in 0..c {
-                problem.p[(c, r)] = problem.p[(r, c)];
-            }
-        }
+        problem.p.fill_lower_triangle_with_upper_triangle();
     }
 }
 
-/// Whether `l ≤ C x ≤ u` and `x_lower ≤ x ≤ x_upper` hold for every row.
-fn satisfies_constraints(problem: &QpProblem, x: &DVector<f64>) -> bool {
-    let rows = (0..problem.c.nrows()).all(|r| {
-        let value: f64 = problem
-            .c
-            .row(r)
-            .iter()
-            .zip(x.iter())
-            .map(|(a, b)| a * b)
-            .sum();
-        value >= problem.l[r] && value <= problem.u[r]
-    });
+/// Whether `l ≤ C x ≤ u` and `x_lower ≤ x ≤ x_upper` hold for every row; `cx` is scratch
+/// (n_in). `C x` is formed a column at a time (contiguous in the column-major C), each row's
+/// products summed in column order as a row-by-row dot product would.
+fn satisfies_constraints(problem: &QpProblem, x: &DVector<f64>, cx: &mut [f64]) -> bool {
+    let m = problem.c.nrows();
+    let cx = &mut cx[..m];
+    cx.fill(0.0);
+    for (column, &x_c) in problem.c.as_slice().chunks_exact(m.max(1)).zip(x.iter()) {
+        for (value, &c) in cx.iter_mut().zip(column) {
+            *value += c * x_c;
+        }
+    }
+    let rows = (0..m).all(|r| cx[r] >= problem.l[r] && cx[r] <= problem.u[r]);
     let bounds = (0..x.len()).all(|i| x[i] >= problem.x_lower[i] && x[i] <= problem.x_upper[i]);
     rows && bounds
 }
@@ -711,26 +714,37 @@ type Task = (
     f64,
 );
 
-/// Adds `½ w (aᵀ x − b)²` over the first `nv` variables, with `a_c = row(c)`.
+/// Adds `½ w (aᵀ x − b)²` over the first `nv` variables, with `a_c = row(c)`; `a` is scratch
+/// (nv). The row is read once into `a`, and P's upper triangle is updated a column at a time,
+/// on contiguous memory: each entry still receives `(w a_c) a_d`, so the sums are the ones of
+/// an entry-by-entry update (a zero term is skipped or adds a zero, which leaves an entry
+/// that started at +0 unchanged).
 fn add_row_objective(
     problem: &mut QpProblem,
     nv: usize,
     row: impl Fn(usize) -> f64,
     weight: f64,
     target: f64,
+    a: &mut [f64],
 ) {
-    for c in 0..nv {
-        let a_c = row(c);
-        if a_c == 0.0 {
+    let a = &mut a[..nv];
+    for (c, a_c) in a.iter_mut().enumerate() {
+        *a_c = row(c);
+    }
+    for (q_c, &a_c) in problem.q.iter_mut().zip(a.iter()) {
+        if a_c != 0.0 {
+            *q_c -= weight * a_c * target;
+        }
+    }
+    let n = problem.p.nrows();
+    let p = problem.p.as_mut_slice();
+    for (d, &a_d) in a.iter().enumerate() {
+        if a_d == 0.0 {
             continue;
         }
-        let wa = weight * a_c;
-        problem.q[c] -= wa * target;
-        for d in c..nv {
-            let a_d = row(d);
-            if a_d != 0.0 {
-                problem.p[(c, d)] += wa * a_d;
-            }
+        let column = &mut p[d * n..d * n + d + 1];
+        for (entry, &a_c) in column.iter_mut().zip(a.iter()) {
+            *entry += weight * a_c * a_d;
         }
     }
 }

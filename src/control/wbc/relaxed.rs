@@ -153,20 +153,30 @@ impl RelaxedWbcQp {
         self.at_bound.fill(false);
     }
 
+    /// Solves the relaxation of the full whole-body QP `problem`: `problem` without its
+    /// inequality rows and without its bounds on q̈, read in place (what
+    /// [`QpSolver::solve`] does for a copy of `problem` with those rows and bounds removed,
+    /// to the bit, without making the copy). The rest of the structure is checked as there.
+    pub fn solve_relaxation(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
+        self.solve_as(problem, solution, Relaxation::OfFullQp)
+    }
+
     /// Whether `problem` has the layout and structure this solver is for.
-    fn fits(&self, problem: &QpProblem) -> bool {
+    fn fits(&self, problem: &QpProblem, relaxation: Relaxation) -> bool {
         let (nv, n) = (self.nv, self.nv + self.n_rho);
+        let exact = relaxation == Relaxation::Given;
         if problem.n() != n
             || problem.a_eq.nrows() != self.n_eq
-            || problem.c.nrows() != 0
+            || (exact && problem.c.nrows() != 0)
             || !problem.is_well_formed()
         {
             return false;
         }
         let p = problem.p.as_slice();
-        let q_free = (0..nv).all(|i| {
-            problem.x_lower[i] == f64::NEG_INFINITY && problem.x_upper[i] == f64::INFINITY
-        });
+        let q_free = !exact
+            || (0..nv).all(|i| {
+                problem.x_lower[i] == f64::NEG_INFINITY && problem.x_upper[i] == f64::INFINITY
+            });
         let rho_bounds =
             (nv..n).all(|i| problem.x_lower[i].is_finite() && problem.x_upper[i] == f64::INFINITY);
         // Upper triangle of the ρ columns: zero but for the diagonal.
@@ -419,9 +429,28 @@ impl RelaxedWbcQp {
     }
 }
 
+/// Which problem a solve is given: the relaxed QP itself, or a full whole-body QP whose
+/// inequality rows and q̈ bounds it sets aside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Relaxation {
+    Given,
+    OfFullQp,
+}
+
 impl QpSolver for RelaxedWbcQp {
     fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
-        let status = if !self.fits(problem) || solution.x.len() != problem.n() {
+        self.solve_as(problem, solution, Relaxation::Given)
+    }
+}
+
+impl RelaxedWbcQp {
+    fn solve_as(
+        &mut self,
+        problem: &QpProblem,
+        solution: &mut QpSolution,
+        relaxation: Relaxation,
+    ) -> QpStatus {
+        let status = if !self.fits(problem, relaxation) || solution.x.len() != problem.n() {
             QpStatus::InvalidProblem
         } else if !self.prepare(problem) {
             QpStatus::NumericalError

@@ -84,8 +84,8 @@ pub struct WbcSettings {
     /// load); a solution of the relaxed QP that satisfies the set-aside constraints is the
     /// full QP's solution (it is feasible there and optimal over a larger set), so the result
     /// is the same and the limits hold in both cases. The relaxed QP is solved on its
-    /// structure by [`super::RelaxedWbcQp`] (an 18 × 18 system per working set of the ρ
-    /// bounds), the full QP by the controller's solver.
+    /// structure by [`super::RelaxedWbcQp`] (a 6 × 6 system per working set of the ρ bounds,
+    /// once q̈ and the foot rows are eliminated), the full QP by the controller's solver.
     pub lazy_constraints: bool,
     /// Consecutive failed ticks during which the last solved torques are held before the
     /// controller falls back to the joint hold. Default 10 (20 ms): a single failed tick

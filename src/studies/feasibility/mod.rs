@@ -175,6 +175,32 @@ mod tests {
         assert!(e.to_string().contains("incomplete or edited"), "{e}");
         assert!(parse_trials_csv("t.csv", "").is_err());
         assert!(parse_trials_csv("t.csv", "population,operator\n").is_err());
+        // Numbers that parse but overflow are refused, not a panic.
+        let with_row_fields = |edits: &[(usize, &str)]| {
+            let mut lines: Vec<String> = good.lines().map(str::to_string).collect();
+            let mut fields: Vec<String> = lines[12].split(',').map(str::to_string).collect();
+            for &(i, value) in edits {
+                fields[i] = value.to_string();
+            }
+            lines[12] = fields.join(",");
+            lines.join("\n")
+        };
+        let e = parse_trials_csv("t.csv", &with_row_fields(&[(6, "18446744073709552.000")]))
+            .expect_err("time overflows");
+        assert!(e.to_string().contains("seconds with 3 decimals"), "{e}");
+        let e = parse_trials_csv("t.csv", &with_row_fields(&[(6, "+1.000")])).expect_err("sign");
+        assert!(e.to_string().contains("seconds with 3 decimals"), "{e}");
+        let huge = usize::MAX.to_string();
+        let failures: Vec<(usize, &str)> = (9..=12).map(|i| (i, huge.as_str())).collect();
+        let e =
+            parse_trials_csv("t.csv", &with_row_fields(&failures)).expect_err("failures overflow");
+        assert!(e.to_string().contains("the sum of the four kinds"), "{e}");
+        let e = parse_trials_csv(
+            "t.csv",
+            &edit("# shard = 1/1", "# shard = 2/18446744073709551615"),
+        )
+        .expect_err("shard beyond the plan");
+        assert!(e.to_string().contains("incomplete or edited"), "{e}");
     }
 
     #[test]

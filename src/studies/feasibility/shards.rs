@@ -209,10 +209,16 @@ pub fn parse_trials_csv(
             "no" => Ok(false),
             _ => Err(bad(i, "yes or no")),
         };
+        let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
         let time_on_task_ms = field(6)
             .split_once('.')
-            .filter(|(_, ms)| ms.len() == 3)
-            .and_then(|(s, ms)| Some(s.parse::<u64>().ok()? * 1000 + ms.parse::<u64>().ok()?))
+            .filter(|(s, ms)| digits(s) && digits(ms) && ms.len() == 3)
+            .and_then(|(s, ms)| {
+                s.parse::<u64>()
+                    .ok()?
+                    .checked_mul(1000)?
+                    .checked_add(ms.parse::<u64>().ok()?)
+            })
             .ok_or_else(|| bad(6, "seconds with 3 decimals"))?;
         let operator = field(1)
             .parse::<u64>()
@@ -224,7 +230,10 @@ pub fn parse_trials_csv(
             return Err(bad(15, "a number"));
         }
         let failures = [number(9)?, number(10)?, number(11)?, number(12)?];
-        if number(8)? != failures.iter().sum::<usize>() {
+        let total = failures
+            .iter()
+            .try_fold(0usize, |sum, &k| sum.checked_add(k));
+        if total != Some(number(8)?) {
             return Err(bad(8, "the sum of the four kinds"));
         }
         records.push(TrialRecord {
@@ -245,11 +254,14 @@ pub fn parse_trials_csv(
         });
     }
     let expected = plan.shard_len(shard);
-    let in_order = records
-        .iter()
-        .enumerate()
-        .all(|(i, r)| r.key == plan.key_at(shard.index - 1 + i as u64 * shard.count));
-    if records.len() as u64 != expected || !in_order {
+    // The length first: with it equal to the shard's, every index below is a trial of the plan.
+    let in_order = || {
+        records
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.key == plan.key_at(shard.index - 1 + i as u64 * shard.count))
+    };
+    if records.len() as u64 != expected || !in_order() {
         return Err(error(
             0,
             format!(
