@@ -1029,12 +1029,13 @@ fn relaxed_wbc_problem(full: &QpProblem, nv: usize) -> QpProblem {
 /// (warm-started tick to tick, as in the controller) and as a general QP by the active-set
 /// solver: both methods are exact, so the points agree to rounding, the equalities hold and
 /// no ρ is below its bound. The bounds are active on unloaded corners, so the working set is
-/// exercised.
+/// exercised. [`RelaxedWbcQp::solve_relaxation`] on the full problem gives the copy's bits.
 #[test]
 fn every_relaxed_wbc_problem_of_reach_runs_agrees_with_the_active_set_solver() {
     let model = nadia();
     let nv = model.nv();
     let mut ours = RelaxedWbcQp::new(nv, 32, 18, 6);
+    let mut in_place = RelaxedWbcQp::new(nv, 32, 18, 6);
     let mut general = ActiveSetQp::default();
     let (mut compared, mut at_bound, mut changes) = (0, 0, 0);
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
@@ -1043,6 +1044,17 @@ fn every_relaxed_wbc_problem_of_reach_runs_agrees_with_the_active_set_solver() {
         let at = format!("run {r}, tick {tick}");
         let mine = solve_with(&mut ours, &problem);
         let theirs = solve_with(&mut general, &problem);
+        // The controller's call: the full problem read in place, its rows and q̈ bounds set
+        // aside — the same bits as the copy.
+        let mut read_in_place = QpSolution::new(full.n());
+        in_place.solve_relaxation(full, &mut read_in_place);
+        let bits = |x: &DVector<f64>| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(read_in_place.status, mine.status, "{at}");
+        assert_eq!(
+            bits(&read_in_place.x),
+            bits(&mine.x),
+            "{at}: in place vs copy"
+        );
         assert_eq!(mine.status, QpStatus::Solved, "{at}");
         assert_eq!(theirs.status, QpStatus::Solved, "{at}");
         let (f, f_ref) = (mine.objective, theirs.objective);
