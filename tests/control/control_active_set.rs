@@ -509,6 +509,79 @@ mod properties {
             prop_assert_eq!(solve_with(&mut ours, &coupled_hessian).status, QpStatus::InvalidProblem);
         }
 
+        /// The relaxed QP with guessed active q̈ bounds held ([`RelaxedWbcQp::solve_relaxation_fixing`]):
+        /// a q̈ bound that the relaxed minimizer breaks is active at the bounded problem's
+        /// minimizer; holding the bounds the general solver finds active gives that minimizer,
+        /// with every held bound pulling; holding a bound that is not active is never accepted
+        /// as the minimizer (its multiplier has the wrong sign or another bound breaks). More
+        /// than the most, a bound twice or an infinite one are refused.
+        #[test]
+        fn relaxed_wbc_solve_holding_active_bounds_is_the_bounded_minimizer(
+            seed in any::<u64>(),
+            nv in 2usize..=40,
+            n_rho in 1usize..=32,
+            eq_fraction in 0.0f64..=0.8,
+            coupled_fraction in 0.0f64..=1.0,
+            push in 0.05f64..2.0,
+        ) {
+            use teleassist::control::wbc::MAX_FIXED_ACCELERATIONS;
+            let n_eq = ((eq_fraction * nv as f64) as usize).min(nv - 1);
+            let coupled = (coupled_fraction * n_eq as f64) as usize;
+            let mut ours = RelaxedWbcQp::new(nv, n_rho, n_eq, coupled);
+            let mut general = ActiveSetQp::default();
+            let mut problem = random_relaxed_problem(seed, nv, n_rho, n_eq, coupled);
+            let free = solve_with(&mut general, &problem);
+            prop_assert_eq!(free.status, QpStatus::Solved);
+            // One lower bound the relaxed minimizer breaks; another q̈ bounded loosely from
+            // below (the rest free, so that the equalities stay feasible).
+            let pushed = (seed % nv as u64) as usize;
+            let loose = (pushed + 1) % nv;
+            problem.x_lower[pushed] = free.x[pushed] + push * (1.0 + free.x[pushed].abs());
+            problem.x_upper[pushed] = problem.x_lower[pushed] + 10.0;
+            problem.x_lower[loose] = free.x[loose] - 1.0 - free.x[loose].abs();
+            let bounded = solve_with(&mut general, &problem);
+            prop_assert_eq!(bounded.status, QpStatus::Solved);
+            let on = |value: f64, bound: f64| {
+                bound.is_finite() && (value - bound).abs() <= 1e-9 * (1.0 + bound.abs())
+            };
+            let active: Vec<(usize, bool)> = (0..nv)
+                .filter_map(|i| {
+                    if on(bounded.x[i], problem.x_lower[i]) {
+                        Some((i, true))
+                    } else if on(bounded.x[i], problem.x_upper[i]) {
+                        Some((i, false))
+                    } else {
+                        None
+                    }
+                })
+                .collect();
+            prop_assert!(active.contains(&(pushed, true)), "the broken bound is active: {:?}", active);
+            if active.len() <= MAX_FIXED_ACCELERATIONS {
+                let mut held = QpSolution::new(problem.n());
+                let status = ours.solve_relaxation_fixing(&problem, &active, &mut held);
+                prop_assert_eq!(status, QpStatus::Solved);
+                prop_assert!(ours.fixed_bounds_hold(), "the active bounds pull");
+                let scale = 1.0 + bounded.x.amax();
+                prop_assert!((&held.x - &bounded.x).amax() <= 1e-8 * scale, "{} vs {}", held.x, bounded.x);
+                prop_assert!(max_violation(&problem, &held.x) <= 1e-9);
+            }
+            // A bound that is not active, held: never the minimizer.
+            if active.iter().all(|&(j, _)| j != loose) {
+                let mut held = QpSolution::new(problem.n());
+                if ours.solve_relaxation_fixing(&problem, &[(loose, true)], &mut held) == QpStatus::Solved {
+                    let feasible = max_violation(&problem, &held.x) <= 1e-9;
+                    prop_assert!(!(ours.fixed_bounds_hold() && feasible), "an inactive bound accepted");
+                }
+            }
+            let mut refused = QpSolution::new(problem.n());
+            let twice = [(pushed, true), (pushed, false)];
+            prop_assert_eq!(ours.solve_relaxation_fixing(&problem, &twice, &mut refused), QpStatus::InvalidProblem);
+            let too_many: Vec<(usize, bool)> = (0..=MAX_FIXED_ACCELERATIONS).map(|i| (i % nv, true)).collect();
+            prop_assert_eq!(ours.solve_relaxation_fixing(&problem, &too_many, &mut refused), QpStatus::InvalidProblem);
+            problem.x_upper[pushed] = f64::INFINITY;
+            prop_assert_eq!(ours.solve_relaxation_fixing(&problem, &[(pushed, false)], &mut refused), QpStatus::InvalidProblem);
+        }
+
         /// Random strictly convex QPs of 1–80 variables with equalities, two-sided rows and
         /// bounds, some infeasible, against Clarabel; solved twice by one solver (the second
         /// solve warm-started from the first's active set), then a different problem of the

@@ -9,8 +9,8 @@
 
 use nalgebra::DVector;
 use teleassist::control::{
-    ClarabelQp, IkTargets, QpProblem, QpSolution, QpSolver, QpStatus, WbcCommand, WbcReferences,
-    WbcSettings, WholeBodyController,
+    ActiveSetQp, ClarabelQp, IkTargets, QpProblem, QpSolution, QpSolver, QpStatus, WbcCommand,
+    WbcReferences, WbcSettings, WholeBodyController,
 };
 use teleassist::robot::nominal_configuration;
 
@@ -96,5 +96,67 @@ fn wbc_tick_allocates_nothing() {
     let allocations = allocations_so_far() - before;
     assert!(checksum.is_finite());
     assert_eq!(full.output().command, WbcCommand::JointHold);
+    assert_eq!(allocations, 0, "the WBC tick allocated {allocations} times");
+}
+
+/// [`WbcSettings::hold_active_bounds`] on a joint driven against its stop (the ghost beyond
+/// the wrist's lower limit, the robot on it): the first tick falls back to the full QP, whose
+/// solution ends on that joint's q̈ bound; the next ticks hold it in the relaxed QP, skip the
+/// fallback, allocate nothing, and give the full QP's torques (a controller without the
+/// setting solves the full QP every tick beside it).
+#[test]
+fn holding_a_joint_on_its_stop_skips_the_fallback_and_allocates_nothing() {
+    let model = nadia();
+    let wrist = model
+        .joints()
+        .iter()
+        .position(|j| j.name == "LEFT_WRIST_X")
+        .expect("nadia has LEFT_WRIST_X");
+    let lower = model.joints()[wrist].lower_limit;
+    let mut q = nominal_configuration(&model);
+    q[7 + wrist] = lower;
+    let mut ghost_q = q.clone();
+    ghost_q[7 + wrist] = lower - 0.3;
+    let v = DVector::zeros(model.nv());
+    let targets = IkTargets::default();
+    let references = WbcReferences {
+        ghost_q: &ghost_q,
+        ghost_v: &v,
+        targets: &targets,
+    };
+    let controller = |hold_active_bounds: bool| {
+        let settings = WbcSettings {
+            hold_active_bounds,
+            ..WbcSettings::default()
+        };
+        WholeBodyController::with_solver(&model, settings, ActiveSetQp::default(), &q)
+            .expect("the WBC builds")
+    };
+    let (mut holding, mut plain) = (controller(true), controller(false));
+    for wbc in [&mut holding, &mut plain] {
+        let first = wbc.compute_torques(&q, &v, &references);
+        assert_eq!(first.command, WbcCommand::Solved);
+        assert!(
+            first.full_qp_solved,
+            "the wrist's bound breaks the relaxed solution"
+        );
+    }
+    let before = allocations_so_far();
+    let mut worst = 0.0f64;
+    for _ in 0..5 {
+        let held = holding.compute_torques(&q, &v, &references);
+        assert!(
+            !held.full_qp_solved,
+            "the held bound keeps the relaxed solution"
+        );
+        let full = plain.compute_torques(&q, &v, &references);
+        assert!(full.full_qp_solved);
+        // Compared without allocating: element by element.
+        for (a, b) in holding.output().tau.iter().zip(plain.output().tau.iter()) {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    let allocations = allocations_so_far() - before;
+    assert!(worst <= 1e-6, "torques differ by {worst} N·m");
     assert_eq!(allocations, 0, "the WBC tick allocated {allocations} times");
 }

@@ -46,7 +46,7 @@
 mod relaxed;
 mod settings;
 
-pub use relaxed::RelaxedWbcQp;
+pub use relaxed::{MAX_FIXED_ACCELERATIONS, RelaxedWbcQp};
 pub use settings::{WbcError, WbcSettings};
 
 use std::time::Instant;
@@ -180,6 +180,9 @@ pub struct WholeBodyController<S: QpSolver = ClarabelQp> {
     /// The solver of the same QP without the torque rows and joint acceleration bounds (see
     /// [`WbcSettings::lazy_constraints`]).
     relaxed: RelaxedWbcQp,
+    /// The q̈ bounds the last full-QP solve ended on (index, lower?), if at most
+    /// [`MAX_FIXED_ACCELERATIONS`]: the next ticks' relaxed QP holds them first.
+    held_bounds: Vec<(usize, bool)>,
     solution: QpSolution,
     jacobian: Matrix6xX<f64>,
     /// Column i: generalized force of a unit ρ_i, `J_cᵀ β_i` (nv × 32).
@@ -261,6 +264,7 @@ impl<S: QpSolver> WholeBodyController<S> {
             data: Data::new(&model),
             problem: QpProblem::new(nv + N_RHO, N_EQ, n),
             relaxed: RelaxedWbcQp::new(nv, N_RHO, N_EQ, N_BASE_ROWS),
+            held_bounds: Vec::with_capacity(MAX_FIXED_ACCELERATIONS),
             solution: QpSolution::new(nv + N_RHO),
             jacobian: Matrix6xX::zeros(nv),
             contact_map: DMatrix::zeros(nv, N_RHO),
@@ -350,15 +354,44 @@ impl<S: QpSolver> WholeBodyController<S> {
         if self.settings.lazy_constraints {
             // The QP without its torque rows and q̈ bounds; the ρ bounds stay (they are active
             // at unloaded corners).
-            status = self
-                .relaxed
-                .solve_relaxation(&self.problem, &mut self.solution);
-            solved_relaxed = status.has_solution()
-                && satisfies_constraints(&self.problem, &self.solution.x, &mut self.torque_rows);
+            if self.settings.hold_active_bounds && !self.held_bounds.is_empty() {
+                // A joint resting on a limit keeps its q̈ bound active tick after tick: with it
+                // held, the relaxed QP is the full QP's minimizer when the bounds still pull
+                // and the rest holds (its KKT conditions), without the fallback.
+                status = self.relaxed.solve_relaxation_fixing(
+                    &self.problem,
+                    &self.held_bounds,
+                    &mut self.solution,
+                );
+                solved_relaxed = status.has_solution()
+                    && self.relaxed.fixed_bounds_hold()
+                    && satisfies_constraints(
+                        &self.problem,
+                        &self.solution.x,
+                        &mut self.torque_rows,
+                    );
+            }
+            if !solved_relaxed {
+                status = self
+                    .relaxed
+                    .solve_relaxation(&self.problem, &mut self.solution);
+                solved_relaxed = status.has_solution()
+                    && satisfies_constraints(
+                        &self.problem,
+                        &self.solution.x,
+                        &mut self.torque_rows,
+                    );
+                if solved_relaxed {
+                    self.held_bounds.clear();
+                }
+            }
         }
         let relaxed = Instant::now();
         if !solved_relaxed {
             status = self.solver.solve(&self.problem, &mut self.solution);
+            if self.settings.hold_active_bounds {
+                self.remember_held_bounds(status);
+            }
         }
         let solved = Instant::now();
         self.output.full_qp_solved = !solved_relaxed;
@@ -421,6 +454,35 @@ impl<S: QpSolver> WholeBodyController<S> {
             torques_s: solved.elapsed().as_secs_f64(),
         };
         &self.output
+    }
+
+    /// The q̈ bounds the full QP's solution sits on (relative 1e-9), kept when there are at
+    /// most [`MAX_FIXED_ACCELERATIONS`].
+    fn remember_held_bounds(&mut self, status: QpStatus) {
+        self.held_bounds.clear();
+        if !status.has_solution() {
+            return;
+        }
+        let (x, problem) = (&self.solution.x, &self.problem);
+        let on = |value: f64, bound: f64| {
+            bound.is_finite() && (value - bound).abs() <= 1e-9 * (1.0 + bound.abs())
+        };
+        for i in 6..self.model.nv() {
+            let held = if on(x[i], problem.x_lower[i]) {
+                Some(true)
+            } else if on(x[i], problem.x_upper[i]) {
+                Some(false)
+            } else {
+                None
+            };
+            if let Some(lower) = held {
+                if self.held_bounds.len() == MAX_FIXED_ACCELERATIONS {
+                    self.held_bounds.clear();
+                    return;
+                }
+                self.held_bounds.push((i, lower));
+            }
+        }
     }
 
     fn assemble(&mut self, q: &DVector<f64>, v: &DVector<f64>, references: &WbcReferences) {

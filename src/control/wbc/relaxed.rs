@@ -34,6 +34,11 @@
 //! objective is strictly convex, so the end is its unique minimizer: the point
 //! [`crate::control::ActiveSetQp`] finds for the same problem, to rounding
 //! (tests/control/control_active_set.rs).
+//!
+//! [`RelaxedWbcQp::solve_relaxation_fixing`] also holds up to [`MAX_FIXED_ACCELERATIONS`] q̈
+//! at a bound, each an extra uncoupled row `q̈ᵢ = bound`: a guess of the full QP's active q̈
+//! bounds (a joint resting on its stop), checked afterwards by the signs of their multipliers
+//! ([`RelaxedWbcQp::fixed_bounds_hold`]).
 
 use crate::control::dense::{
     axpy, dot, objective, skyline_backward, skyline_cholesky, skyline_cholesky_solve, skyline_of,
@@ -46,6 +51,8 @@ use crate::control::qp::{QpProblem, QpSolution, QpSolver, QpStatus};
 const MULTIPLIER_TOLERANCE: f64 = 1e-9;
 /// Relative pivot floor of both Cholesky factorizations (as in [`crate::control::ActiveSetQp`]).
 const PIVOT_FLOOR: f64 = 1e-14;
+/// Most q̈ a solve can hold at their bounds ([`RelaxedWbcQp::solve_relaxation_fixing`]).
+pub const MAX_FIXED_ACCELERATIONS: usize = 4;
 
 /// `entry = UᵀU` over `skyline` into `u` (n × n), with the pivot floor relative to the largest
 /// diagonal entry; false when not positive definite.
@@ -65,6 +72,11 @@ pub struct RelaxedWbcQp {
     n_rho: usize,
     n_eq: usize,
     coupled: usize,
+    /// The q̈ held at a bound in this solve: index and value, each an extra uncoupled
+    /// equality row `q̈ᵢ = value` after the problem's; `rows` counts them all.
+    fixed: Vec<(usize, f64)>,
+    fixed_lower: Vec<bool>,
+    rows: usize,
     /// `P_q = UᵀU`: U upper triangular, column-major nv × nv, and its skyline.
     u: Vec<f64>,
     skyline: Vec<usize>,
@@ -116,27 +128,31 @@ impl RelaxedWbcQp {
             coupled <= n_eq,
             "the coupled rows are among the equality rows"
         );
+        let most = n_eq + MAX_FIXED_ACCELERATIONS;
         RelaxedWbcQp {
             nv,
             n_rho,
             n_eq,
             coupled,
+            fixed: Vec::with_capacity(MAX_FIXED_ACCELERATIONS),
+            fixed_lower: Vec::with_capacity(MAX_FIXED_ACCELERATIONS),
+            rows: n_eq,
             u: vec![0.0; nv * nv],
             skyline: vec![0; nv],
-            y: vec![0.0; nv * (n_eq + 1)],
-            gram: vec![0.0; (n_eq + 1) * (n_eq + 1)],
-            s_q: vec![0.0; n_eq * n_eq],
-            r: vec![0.0; n_eq],
-            u_f: vec![0.0; (n_eq - coupled) * (n_eq - coupled)],
-            dense_f: vec![0; n_eq - coupled],
-            w: vec![0.0; (n_eq - coupled) * coupled],
-            z_f: vec![0.0; n_eq - coupled],
+            y: vec![0.0; nv * (most + 1)],
+            gram: vec![0.0; (most + 1) * (most + 1)],
+            s_q: vec![0.0; most * most],
+            r: vec![0.0; most],
+            u_f: vec![0.0; (most - coupled) * (most - coupled)],
+            dense_f: vec![0; most - coupled],
+            w: vec![0.0; (most - coupled) * coupled],
+            z_f: vec![0.0; most - coupled],
             t: vec![0.0; coupled * coupled],
             t_rhs: vec![0.0; coupled],
             face_matrix: vec![0.0; coupled * coupled],
             face_factor: vec![0.0; coupled * coupled],
             dense_c: vec![0; coupled],
-            lambda: vec![0.0; n_eq],
+            lambda: vec![0.0; most],
             d: vec![0.0; n_rho],
             q_rho: vec![0.0; n_rho],
             lower: vec![0.0; n_rho],
@@ -158,7 +174,38 @@ impl RelaxedWbcQp {
     /// [`QpSolver::solve`] does for a copy of `problem` with those rows and bounds removed,
     /// to the bit, without making the copy). The rest of the structure is checked as there.
     pub fn solve_relaxation(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
-        self.solve_as(problem, solution, Relaxation::OfFullQp)
+        self.solve_as(problem, solution, Relaxation::OfFullQp, &[])
+    }
+
+    /// [`RelaxedWbcQp::solve_relaxation`] with the q̈ of `fixed` held at their bound of the
+    /// full problem (`(index, true)` the lower one, `(index, false)` the upper one), as extra
+    /// equality rows: the relaxed QP with a guess of the full QP's active q̈ bounds. Whether the
+    /// guess holds — each fixed bound's multiplier of the sign of an active bound — is
+    /// [`RelaxedWbcQp::fixed_bounds_hold`]; with it and every set-aside constraint satisfied,
+    /// the point is the full QP's minimizer (its KKT conditions hold). Refused
+    /// ([`QpStatus::InvalidProblem`]) for more than [`MAX_FIXED_ACCELERATIONS`], an index
+    /// twice or outside q̈, or an infinite bound.
+    pub fn solve_relaxation_fixing(
+        &mut self,
+        problem: &QpProblem,
+        fixed: &[(usize, bool)],
+        solution: &mut QpSolution,
+    ) -> QpStatus {
+        self.solve_as(problem, solution, Relaxation::OfFullQp, fixed)
+    }
+
+    /// Whether every q̈ fixed in the last solve pulls against its bound (a lower bound's
+    /// multiplier ≤ 0, an upper bound's ≥ 0, in this solver's convention `P x + q + Aᵀλ = 0`):
+    /// releasing none of them would lower the objective. True when none was fixed.
+    pub fn fixed_bounds_hold(&self) -> bool {
+        self.fixed.iter().enumerate().all(|(slot, _)| {
+            let multiplier = self.lambda[self.n_eq + slot];
+            if self.fixed_lower[slot] {
+                multiplier <= 0.0
+            } else {
+                multiplier >= 0.0
+            }
+        })
     }
 
     /// Whether `problem` has the layout and structure this solver is for.
@@ -189,7 +236,8 @@ impl RelaxedWbcQp {
     /// Factors P_q and forms everything the working sets share. False when P_q or a dᵢ is not
     /// positive.
     fn prepare(&mut self, problem: &QpProblem) -> bool {
-        let (nv, n, m, c) = (self.nv, problem.n(), self.n_eq, self.coupled);
+        let (nv, n, m, c) = (self.nv, problem.n(), self.rows, self.coupled);
+        let n_eq = self.n_eq;
         let p = problem.p.as_slice();
         let entry = |row: usize, col: usize| p[row + col * n];
         skyline_of(entry, &mut self.skyline);
@@ -202,7 +250,10 @@ impl RelaxedWbcQp {
         for i in 0..nv {
             let (done, rest) = self.y.split_at_mut(i * width);
             let row = &mut rest[..width];
-            row[..m].copy_from_slice(&a_eq[i * m..(i + 1) * m]);
+            row[..n_eq].copy_from_slice(&a_eq[i * n_eq..(i + 1) * n_eq]);
+            for (value, &(index, _)) in row[n_eq..m].iter_mut().zip(&self.fixed) {
+                *value = if index == i { 1.0 } else { 0.0 };
+            }
             row[m] = problem.q[i];
             for k in self.skyline[i]..i {
                 let factor = self.u[k + i * nv];
@@ -216,7 +267,7 @@ impl RelaxedWbcQp {
             }
         }
         self.gram.fill(0.0);
-        for row in self.y.chunks_exact(width) {
+        for row in self.y[..nv * width].chunks_exact(width) {
             for (j, &factor) in row.iter().enumerate() {
                 if factor != 0.0 {
                     axpy(
@@ -233,7 +284,12 @@ impl RelaxedWbcQp {
                 self.s_q[j + k * m] = value;
                 self.s_q[k + j * m] = value;
             }
-            self.r[k] = -problem.b_eq[k] - self.gram[k * width + m];
+            let b = if k < n_eq {
+                problem.b_eq[k]
+            } else {
+                self.fixed[k - n_eq].1
+            };
+            self.r[k] = -b - self.gram[k * width + m];
         }
         if !self.eliminate_uncoupled_rows() {
             return false;
@@ -256,11 +312,12 @@ impl RelaxedWbcQp {
     /// `T` and its right-hand side: the uncoupled rows eliminated through the Cholesky factor of
     /// their block. False when that block is not positive definite (A_q rank deficient).
     fn eliminate_uncoupled_rows(&mut self) -> bool {
-        let (m, c) = (self.n_eq, self.coupled);
+        let (m, c) = (self.rows, self.coupled);
         let f = m - c;
         let s_q = &self.s_q;
         let block = |row: usize, col: usize| s_q[(c + row) + (c + col) * m];
-        if !factor(block, &self.dense_f, f, &mut self.u_f) {
+        let dense_f = &self.dense_f[..f];
+        if !factor(block, dense_f, f, &mut self.u_f) {
             return false;
         }
         for col in 0..c {
@@ -268,10 +325,10 @@ impl RelaxedWbcQp {
             for (row, value) in w.iter_mut().enumerate() {
                 *value = s_q[(c + row) + col * m];
             }
-            skyline_cholesky_solve(&self.u_f, f, &self.dense_f, w);
+            skyline_cholesky_solve(&self.u_f, f, dense_f, w);
         }
-        self.z_f.copy_from_slice(&self.r[c..]);
-        skyline_cholesky_solve(&self.u_f, f, &self.dense_f, &mut self.z_f);
+        self.z_f[..f].copy_from_slice(&self.r[c..m]);
+        skyline_cholesky_solve(&self.u_f, f, dense_f, &mut self.z_f[..f]);
         for col in 0..c {
             let w = &self.w[col * f..(col + 1) * f];
             for row in 0..=col {
@@ -334,7 +391,7 @@ impl RelaxedWbcQp {
 
     /// The uncoupled rows' multipliers from the coupled ones: `λ_f = S_ff⁻¹ r_f − S_ff⁻¹ S_fc λ_c`.
     fn complete_multipliers(&mut self) {
-        let (m, c) = (self.n_eq, self.coupled);
+        let (m, c) = (self.rows, self.coupled);
         let f = m - c;
         for k in 0..f {
             let coupling: f64 = (0..c)
@@ -429,6 +486,41 @@ impl RelaxedWbcQp {
     }
 }
 
+impl RelaxedWbcQp {
+    /// Takes `fixed` for this solve (none when it is refused); false when refused.
+    fn fix(&mut self, problem: &QpProblem, fixed: &[(usize, bool)]) -> bool {
+        self.fixed.clear();
+        self.fixed_lower.clear();
+        self.rows = self.n_eq;
+        let nv = self.nv.min(problem.n());
+        let valid = fixed.len() <= MAX_FIXED_ACCELERATIONS
+            && fixed.iter().enumerate().all(|(k, &(index, lower))| {
+                let bound = if lower {
+                    problem.x_lower.get(index)
+                } else {
+                    problem.x_upper.get(index)
+                };
+                index < nv
+                    && bound.is_some_and(|b| b.is_finite())
+                    && fixed[..k].iter().all(|&(other, _)| other != index)
+            });
+        if !valid {
+            return false;
+        }
+        for &(index, lower) in fixed {
+            let value = if lower {
+                problem.x_lower[index]
+            } else {
+                problem.x_upper[index]
+            };
+            self.fixed.push((index, value));
+            self.fixed_lower.push(lower);
+        }
+        self.rows = self.n_eq + fixed.len();
+        true
+    }
+}
+
 /// Which problem a solve is given: the relaxed QP itself, or a full whole-body QP whose
 /// inequality rows and q̈ bounds it sets aside.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -439,7 +531,7 @@ enum Relaxation {
 
 impl QpSolver for RelaxedWbcQp {
     fn solve(&mut self, problem: &QpProblem, solution: &mut QpSolution) -> QpStatus {
-        self.solve_as(problem, solution, Relaxation::Given)
+        self.solve_as(problem, solution, Relaxation::Given, &[])
     }
 }
 
@@ -449,33 +541,39 @@ impl RelaxedWbcQp {
         problem: &QpProblem,
         solution: &mut QpSolution,
         relaxation: Relaxation,
+        fixed: &[(usize, bool)],
     ) -> QpStatus {
-        let status = if !self.fits(problem, relaxation) || solution.x.len() != problem.n() {
-            QpStatus::InvalidProblem
-        } else if !self.prepare(problem) {
-            QpStatus::NumericalError
-        } else {
-            match self.iterate() {
-                Ok(changes) => {
-                    self.complete_multipliers();
-                    // q̈ = −U⁻¹ U⁻ᵀ (q_q + A_qᵀλ), U⁻ᵀ(…) a row of Y each.
-                    let nv = self.nv;
-                    let m = self.n_eq;
-                    for (t, row) in self.qdd.iter_mut().zip(self.y.chunks_exact(m + 1)) {
-                        *t = row[m] + dot(&row[..m], &self.lambda);
+        let fixing = self.fix(problem, fixed);
+        let status =
+            if !fixing || !self.fits(problem, relaxation) || solution.x.len() != problem.n() {
+                QpStatus::InvalidProblem
+            } else if !self.prepare(problem) {
+                QpStatus::NumericalError
+            } else {
+                match self.iterate() {
+                    Ok(changes) => {
+                        self.complete_multipliers();
+                        // q̈ = −U⁻¹ U⁻ᵀ (q_q + A_qᵀλ), U⁻ᵀ(…) a row of Y each.
+                        let nv = self.nv;
+                        let m = self.rows;
+                        for (t, row) in self.qdd.iter_mut().zip(self.y.chunks_exact(m + 1)) {
+                            *t = row[m] + dot(&row[..m], &self.lambda);
+                        }
+                        skyline_backward(&self.u, nv, &self.skyline, &mut self.qdd);
+                        let x = solution.x.as_mut_slice();
+                        for (x, t) in x[..nv].iter_mut().zip(&self.qdd) {
+                            *x = -t;
+                        }
+                        x[nv..].copy_from_slice(&self.rho);
+                        for &(index, value) in &self.fixed {
+                            x[index] = value;
+                        }
+                        solution.iterations = changes;
+                        QpStatus::Solved
                     }
-                    skyline_backward(&self.u, nv, &self.skyline, &mut self.qdd);
-                    let x = solution.x.as_mut_slice();
-                    for (x, t) in x[..nv].iter_mut().zip(&self.qdd) {
-                        *x = -t;
-                    }
-                    x[nv..].copy_from_slice(&self.rho);
-                    solution.iterations = changes;
-                    QpStatus::Solved
+                    Err(status) => status,
                 }
-                Err(status) => status,
-            }
-        };
+            };
         solution.status = status;
         if status.has_solution() {
             solution.objective = objective(problem, solution.x.as_slice());

@@ -87,6 +87,16 @@ pub struct WbcSettings {
     /// structure by [`super::RelaxedWbcQp`] (a 6 × 6 system per working set of the ρ bounds,
     /// once q̈ and the foot rows are eliminated), the full QP by the controller's solver.
     pub lazy_constraints: bool,
+    /// With [`WbcSettings::lazy_constraints`]: after a full-QP solve, hold the q̈ bounds its
+    /// solution ended on (at most [`super::MAX_FIXED_ACCELERATIONS`]) in the next ticks'
+    /// relaxed QP, and take that solution when the held bounds still pull and every set-aside
+    /// constraint holds — the full QP's KKT conditions, so its minimizer — instead of falling
+    /// back. A joint resting on a position limit keeps its bound active for seconds; that made
+    /// most fallbacks (results/bench.md, 2026-12-23: 87 % of one DC trial's, one wrist bound),
+    /// and holding it removes 96–98 % of them. Default false for now: exact in exact
+    /// arithmetic, but it changes the solves' rounding, and the committed studies and the
+    /// plant cross-check are rerun before it becomes the default.
+    pub hold_active_bounds: bool,
     /// Consecutive failed ticks during which the last solved torques are held before the
     /// controller falls back to the joint hold. Default 10 (20 ms): a single failed tick
     /// (numerical trouble) passes unnoticed, while open-loop torques are never held long
@@ -125,6 +135,7 @@ impl Default for WbcSettings {
             armature: 0.02,
             joint_damping: 0.1,
             lazy_constraints: true,
+            hold_active_bounds: false,
             hold_last_ticks: 10,
         }
     }
