@@ -532,15 +532,16 @@ mod properties {
             let mut problem = random_relaxed_problem(seed, nv, n_rho, n_eq, coupled);
             let free = solve_with(&mut general, &problem);
             prop_assert_eq!(free.status, QpStatus::Solved);
-            // One lower bound the relaxed minimizer breaks; another q̈ bounded loosely from
-            // below (the rest free, so that the equalities stay feasible).
+            // One lower bound the relaxed minimizer breaks (the rest free, so that the
+            // equalities stay feasible); then another q̈ bounded loosely from below, well under
+            // the bounded minimizer, which it leaves where it is.
             let pushed = (seed % nv as u64) as usize;
             let loose = (pushed + 1) % nv;
             problem.x_lower[pushed] = free.x[pushed] + push * (1.0 + free.x[pushed].abs());
             problem.x_upper[pushed] = problem.x_lower[pushed] + 10.0;
-            problem.x_lower[loose] = free.x[loose] - 1.0 - free.x[loose].abs();
             let bounded = solve_with(&mut general, &problem);
             prop_assert_eq!(bounded.status, QpStatus::Solved);
+            problem.x_lower[loose] = bounded.x[loose] - 1.0 - bounded.x[loose].abs();
             let on = |value: f64, bound: f64| {
                 bound.is_finite() && (value - bound).abs() <= 1e-9 * (1.0 + bound.abs())
             };

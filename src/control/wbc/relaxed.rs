@@ -72,10 +72,10 @@ pub struct RelaxedWbcQp {
     n_rho: usize,
     n_eq: usize,
     coupled: usize,
-    /// The q̈ held at a bound in this solve: index and value, each an extra uncoupled
-    /// equality row `q̈ᵢ = value` after the problem's; `rows` counts them all.
-    fixed: Vec<(usize, f64)>,
-    fixed_lower: Vec<bool>,
+    /// The q̈ held at a bound in this solve: index, value and whether it is the lower bound,
+    /// each an extra uncoupled equality row `q̈ᵢ = value` after the problem's; `rows` counts
+    /// them all.
+    fixed: Vec<(usize, f64, bool)>,
     rows: usize,
     /// `P_q = UᵀU`: U upper triangular, column-major nv × nv, and its skyline.
     u: Vec<f64>,
@@ -135,7 +135,6 @@ impl RelaxedWbcQp {
             n_eq,
             coupled,
             fixed: Vec::with_capacity(MAX_FIXED_ACCELERATIONS),
-            fixed_lower: Vec::with_capacity(MAX_FIXED_ACCELERATIONS),
             rows: n_eq,
             u: vec![0.0; nv * nv],
             skyline: vec![0; nv],
@@ -198,9 +197,9 @@ impl RelaxedWbcQp {
     /// multiplier ≤ 0, an upper bound's ≥ 0, in this solver's convention `P x + q + Aᵀλ = 0`):
     /// releasing none of them would lower the objective. True when none was fixed.
     pub fn fixed_bounds_hold(&self) -> bool {
-        self.fixed.iter().enumerate().all(|(slot, _)| {
+        self.fixed.iter().enumerate().all(|(slot, &(_, _, lower))| {
             let multiplier = self.lambda[self.n_eq + slot];
-            if self.fixed_lower[slot] {
+            if lower {
                 multiplier <= 0.0
             } else {
                 multiplier >= 0.0
@@ -251,7 +250,7 @@ impl RelaxedWbcQp {
             let (done, rest) = self.y.split_at_mut(i * width);
             let row = &mut rest[..width];
             row[..n_eq].copy_from_slice(&a_eq[i * n_eq..(i + 1) * n_eq]);
-            for (value, &(index, _)) in row[n_eq..m].iter_mut().zip(&self.fixed) {
+            for (value, &(index, _, _)) in row[n_eq..m].iter_mut().zip(&self.fixed) {
                 *value = if index == i { 1.0 } else { 0.0 };
             }
             row[m] = problem.q[i];
@@ -486,41 +485,6 @@ impl RelaxedWbcQp {
     }
 }
 
-impl RelaxedWbcQp {
-    /// Takes `fixed` for this solve (none when it is refused); false when refused.
-    fn fix(&mut self, problem: &QpProblem, fixed: &[(usize, bool)]) -> bool {
-        self.fixed.clear();
-        self.fixed_lower.clear();
-        self.rows = self.n_eq;
-        let nv = self.nv.min(problem.n());
-        let valid = fixed.len() <= MAX_FIXED_ACCELERATIONS
-            && fixed.iter().enumerate().all(|(k, &(index, lower))| {
-                let bound = if lower {
-                    problem.x_lower.get(index)
-                } else {
-                    problem.x_upper.get(index)
-                };
-                index < nv
-                    && bound.is_some_and(|b| b.is_finite())
-                    && fixed[..k].iter().all(|&(other, _)| other != index)
-            });
-        if !valid {
-            return false;
-        }
-        for &(index, lower) in fixed {
-            let value = if lower {
-                problem.x_lower[index]
-            } else {
-                problem.x_upper[index]
-            };
-            self.fixed.push((index, value));
-            self.fixed_lower.push(lower);
-        }
-        self.rows = self.n_eq + fixed.len();
-        true
-    }
-}
-
 /// Which problem a solve is given: the relaxed QP itself, or a full whole-body QP whose
 /// inequality rows and q̈ bounds it sets aside.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -536,6 +500,38 @@ impl QpSolver for RelaxedWbcQp {
 }
 
 impl RelaxedWbcQp {
+    /// Takes `fixed` for this solve (none when it is refused); false when refused.
+    fn fix(&mut self, problem: &QpProblem, fixed: &[(usize, bool)]) -> bool {
+        self.fixed.clear();
+        self.rows = self.n_eq;
+        if fixed.len() > MAX_FIXED_ACCELERATIONS {
+            return false;
+        }
+        let nv = self.nv.min(problem.n());
+        for (k, &(index, lower)) in fixed.iter().enumerate() {
+            let bounds = if lower {
+                &problem.x_lower
+            } else {
+                &problem.x_upper
+            };
+            match bounds.get(index) {
+                Some(&value)
+                    if index < nv
+                        && value.is_finite()
+                        && fixed[..k].iter().all(|&(other, _)| other != index) =>
+                {
+                    self.fixed.push((index, value, lower));
+                }
+                _ => {
+                    self.fixed.clear();
+                    return false;
+                }
+            }
+        }
+        self.rows = self.n_eq + fixed.len();
+        true
+    }
+
     fn solve_as(
         &mut self,
         problem: &QpProblem,
@@ -557,7 +553,7 @@ impl RelaxedWbcQp {
                         let nv = self.nv;
                         let m = self.rows;
                         for (t, row) in self.qdd.iter_mut().zip(self.y.chunks_exact(m + 1)) {
-                            *t = row[m] + dot(&row[..m], &self.lambda);
+                            *t = row[m] + dot(&row[..m], &self.lambda[..m]);
                         }
                         skyline_backward(&self.u, nv, &self.skyline, &mut self.qdd);
                         let x = solution.x.as_mut_slice();
@@ -565,7 +561,7 @@ impl RelaxedWbcQp {
                             *x = -t;
                         }
                         x[nv..].copy_from_slice(&self.rho);
-                        for &(index, value) in &self.fixed {
+                        for &(index, value, _) in &self.fixed {
                             x[index] = value;
                         }
                         solution.iterations = changes;
