@@ -2,12 +2,15 @@
 """Tables of results/plant-crosscheck.md from two feasibility-study runs (one per plant).
 
     python3 scripts/plant_crosscheck.py results/crosscheck/rapier results/crosscheck/mujoco
+    python3 scripts/plant_crosscheck.py --before OLD NEW [OLD NEW ...]
 
 Each directory is the output of `teleassist study ... --plant NAME` (its summary.json and
 trials.csv). Prints markdown: the two plants' Table II side by side with the 95 % bootstrap
 intervals the study computed, and the trial-by-trial comparison. A trial's seed does not depend
 on the plant, so the same operator, start, method and perception noise ran on both plants:
-pairing them isolates the physics. Standard library only.
+pairing them isolates the physics. With `--before`, each OLD NEW pair is one plant's run before
+and after a change of the code, and the table says how far each cell moved and how many trials
+ended the same way (the same completion and number of attempts). Standard library only.
 """
 
 import csv
@@ -127,7 +130,43 @@ def main(a_dir, b_dir):
     print()
 
 
+def before_after(pairs):
+    print(
+        "| plant | population | method | completion % before → after | time on task s "
+        "| failed attempts | falls | trials ending the same way |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for old_dir, new_dir in pairs:
+        (so, to), (sn, tn) = load(old_dir), load(new_dir)
+        if so["plan"] != sn["plan"]:
+            sys.exit(f"{old_dir} and {new_dir} are runs of different plans")
+        plant = sn["plan"]["plant"]
+        new_by_key = {key(t): t for t in tn}
+        if len(to) != len(tn) or any(key(t) not in new_by_key for t in to):
+            sys.exit(f"{old_dir} and {new_dir} do not hold the same trials")
+        for co, cn in zip(so["cells"], sn["cells"]):
+            cell = (co["population"], co["method"])
+            mean = lambda c, m, d: "–" if c[m]["mean"] is None else f"{c[m]['mean']:.{d}f}"
+            moved = lambda m, d: f"{mean(co, m, d)} → {mean(cn, m, d)}"
+            trials = [t for t in to if (t["population"], t["method"]) == cell]
+            same = sum(
+                1
+                for t in trials
+                if (t["completed"], t["attempts"])
+                == (new_by_key[key(t)]["completed"], new_by_key[key(t)]["attempts"])
+            )
+            print(
+                f"| {plant} | {cell[0]} | {cell[1]} | {moved('completion_percent', 1)} "
+                f"| {moved('time_on_task_s', 1)} | {moved('failed_attempts', 2)} "
+                f"| {co['fell']} → {cn['fell']} | {same} of {len(trials)} |"
+            )
+    print()
+
+
 if __name__ == "__main__":
-    if len(sys.argv) != 3:
+    if len(sys.argv) >= 3 and sys.argv[1] == "--before" and len(sys.argv) % 2 == 0:
+        before_after(list(zip(sys.argv[2::2], sys.argv[3::2])))
+    elif len(sys.argv) == 3:
+        main(sys.argv[1], sys.argv[2])
+    else:
         sys.exit(__doc__)
-    main(sys.argv[1], sys.argv[2])

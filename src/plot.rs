@@ -6,9 +6,11 @@
 //! files show the same thing.
 //!
 //! Text needs a TrueType font. plotters' default font stack (font-kit) links the system's
-//! fontconfig and freetype; instead its `ab_glyph` renderer is fed a TTF read at run time:
-//! `$TELEASSIST_FONT`, else DejaVu Sans where Debian's `fonts-dejavu-core` puts it. No font:
-//! a [`PlotError::NoFont`] that says what to install, nothing written.
+//! fontconfig and freetype; instead its `ab_glyph` renderer is fed DejaVu Sans 2.37 built into
+//! the binary (the `dejavu` crate), so a figure needs nothing from the machine and looks the
+//! same on every one. `$TELEASSIST_FONT` names another `.ttf`; one that cannot be read or
+//! parsed is reported once on stderr and the built-in font is used, so a bad font never costs
+//! a study its results.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -21,23 +23,14 @@ use crate::files::{WriteError, write_atomically};
 /// The font family name figures use (registered with plotters under this name).
 const FAMILY: &str = "sans-serif";
 
-/// Where a TTF is looked for when `$TELEASSIST_FONT` is not set.
-pub const FONT_CANDIDATES: [&str; 3] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-];
+/// The environment variable that names a `.ttf` to use instead of the built-in DejaVu Sans.
+pub const FONT_VARIABLE: &str = "TELEASSIST_FONT";
 
 /// Why a figure could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error(
-        "no TrueType font for the figures' text: set TELEASSIST_FONT to a .ttf file, or install \
-         DejaVu Sans (Debian/Ubuntu: apt-get install fonts-dejavu-core); looked in {looked}"
-    )]
-    NoFont { looked: String },
-    #[error("{}: not a usable TrueType font: {reason}", path.display())]
-    BadFont { path: PathBuf, reason: String },
+    #[error("the built-in DejaVu Sans cannot be registered with plotters")]
+    BuiltInFont,
     #[error("drawing {what}: {reason}")]
     Draw { what: String, reason: String },
     #[error(transparent)]
@@ -298,45 +291,38 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Reads and registers the font once per process (module documentation); a command that will
-/// draw calls it before long work, so a missing font is reported before, not after.
+/// Registers the figures' font once per process (module documentation): `$TELEASSIST_FONT`
+/// when it names a usable TTF, else the built-in DejaVu Sans. The first call reports an
+/// unusable `$TELEASSIST_FONT` on stderr; a command that will draw calls it before long work,
+/// so the report comes first.
 pub fn ensure_font() -> Result<(), PlotError> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    let outcome = FONT.get_or_init(|| {
-        let (path, bytes) = find_font().map_err(|e| e.to_string())?;
-        // plotters keeps the font for the whole process: leaked once, on purpose.
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font(FAMILY, FontStyle::Normal, bytes).map_err(|_| {
-            PlotError::BadFont {
-                path,
-                reason: "ab_glyph cannot parse it".into(),
+    static FONT: OnceLock<bool> = OnceLock::new();
+    let registered = FONT.get_or_init(|| {
+        if let Some(path) = std::env::var_os(FONT_VARIABLE) {
+            match user_font(Path::new(&path)) {
+                Ok(()) => return true,
+                Err(reason) => eprintln!(
+                    "warning: {FONT_VARIABLE}={}: {reason}; the figures use the built-in DejaVu Sans",
+                    Path::new(&path).display()
+                ),
             }
-            .to_string()
-        })
+        }
+        plotters::style::register_font(FAMILY, FontStyle::Normal, dejavu::sans::regular()).is_ok()
     });
-    outcome.clone().map_err(|reason| match find_font() {
-        Err(e) => e,
-        Ok((path, _)) => PlotError::BadFont { path, reason },
-    })
+    if *registered {
+        Ok(())
+    } else {
+        Err(PlotError::BuiltInFont)
+    }
 }
 
-fn find_font() -> Result<(PathBuf, Vec<u8>), PlotError> {
-    if let Some(path) = std::env::var_os("TELEASSIST_FONT").map(PathBuf::from) {
-        return std::fs::read(&path)
-            .map(|bytes| (path.clone(), bytes))
-            .map_err(|e| PlotError::BadFont {
-                path,
-                reason: format!("TELEASSIST_FONT cannot be read: {e}"),
-            });
-    }
-    for candidate in FONT_CANDIDATES {
-        if let Ok(bytes) = std::fs::read(candidate) {
-            return Ok((PathBuf::from(candidate), bytes));
-        }
-    }
-    Err(PlotError::NoFont {
-        looked: FONT_CANDIDATES.join(", "),
-    })
+/// Registers the TTF at `path`, or says why it cannot be used.
+fn user_font(path: &Path) -> Result<(), String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot be read ({e})"))?;
+    // plotters keeps a font for the whole process: leaked once, on purpose.
+    let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+    plotters::style::register_font(FAMILY, FontStyle::Normal, bytes)
+        .map_err(|_| "not a TrueType font ab_glyph can parse".to_string())
 }
 
 /// Colours shared by the figures (a colour-blind-safe set, Okabe & Ito).
@@ -398,11 +384,7 @@ mod tests {
 
     #[test]
     fn figures_are_the_same_bytes_twice() {
-        let Ok(a) = figure().png() else {
-            // No font on this machine: the error path is what there is to test.
-            assert!(matches!(figure().svg(), Err(PlotError::NoFont { .. })));
-            return;
-        };
+        let a = figure().png().expect("png");
         assert!(a.starts_with(b"\x89PNG"));
         assert_eq!(a, figure().png().expect("png"));
         let svg = figure().svg().expect("svg");

@@ -41,7 +41,7 @@ fn shard_text(plan: &StudyPlan, k: u64, n: u64) -> String {
         .into_iter()
         .map(|key| TrialRecord {
             key,
-            seed: 7 + key.operator,
+            seed: plan.trial_seed(key),
             completed: key.method == Method::Assisted,
             time_on_task_ms: 3_250,
             attempts: 1,

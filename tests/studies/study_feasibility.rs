@@ -141,3 +141,48 @@ fn bad_command_lines_get_one_clear_error_and_write_nothing() {
     assert!(!ok && stderr.contains("no-such-shard.csv"), "{stderr}");
     assert!(!out.exists(), "nothing may be written on error");
 }
+
+/// The README's main command on a machine without a usable font: the figures' text is in the
+/// built-in DejaVu Sans, and a `TELEASSIST_FONT` that names nothing is reported, not fatal.
+#[test]
+fn the_study_writes_every_file_without_a_system_font() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("results");
+    let missing = dir.path().join("no-such-font.ttf");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_teleassist"))
+        .args([
+            "study",
+            "scenarios/door-feasibility.toml",
+            "--operators",
+            "1",
+        ])
+        .args(["--time-limit", "0.2", "--out"])
+        .arg(&out)
+        .env("TELEASSIST_FONT", &missing)
+        .current_dir(root())
+        .output()
+        .expect("the teleassist binary runs");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("no-such-font.ttf: cannot be read")
+            && stderr.contains("the figures use the built-in DejaVu Sans"),
+        "{stderr}"
+    );
+    for file in [
+        "table.md",
+        "trials.csv",
+        "summary.json",
+        "feasibility.png",
+        "feasibility.svg",
+    ] {
+        let path = out.join(file);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            bytes.len() > 100,
+            "{} is {} bytes",
+            path.display(),
+            bytes.len()
+        );
+    }
+}

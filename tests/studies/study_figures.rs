@@ -1,7 +1,6 @@
 //! Paper Fig. 4 from the shipped door scenario's cached models: the panels it has and the same
 //! bytes twice.
 
-use teleassist::plot::PlotError;
 use teleassist::studies::figures::{fig4, load_or_train_door};
 
 use crate::support::root;
@@ -32,13 +31,7 @@ fn fig4_has_the_learned_column_and_one_update_per_start_pose() {
             assert_eq!(panel.bars.len(), 1, "{}", panel.title);
         }
     }
-    let png = match figure.png() {
-        Err(PlotError::NoFont { .. }) => {
-            eprintln!("skipped: no TrueType font (install fonts-dejavu-core)");
-            return;
-        }
-        other => other.expect("png"),
-    };
+    let png = figure.png().expect("png");
     assert!(png.starts_with(b"\x89PNG") && png.len() > 1000);
     assert_eq!(png, figure.png().expect("png"));
     let svg = figure.svg().expect("svg");

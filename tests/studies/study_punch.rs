@@ -3,10 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use teleassist::plot::PlotError;
 use teleassist::studies::punch::{
-    PAPER_TABLE_I, PARTS, PunchData, PunchStudyError, PunchStudyOptions, cached_punch_files,
-    load_or_train_punches, run_punch, run_punch_study,
+    PAPER_TABLE_I, PARTS, PunchData, PunchStudyOptions, cached_punch_files, load_or_train_punches,
+    run_punch, run_punch_study,
 };
 use teleassist::studies::statistics::mean_sd;
 
@@ -84,14 +83,7 @@ fn punch_writes_the_table_beside_the_papers_and_the_same_bytes_twice() {
         scratch.path().join("models")
     };
     let out = |k: usize| scratch.path().join(format!("out{k}"));
-    let first = match run_punch(&scenario(), &models, &out(1)) {
-        Err(PunchStudyError::Plot(PlotError::NoFont { .. })) => {
-            eprintln!("skipped: no TrueType font (install fonts-dejavu-core)");
-            assert!(!out(1).exists(), "nothing is written without the figure");
-            return;
-        }
-        other => other.expect("punch"),
-    };
+    let first = run_punch(&scenario(), &models, &out(1)).expect("punch");
     run_punch(&scenario(), &models, &out(2)).expect("punch again");
     for (name, m, sd) in PAPER_TABLE_I {
         let row = first

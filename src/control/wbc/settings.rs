@@ -93,9 +93,9 @@ pub struct WbcSettings {
     /// constraint holds — the full QP's KKT conditions, so its minimizer — instead of falling
     /// back. A joint resting on a position limit keeps its bound active for seconds; that made
     /// most fallbacks (results/bench.md, 2026-12-23: 87 % of one DC trial's, one wrist bound),
-    /// and holding it removes 96–98 % of them. Default false for now: exact in exact
-    /// arithmetic, but it changes the solves' rounding, and the committed studies and the
-    /// plant cross-check are rerun before it becomes the default.
+    /// and holding it removes 96–98 % of them. Default true: exact in exact arithmetic; it
+    /// changes the solves' rounding only (the committed studies and the plant cross-check
+    /// were rerun with it, results/plant-crosscheck.md says by how much they moved).
     pub hold_active_bounds: bool,
     /// Consecutive failed ticks during which the last solved torques are held before the
     /// controller falls back to the joint hold. Default 10 (20 ms): a single failed tick
@@ -135,7 +135,7 @@ impl Default for WbcSettings {
             armature: 0.02,
             joint_damping: 0.1,
             lazy_constraints: true,
-            hold_active_bounds: false,
+            hold_active_bounds: true,
             hold_last_ticks: 10,
         }
     }

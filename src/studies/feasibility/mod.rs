@@ -57,10 +57,16 @@ mod tests {
         }
     }
 
-    fn record(key: TrialKey, completed: bool, ms: u64, failed: usize) -> TrialRecord {
+    fn record(
+        plan: &StudyPlan,
+        key: TrialKey,
+        completed: bool,
+        ms: u64,
+        failed: usize,
+    ) -> TrialRecord {
         TrialRecord {
             key,
-            seed: key.operator * 10 + key.start as u64,
+            seed: plan.trial_seed(key),
             completed,
             time_on_task_ms: ms,
             attempts: failed + 1,
@@ -78,7 +84,7 @@ mod tests {
             .map(|(j, k)| {
                 let dc = k.method == Method::Direct;
                 let ms = (if dc { 20_123 } else { 10_007 }) + j as u64;
-                record(k, !dc || j % 3 != 0, ms, usize::from(dc) * (j % 2))
+                record(plan, k, !dc || j % 3 != 0, ms, usize::from(dc) * (j % 2))
             })
             .collect()
     }
@@ -201,6 +207,27 @@ mod tests {
         )
         .expect_err("shard beyond the plan");
         assert!(e.to_string().contains("incomplete or edited"), "{e}");
+        // Numbers that parse but that no trial of the plan can have.
+        for (edits, expected) in [
+            (vec![(6, "120.001")], "at most the time limit, 120 s"),
+            (vec![(15, "-0.1")], "a finite angle ≥ 0"),
+            (vec![(15, "inf")], "a finite angle ≥ 0"),
+            (vec![(15, "NaN")], "a finite angle ≥ 0"),
+            (vec![(7, "3")], "attempts \"3\": expected 0 or 1"),
+            (
+                vec![(7, "0"), (8, "1"), (9, "1")],
+                "attempts \"0\": expected 1 or 2",
+            ),
+            (
+                vec![(7, "1"), (8, &huge), (9, &huge)],
+                "expected 18446744073709551615 or 18446744073709551615",
+            ),
+            (vec![(4, "12")], "the seed the plan gives this trial"),
+        ] {
+            let e = parse_trials_csv("t.csv", &with_row_fields(&edits)).expect_err(expected);
+            assert!(e.to_string().starts_with("t.csv:13: "), "{e}");
+            assert!(e.to_string().contains(expected), "{e}");
+        }
     }
 
     #[test]

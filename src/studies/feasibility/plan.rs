@@ -139,6 +139,13 @@ impl StudyPlan {
             .collect()
     }
 
+    /// The seed of trial `key`'s perception noise and operator draws (module docs): a row of
+    /// `trials.csv` carries it, so a row edited or moved to another trial is caught.
+    pub fn trial_seed(&self, key: TrialKey) -> u64 {
+        let h = population_key(&self.populations[key.population]);
+        derive_seed(self.seed, &[h, key.operator, key.start as u64 + 1])
+    }
+
     /// The trial to run for `key`; `profiles` are the plan's, in order.
     pub fn trial_spec(&self, profiles: &[OperatorProfile], key: TrialKey) -> OperatorTrialSpec {
         let profile = &profiles[key.population];
@@ -147,7 +154,7 @@ impl StudyPlan {
             start_pose: self.starts[key.start].clone(),
             method: key.method,
             operator: profile.sample(derive_seed(self.seed, &[h, key.operator])),
-            seed: derive_seed(self.seed, &[h, key.operator, key.start as u64 + 1]),
+            seed: self.trial_seed(key),
             time_limit_s: Some(self.time_limit_s),
             record_history: false,
             record_scene: false,

@@ -225,28 +225,56 @@ pub fn parse_trials_csv(
             .ok()
             .filter(|&i| (1..=plan.operators).contains(&i))
             .ok_or_else(|| bad(1, &format!("an operator 1..={}", plan.operators)))?;
+        // A trial ends at the time limit at the latest (the limit rounded as the times are).
+        if time_on_task_ms as f64 > (plan.time_limit_s * 1000.0).round() {
+            return Err(bad(
+                6,
+                &format!("at most the time limit, {} s", plan.time_limit_s),
+            ));
+        }
         let max_opening = field(15);
-        if max_opening.parse::<f64>().is_err() {
-            return Err(bad(15, "a number"));
+        if !max_opening
+            .parse::<f64>()
+            .is_ok_and(|a| a.is_finite() && a >= 0.0)
+        {
+            return Err(bad(15, "a finite angle ≥ 0"));
         }
         let failures = [number(9)?, number(10)?, number(11)?, number(12)?];
         let total = failures
             .iter()
             .try_fold(0usize, |sum, &k| sum.checked_add(k));
-        if total != Some(number(8)?) {
+        let failed = number(8)?;
+        if total != Some(failed) {
             return Err(bad(8, "the sum of the four kinds"));
         }
+        // Every failed attempt was an attempt, and at most the last one was not a failure.
+        let attempts = number(7)?;
+        let most = failed.saturating_add(1);
+        if !(failed..=most).contains(&attempts) {
+            return Err(bad(
+                7,
+                &format!("{failed} or {most} (the failed attempts or one more)"),
+            ));
+        }
+        let key = TrialKey {
+            population: index(0, &plan.populations)?,
+            operator,
+            start: index(2, &plan.starts)?,
+            method: Method::parse(field(3)).ok_or_else(|| bad(3, "DC or DC-AA"))?,
+        };
+        let seed = plan.trial_seed(key);
+        if field(4).parse::<u64>().ok() != Some(seed) {
+            return Err(bad(
+                4,
+                &format!("{seed}, the seed the plan gives this trial"),
+            ));
+        }
         records.push(TrialRecord {
-            key: TrialKey {
-                population: index(0, &plan.populations)?,
-                operator,
-                start: index(2, &plan.starts)?,
-                method: Method::parse(field(3)).ok_or_else(|| bad(3, "DC or DC-AA"))?,
-            },
-            seed: field(4).parse().map_err(|_| bad(4, "a seed"))?,
+            key,
+            seed,
             completed: flag(5)?,
             time_on_task_ms,
-            attempts: number(7)?,
+            attempts,
             failures,
             fell_back_to_dc: flag(13)?,
             fell: flag(14)?,
