@@ -298,12 +298,12 @@ fn draw_panel<DB: DrawingBackend>(
 pub fn ensure_font() -> Result<(), PlotError> {
     static FONT: OnceLock<bool> = OnceLock::new();
     let registered = FONT.get_or_init(|| {
-        if let Some(path) = std::env::var_os(FONT_VARIABLE) {
-            match user_font(Path::new(&path)) {
+        if let Some(path) = std::env::var_os(FONT_VARIABLE).map(PathBuf::from) {
+            match user_font(&path) {
                 Ok(()) => return true,
                 Err(reason) => eprintln!(
                     "warning: {FONT_VARIABLE}={}: {reason}; the figures use the built-in DejaVu Sans",
-                    Path::new(&path).display()
+                    path.display()
                 ),
             }
         }

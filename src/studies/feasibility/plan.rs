@@ -146,10 +146,11 @@ impl StudyPlan {
         derive_seed(self.seed, &[h, key.operator, key.start as u64 + 1])
     }
 
-    /// The trial to run for `key`; `profiles` are the plan's, in order.
+    /// The trial to run for `key`; `profiles` are the plan's, in order (their names are its
+    /// populations: both draws hash the plan's name, as [`StudyPlan::trial_seed`] does).
     pub fn trial_spec(&self, profiles: &[OperatorProfile], key: TrialKey) -> OperatorTrialSpec {
         let profile = &profiles[key.population];
-        let h = population_key(&profile.name);
+        let h = population_key(&self.populations[key.population]);
         OperatorTrialSpec {
             start_pose: self.starts[key.start].clone(),
             method: key.method,
