@@ -45,6 +45,7 @@ use crate::files::write_atomically;
 use crate::pose::{Pose, quaternion_from_xyzw, quaternion_to_xyzw};
 use crate::scenario::Opening;
 use crate::scenario::load::{FileError, Validator, toml_problem};
+use crate::scenario::{Problem, ranges};
 
 /// What the gripper does once a waypoint is reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -122,15 +123,31 @@ pub type TemplateError = FileError;
 
 /// Reads and validates a template file.
 pub fn load_template(path: &Path) -> Result<AffordanceTemplate, TemplateError> {
+    load_template_with_warnings(path).map(|(template, _)| template)
+}
+
+/// [`load_template`], with the quantities outside their plausible range
+/// ([`crate::scenario::ranges::TEMPLATE_RANGES`]) as warnings.
+pub fn load_template_with_warnings(
+    path: &Path,
+) -> Result<(AffordanceTemplate, Vec<Problem>), TemplateError> {
     let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_template(&text, path)
+    parse_template_with_warnings(&text, path)
 }
 
 /// Parses and validates template text; `path` names the file in errors.
 pub fn parse_template(text: &str, path: &Path) -> Result<AffordanceTemplate, TemplateError> {
+    parse_template_with_warnings(text, path).map(|(template, _)| template)
+}
+
+/// [`parse_template`], with the warnings of [`load_template_with_warnings`].
+pub fn parse_template_with_warnings(
+    text: &str,
+    path: &Path,
+) -> Result<(AffordanceTemplate, Vec<Problem>), TemplateError> {
     let invalid = |problems| FileError::Invalid {
         path: path.to_path_buf(),
         problems,
@@ -150,7 +167,15 @@ pub fn parse_template(text: &str, path: &Path) -> Result<AffordanceTemplate, Tem
         if w.name.trim().is_empty() {
             v.fail(format!("{field}.name"), "a non-empty name");
         }
-        v.finite_all(format!("{field}.position_m"), &w.position_m);
+        if v.finite_all(format!("{field}.position_m"), &w.position_m) {
+            let [x, y, z] = w.position_m;
+            v.physical_of(
+                format!("{field}.position_m"),
+                "its distance from the frame",
+                (x * x + y * y + z * z).sqrt(),
+                &ranges::WAYPOINT_OFFSET,
+            );
+        }
         let rotation = match quaternion_from_xyzw(w.orientation_xyzw) {
             Ok(q) => q,
             Err(e) => {
@@ -161,20 +186,30 @@ pub fn parse_template(text: &str, path: &Path) -> Result<AffordanceTemplate, Tem
                 UnitQuaternion::identity()
             }
         };
-        v.positive(format!("{field}.duration_s"), w.duration_s);
+        v.positive_physical(
+            format!("{field}.duration_s"),
+            w.duration_s,
+            &ranges::WAYPOINT_DURATION,
+        );
         if !(0.0..=1.0).contains(&w.handle_turn_fraction) {
             v.fail(
                 format!("{field}.handle_turn_fraction"),
                 format!("{} is outside [0, 1]", w.handle_turn_fraction),
             );
         }
-        if v.non_negative(format!("{field}.leaf_opening_rad"), w.leaf_opening_rad)
-            && w.leaf_opening_rad >= std::f64::consts::PI
-        {
-            v.fail(
-                format!("{field}.leaf_opening_rad"),
-                format!("{} is not below π", w.leaf_opening_rad),
-            );
+        if v.non_negative(format!("{field}.leaf_opening_rad"), w.leaf_opening_rad) {
+            if w.leaf_opening_rad >= std::f64::consts::PI {
+                v.fail(
+                    format!("{field}.leaf_opening_rad"),
+                    format!("{} is not below π", w.leaf_opening_rad),
+                );
+            } else {
+                v.physical(
+                    format!("{field}.leaf_opening_rad"),
+                    w.leaf_opening_rad,
+                    &ranges::WAYPOINT_LEAF_OPENING,
+                );
+            }
         }
         if w.frame == WaypointFrame::Object
             && (w.handle_turn_fraction != 0.0 || w.leaf_opening_rad != 0.0)
@@ -198,11 +233,12 @@ pub fn parse_template(text: &str, path: &Path) -> Result<AffordanceTemplate, Tem
     if !v.problems.is_empty() {
         return Err(invalid(v.problems));
     }
-    Ok(AffordanceTemplate {
+    let template = AffordanceTemplate {
         name: file.name,
         opening: file.opening,
         waypoints,
-    })
+    };
+    Ok((template, v.warnings))
 }
 
 impl AffordanceTemplate {

@@ -10,8 +10,8 @@ pub mod predict;
 
 pub use affordance::{
     AffordanceTemplate, BindError, DoorKinematics, GripperAction, TemplateError, Waypoint,
-    WaypointFrame, WorldWaypoint, fingers_down_grip, load_template, load_templates_in,
-    parse_template,
+    WaypointFrame, WorldWaypoint, fingers_down_grip, load_template, load_template_with_warnings,
+    load_templates_in, parse_template, parse_template_with_warnings,
 };
 pub use autonomy::{
     Autonomy, AutonomyCommand, AutonomyError, AutonomySettings, CommandSource, LinkedTask,

@@ -37,9 +37,11 @@ pub use attempts::{Attempt, FailureKind, PUSHED_M};
 pub use chain::ControlChain;
 pub use error::RunError;
 pub use metrics::{BalanceMonitor, FALL_DROP, LIFT_THRESHOLD, TrialFigures};
-pub use outcome::{AssistanceRecord, DoorFigures, PalmTracking, TrialOutcome};
+pub use outcome::{
+    AssistanceRecord, DoorFigures, FaultKind, PalmTracking, TrialFault, TrialOutcome,
+};
 pub use profile::{TrialProfile, WallTimes};
 pub use run::run_trial;
 pub use scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
-pub use setup::{SetupAssistance, SetupDoor, TrialSettings, TrialSetup};
+pub use setup::{InjectedFault, SetupAssistance, SetupDoor, TrialSettings, TrialSetup};
 pub use spec::{PalmPush, Recording, TrialSpec};

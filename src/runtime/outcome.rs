@@ -23,6 +23,9 @@ pub struct TrialOutcome {
     /// When it did; the time limit (or the fall) otherwise.
     pub time_on_task_s: f64,
     pub fell: bool,
+    /// What stopped the trial when the simulation or the controller broke down (then not
+    /// completed, its time on task the time it happened): a result to report, not a crash.
+    pub fault: Option<TrialFault>,
     pub attempts: Vec<Attempt>,
     /// The door's figures (`None` in a world without one).
     pub door: Option<DoorFigures>,
@@ -56,6 +59,41 @@ pub struct PalmTracking {
     pub max_position_error_m: f64,
     pub max_orientation_error_rad: f64,
     pub max_position_error_grasped_m: f64,
+}
+
+/// A trial the simulation could not carry on: the study records it and goes on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialFault {
+    pub kind: FaultKind,
+    /// Simulated time of the step that broke down.
+    pub at_s: f64,
+    /// What was seen (the first non-finite state entry, the error).
+    pub detail: String,
+}
+
+/// The kinds of [`TrialFault`], by the name the trials CSV gives them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum FaultKind {
+    /// The plant's state stopped being a state: a non-finite or absurdly large entry, or an
+    /// engine that reset itself after its own instability check.
+    Diverged,
+    /// The control chain returned an error in the middle of the trial.
+    ControllerFailed,
+}
+
+impl FaultKind {
+    pub const ALL: [FaultKind; 2] = [FaultKind::Diverged, FaultKind::ControllerFailed];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultKind::Diverged => "diverged",
+            FaultKind::ControllerFailed => "controller-failed",
+        }
+    }
+
+    pub fn parse(name: &str) -> Option<FaultKind> {
+        FaultKind::ALL.into_iter().find(|k| k.name() == name)
+    }
 }
 
 /// What the assistance did in a trial.

@@ -12,10 +12,10 @@ use super::camera::DoorCamera;
 use super::chain::ControlChain;
 use super::error::RunError;
 use super::measure::{Frames, Measures, Next, Sample};
-use super::outcome::{AssistanceRecord, TrialOutcome};
+use super::outcome::{AssistanceRecord, FaultKind, TrialFault, TrialOutcome};
 use super::profile::TrialProfile;
 use super::scene::HISTORY_EVERY_TICKS;
-use super::setup::TrialSetup;
+use super::setup::{InjectedFault, TrialSetup};
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
 use crate::assist::{
@@ -37,7 +37,9 @@ use crate::sim::{DoorId, DoorState, GripperCommand, Plant, Side, WorldObjectId, 
 /// setting the targets itself, and the gripper commands begin and end attempts; the chain
 /// tracks the targets on the plant; after the step the metrics read the plant. The driver and
 /// the assistance run [`sealed`] from the door's ground truth. The trial ends when the door is
-/// open past the success angle, when the robot falls ([`TrialSpec::stop_on_fall`]), at
+/// open past the success angle, when the robot falls ([`TrialSpec::stop_on_fall`]), when the
+/// simulation breaks down (a [`TrialFault`]: the plant's state diverged, or the control chain
+/// returned an error; the outcome says which, and a study goes on), at
 /// recognition ([`TrialSpec::stop_at_recognition`]) or at the time limit.
 pub fn run_trial(
     setup: &TrialSetup,
@@ -49,6 +51,7 @@ pub fn run_trial(
     trial.measures.settle_on(operator.settle_goals());
     let started = Instant::now();
     let mut opened_at = None;
+    let mut fault = None;
     let mut ticks_run = 0;
     for tick in 0..trial.steps {
         let tick_start = Instant::now();
@@ -58,9 +61,25 @@ pub fn run_trial(
         if trial.chain.is_ik_tick(tick) {
             trial.control_tick(tick, t, operator);
         }
-        trial.step(tick, t)?;
+        if let Err(e) = trial.step(tick, t) {
+            fault = Some(TrialFault {
+                kind: FaultKind::ControllerFailed,
+                at_s: t,
+                detail: e.to_string(),
+            });
+            break;
+        }
         ticks_run = tick + 1;
         let t = ticks_run as f64 * trial.dt;
+        // Before the metrics read it: a diverged state is not a fall or an opening.
+        if let Some(detail) = trial.plant.divergence() {
+            fault = Some(TrialFault {
+                kind: FaultKind::Diverged,
+                at_s: t,
+                detail,
+            });
+            break;
+        }
         let next = trial.measure(t);
         let wall = trial.profile.phase_mut(trial.holding);
         wall.simulated_s += trial.dt;
@@ -82,7 +101,7 @@ pub fn run_trial(
             break;
         }
     }
-    Ok(trial.finish(ticks_run, opened_at, started))
+    Ok(trial.finish(ticks_run, opened_at, fault, started))
 }
 
 /// The world of one trial: the plant and what acts on it, the ground truth, the commands held
@@ -110,6 +129,8 @@ struct Trial<'a> {
     /// The preview path as displayed (a copy: the autonomy steps while the driver looks).
     preview_path: Vec<Pose>,
     measures: Measures,
+    /// The settings' [`InjectedFault`], if any.
+    injected_fault: Option<InjectedFault>,
     /// Whether the operated hand held a door's handle when this tick began (the phase of the
     /// profile).
     holding: bool,
@@ -234,6 +255,7 @@ impl<'a> Trial<'a> {
             gripper_closed: false,
             preview_path: Vec::with_capacity(256),
             measures,
+            injected_fault: settings.injected_fault,
             holding: false,
             profile: TrialProfile::default(),
         })
@@ -443,6 +465,14 @@ impl<'a> Trial<'a> {
                 None => self.plant.clear_external_wrenches(),
             }
         }
+        let injected = self.injected_fault;
+        if injected.is_some_and(|f| f.seed == self.spec.seed && t >= f.at_s) {
+            let up = Force {
+                linear: Vector3::new(0.0, 0.0, InjectedFault::FORCE_N),
+                angular: Vector3::zeros(),
+            };
+            self.plant.set_external_wrench(0, up)?;
+        }
         let controlled = Instant::now();
         self.plant.step();
         let wall = self.profile.phase_mut(self.holding);
@@ -469,7 +499,13 @@ impl<'a> Trial<'a> {
     }
 
     /// The outcome after `ticks_run` base ticks (`opened_at`: when the door opened).
-    fn finish(mut self, ticks_run: u64, opened_at: Option<f64>, started: Instant) -> TrialOutcome {
+    fn finish(
+        mut self,
+        ticks_run: u64,
+        opened_at: Option<f64>,
+        fault: Option<TrialFault>,
+        started: Instant,
+    ) -> TrialOutcome {
         let elapsed = ticks_run as f64 * self.dt;
         let time_limit_s = self.spec.time_limit_s;
         let figures = &mut self.measures.figures;
@@ -491,8 +527,13 @@ impl<'a> Trial<'a> {
             time_limit_s,
             hand: self.hand,
             completed: opened_at.is_some(),
-            time_on_task_s: opened_at.unwrap_or(if fell { elapsed } else { time_limit_s }),
+            time_on_task_s: opened_at.unwrap_or(if fell || fault.is_some() {
+                elapsed
+            } else {
+                time_limit_s
+            }),
             fell,
+            fault,
             attempts: measures.attempts.attempts,
             door: measures.door,
             palm: measures.palm,

@@ -38,6 +38,22 @@ pub struct TrialSettings {
     pub templates: PathBuf,
     /// How the demonstrator varies the demonstrations the door's task library learns from.
     pub demonstrations: DemonstrationSpec,
+    /// A divergence forced on purpose, to test that a study survives one (`None`: never).
+    pub injected_fault: Option<InjectedFault>,
+}
+
+/// From `at_s` on, the trials with seed `seed` push the pelvis with [`InjectedFault::FORCE_N`]:
+/// a real divergence of the plant, whatever its engine, for the tests of what a study does with
+/// a trial that breaks down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InjectedFault {
+    pub seed: u64,
+    pub at_s: f64,
+}
+
+impl InjectedFault {
+    /// Thirty orders of magnitude above the robot's weight: no engine integrates it.
+    pub const FORCE_N: f64 = 1e30;
 }
 
 impl Default for TrialSettings {
@@ -49,6 +65,7 @@ impl Default for TrialSettings {
             autonomy: AutonomySettings::default(),
             templates: affordance_dir(),
             demonstrations: DemonstrationSpec::default(),
+            injected_fault: None,
         }
     }
 }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Point3, Translation3};
 
+use super::ranges::{self, QuantityRange};
 use super::schema::{Door, PoseSpec, Scenario, WorldObject};
 use crate::pose::{Pose, quaternion_from_xyzw};
 
@@ -80,17 +81,35 @@ pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
 
 /// Parses and validates scenario text; `path` names the file in errors and anchors the URDF.
 pub fn parse_scenario(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
+    parse_scenario_with_warnings(text, path).map(|(scenario, _)| scenario)
+}
+
+/// [`load_scenario`], with the quantities outside their plausible range ([`ranges`]) as
+/// warnings: the file is usable, but no real door or camera is like it.
+pub fn load_scenario_with_warnings(path: &Path) -> Result<(Scenario, Vec<Problem>), ScenarioError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scenario_with_warnings(&text, path)
+}
+
+/// [`parse_scenario`], with the warnings of [`load_scenario_with_warnings`].
+pub fn parse_scenario_with_warnings(
+    text: &str,
+    path: &Path,
+) -> Result<(Scenario, Vec<Problem>), ScenarioError> {
     let scenario: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Invalid {
         path: path.to_path_buf(),
         problems: vec![toml_problem(text, &e)],
     })?;
-    let problems = validate(&scenario, path.parent().unwrap_or(Path::new("")));
-    if problems.is_empty() {
-        Ok(scenario)
+    let v = validate(&scenario, path.parent().unwrap_or(Path::new("")));
+    if v.problems.is_empty() {
+        Ok((scenario, v.warnings))
     } else {
         Err(ScenarioError::Invalid {
             path: path.to_path_buf(),
-            problems,
+            problems: v.problems,
         })
     }
 }
@@ -155,8 +174,8 @@ fn enclosing_table(before: &str) -> Option<String> {
     })
 }
 
-/// Collects every semantic problem of a parsed scenario.
-fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
+/// Collects every semantic problem and every warning of a parsed scenario.
+fn validate(s: &Scenario, base_dir: &Path) -> Validator {
     let mut v = Validator::default();
 
     let urdf = base_dir.join(&s.robot.urdf);
@@ -192,8 +211,17 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
 
     if s.time.step_us == 0 {
         v.fail("time.step_us", "a positive integer");
+    } else {
+        v.physical(
+            "time.step_us",
+            f64::from(s.time.step_us),
+            &ranges::TIME_STEP,
+        );
     }
-    if v.positive("time.limit_s", s.time.limit_s) && s.time.step_us > 0 {
+    if v.positive("time.limit_s", s.time.limit_s)
+        && v.physical("time.limit_s", s.time.limit_s, &ranges::TIME_LIMIT)
+        && s.time.step_us > 0
+    {
         let steps = s.time.limit_s * 1e6 / f64::from(s.time.step_us);
         if (steps - steps.round()).abs() > 1e-6 * steps.max(1.0) {
             v.fail(
@@ -216,12 +244,10 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
         (None, None) => v.fail("success", "door_open_angle_rad or targets_hit"),
         _ => {
             if let Some(angle) = s.success.door_open_angle_rad {
-                v.in_open_range(
-                    "success.door_open_angle_rad",
-                    angle,
-                    0.0,
-                    std::f64::consts::PI,
-                );
+                let field = "success.door_open_angle_rad";
+                if v.in_open_range(field, angle, 0.0, std::f64::consts::PI) {
+                    v.physical(field, angle, &ranges::OPEN_ANGLE);
+                }
                 if !has_door {
                     v.fail("success.door_open_angle_rad", "a door in objects");
                 }
@@ -241,20 +267,28 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
     if cam.resolution_px.contains(&0) {
         v.fail("head_camera.resolution_px", "positive width and height");
     }
-    v.in_open_range(
-        "head_camera.horizontal_fov_rad",
-        cam.horizontal_fov_rad,
-        0.0,
-        std::f64::consts::PI,
+    for (field, fov, range) in [
+        (
+            "head_camera.horizontal_fov_rad",
+            cam.horizontal_fov_rad,
+            &ranges::CAMERA_HFOV,
+        ),
+        (
+            "head_camera.vertical_fov_rad",
+            cam.vertical_fov_rad,
+            &ranges::CAMERA_VFOV,
+        ),
+    ] {
+        if v.in_open_range(field, fov, 0.0, std::f64::consts::PI) {
+            v.physical(field, fov, range);
+        }
+    }
+    v.positive_physical(
+        "head_camera.max_range_m",
+        cam.max_range_m,
+        &ranges::CAMERA_RANGE,
     );
-    v.in_open_range(
-        "head_camera.vertical_fov_rad",
-        cam.vertical_fov_rad,
-        0.0,
-        std::f64::consts::PI,
-    );
-    v.positive("head_camera.max_range_m", cam.max_range_m);
-    if v.positive("head_camera.rate_hz", cam.rate_hz)
+    if v.positive_physical("head_camera.rate_hz", cam.rate_hz, &ranges::CAMERA_RATE)
         && s.time.step_us > 0
         && camera_tick_divisor(cam.rate_hz, s.time.step_us).is_none()
     {
@@ -263,28 +297,34 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
     }
 
     let n = &s.fiducial_noise;
-    v.positive(
+    v.positive_physical(
         "fiducial_noise.position_sigma_at_1m_m",
         n.position_sigma_at_1m_m,
+        &ranges::FIDUCIAL_POSITION_SIGMA,
     );
-    v.non_negative("fiducial_noise.distance_exponent", n.distance_exponent);
-    v.non_negative(
+    v.non_negative_physical(
+        "fiducial_noise.distance_exponent",
+        n.distance_exponent,
+        &ranges::FIDUCIAL_DISTANCE_EXPONENT,
+    );
+    v.non_negative_physical(
         "fiducial_noise.viewing_angle_gain_per_rad",
         n.viewing_angle_gain_per_rad,
+        &ranges::FIDUCIAL_ANGLE_GAIN,
     );
-    v.positive(
+    v.positive_physical(
         "fiducial_noise.orientation_sigma_at_1m_rad",
         n.orientation_sigma_at_1m_rad,
+        &ranges::FIDUCIAL_ORIENTATION_SIGMA,
     );
-    v.in_open_range(
-        "fiducial_noise.max_viewing_angle_rad",
-        n.max_viewing_angle_rad,
-        0.0,
-        FRAC_PI_2,
-    );
-    v.non_negative(
+    let field = "fiducial_noise.max_viewing_angle_rad";
+    if v.in_open_range(field, n.max_viewing_angle_rad, 0.0, FRAC_PI_2) {
+        v.physical(field, n.max_viewing_angle_rad, &ranges::FIDUCIAL_MAX_ANGLE);
+    }
+    v.non_negative_physical(
         "fiducial_noise.filter_time_constant_s",
         n.filter_time_constant_s,
+        &ranges::FIDUCIAL_FILTER,
     );
 
     if s.objects.is_empty() {
@@ -322,37 +362,65 @@ fn validate(s: &Scenario, base_dir: &Path) -> Vec<Problem> {
                 target_names.push(&target.name);
                 v.pose(format!("{field}.pose"), &target.pose);
                 for (axis, size) in ["x", "y", "z"].iter().zip(target.size_m) {
-                    v.positive(format!("{field}.size_m.{axis}"), size);
+                    v.positive_physical(
+                        format!("{field}.size_m.{axis}"),
+                        size,
+                        &ranges::TARGET_SIZE,
+                    );
                 }
-                v.positive(
+                v.positive_physical(
                     format!("{field}.hit_speed_threshold_m_per_s"),
                     target.hit_speed_threshold_m_per_s,
+                    &ranges::HIT_SPEED,
                 );
             }
         }
     }
-    v.problems
+    v
 }
 
 fn validate_door(v: &mut Validator, field: &str, d: &Door) {
     v.pose(format!("{field}.pose"), &d.pose);
-    let width_ok = v.positive(format!("{field}.width_m"), d.width_m);
-    let height_ok = v.positive(format!("{field}.height_m"), d.height_m);
-    if v.positive(format!("{field}.thickness_m"), d.thickness_m)
-        && width_ok
+    let width_ok = v.positive_physical(format!("{field}.width_m"), d.width_m, &ranges::DOOR_WIDTH);
+    let height_ok = v.positive_physical(
+        format!("{field}.height_m"),
+        d.height_m,
+        &ranges::DOOR_HEIGHT,
+    );
+    if v.positive_physical(
+        format!("{field}.thickness_m"),
+        d.thickness_m,
+        &ranges::DOOR_THICKNESS,
+    ) && width_ok
         && d.thickness_m >= d.width_m
     {
         v.fail(format!("{field}.thickness_m"), "less than width_m");
     }
-    v.positive(format!("{field}.leaf_mass_kg"), d.leaf_mass_kg);
-    v.non_negative(
+    v.positive_physical(
+        format!("{field}.leaf_mass_kg"),
+        d.leaf_mass_kg,
+        &ranges::LEAF_MASS,
+    );
+    v.non_negative_physical(
         format!("{field}.hinge_damping_n_m_s_per_rad"),
         d.hinge_damping_n_m_s_per_rad,
+        &ranges::HINGE_DAMPING,
     );
-    v.non_negative(format!("{field}.hinge_friction_n_m"), d.hinge_friction_n_m);
-    let lever_ok = v.positive(format!("{field}.lever_length_m"), d.lever_length_m);
-    if v.positive(format!("{field}.handle_height_m"), d.handle_height_m)
-        && height_ok
+    v.non_negative_physical(
+        format!("{field}.hinge_friction_n_m"),
+        d.hinge_friction_n_m,
+        &ranges::HINGE_FRICTION,
+    );
+    let lever_ok = v.positive_physical(
+        format!("{field}.lever_length_m"),
+        d.lever_length_m,
+        &ranges::LEVER_LENGTH,
+    );
+    if v.positive_physical(
+        format!("{field}.handle_height_m"),
+        d.handle_height_m,
+        &ranges::HANDLE_HEIGHT,
+    ) && height_ok
         && d.handle_height_m >= d.height_m
     {
         v.fail(
@@ -360,8 +428,11 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
             format!("below the leaf top ({} m)", d.height_m),
         );
     }
-    if v.positive(format!("{field}.handle_inset_m"), d.handle_inset_m)
-        && width_ok
+    if v.positive_physical(
+        format!("{field}.handle_inset_m"),
+        d.handle_inset_m,
+        &ranges::HANDLE_INSET,
+    ) && width_ok
         && lever_ok
         && d.handle_inset_m + d.lever_length_m >= d.width_m
     {
@@ -373,20 +444,37 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
             ),
         );
     }
-    v.positive(
+    let spring_ok = v.positive_physical(
         format!("{field}.handle_spring_stiffness_n_m_per_rad"),
         d.handle_spring_stiffness_n_m_per_rad,
+        &ranges::HANDLE_SPRING,
     );
     let range_ok = v.in_open_range(
         format!("{field}.handle_range_rad"),
         d.handle_range_rad,
         0.0,
         FRAC_PI_2,
+    ) && v.physical(
+        format!("{field}.handle_range_rad"),
+        d.handle_range_rad,
+        &ranges::HANDLE_RANGE,
     );
-    if v.positive(format!("{field}.unlatch_angle_rad"), d.unlatch_angle_rad)
-        && range_ok
-        && d.unlatch_angle_rad >= d.handle_range_rad
-    {
+    let unlatch_ok = v.positive_physical(
+        format!("{field}.unlatch_angle_rad"),
+        d.unlatch_angle_rad,
+        &ranges::UNLATCH_ANGLE,
+    );
+    if spring_ok && unlatch_ok && lever_ok {
+        // The spring's torque at the unlatch angle, held at the grip end of the lever.
+        let force = d.handle_spring_stiffness_n_m_per_rad * d.unlatch_angle_rad / d.lever_length_m;
+        v.physical_of(
+            format!("{field}.handle_spring_stiffness_n_m_per_rad"),
+            "the force at the grip that unlatches the door (stiffness × unlatch_angle_rad / lever_length_m)",
+            force,
+            &ranges::UNLATCH_FORCE,
+        );
+    }
+    if unlatch_ok && range_ok && d.unlatch_angle_rad >= d.handle_range_rad {
         v.fail(
             format!("{field}.unlatch_angle_rad"),
             format!(
@@ -415,7 +503,11 @@ fn validate_door(v: &mut Validator, field: &str, d: &Door) {
             ),
         );
     }
-    v.positive(format!("{field}.marker.size_m"), d.marker.size_m);
+    v.positive_physical(
+        format!("{field}.marker.size_m"),
+        d.marker.size_m,
+        &ranges::MARKER_SIZE,
+    );
 }
 
 /// How far the robot's start position (its pelvis ground projection) must stay from the door
@@ -493,9 +585,81 @@ fn check_start_clear_of_door(
 #[derive(Default)]
 pub(crate) struct Validator {
     pub(crate) problems: Vec<Problem>,
+    /// Usable but implausible values ([`ranges`]).
+    pub(crate) warnings: Vec<Problem>,
 }
 
 impl Validator {
+    /// `value` against its physical range: an error outside the meaningful range, a warning
+    /// outside the plausible one; whether it is meaningful.
+    pub(crate) fn physical(
+        &mut self,
+        field: impl Into<String>,
+        value: f64,
+        range: &QuantityRange,
+    ) -> bool {
+        self.physical_of(field, "", value, range)
+    }
+
+    /// [`Validator::physical`] for a quantity derived from the field (`what` names it).
+    pub(crate) fn physical_of(
+        &mut self,
+        field: impl Into<String>,
+        what: &str,
+        value: f64,
+        range: &QuantityRange,
+    ) -> bool {
+        let said = |message: String| {
+            if what.is_empty() {
+                message
+            } else {
+                format!("{what}: {message}")
+            }
+        };
+        let checked = if what.is_empty() {
+            range.check(value)
+        } else {
+            range.check_shown(value, &format!("{value:.1}"))
+        };
+        match checked {
+            Ok(None) => true,
+            Ok(Some(warning)) => {
+                self.warnings.push(Problem {
+                    field: field.into(),
+                    line: None,
+                    expected: said(warning),
+                });
+                true
+            }
+            Err(problem) => {
+                self.fail(field, said(problem));
+                false
+            }
+        }
+    }
+
+    /// [`Validator::positive`], then [`Validator::physical`] when positive.
+    pub(crate) fn positive_physical(
+        &mut self,
+        field: impl Into<String>,
+        value: f64,
+        range: &QuantityRange,
+    ) -> bool {
+        let field = field.into();
+        self.positive(field.clone(), value) && self.physical(field, value, range)
+    }
+
+    /// [`Validator::non_negative`], then [`Validator::physical`] when non-negative.
+    pub(crate) fn non_negative_physical(
+        &mut self,
+        field: impl Into<String>,
+        value: f64,
+        range: &QuantityRange,
+    ) -> bool {
+        let field = field.into();
+        self.non_negative(field.clone(), value) && self.physical(field, value, range)
+    }
+
     pub(crate) fn fail(&mut self, field: impl Into<String>, expected: impl Into<String>) {
         self.problems.push(Problem {
             field: field.into(),

@@ -290,7 +290,16 @@ pub(super) trait Engine {
     fn read_contacts(&mut self);
     /// The punch-target tests at the poses after the step ([`PlantCore::record_touches`]).
     fn detect_touches(&mut self);
+    /// Whether the engine found its own state unusable and reset it since the trial began
+    /// (what it reported); `None` for an engine that never does.
+    fn engine_reset(&self) -> Option<String> {
+        None
+    }
 }
+
+/// The largest |entry| of a plant state taken as a state: positions of kilometres or speeds of
+/// a thousand km/s are a simulation that has diverged, not a robot.
+pub const DIVERGED_STATE_MAGNITUDE: f64 = 1e6;
 
 /// The closest lever to a hand's palm and its offset (`None` without doors); ties go to the
 /// lower door index.
@@ -426,6 +435,20 @@ impl<E: Engine> Plant for E {
         self.read_contacts();
         update_latches(self);
         self.detect_touches();
+    }
+
+    fn divergence(&self) -> Option<String> {
+        let core = self.core();
+        for (what, x) in [("q", &core.q), ("v", &core.v)] {
+            if let Some((i, value)) = x
+                .iter()
+                .enumerate()
+                .find(|(_, x)| x.is_nan() || x.abs() > DIVERGED_STATE_MAGNITUDE)
+            {
+                return Some(format!("{what}[{i}] = {value}"));
+            }
+        }
+        self.engine_reset()
     }
 
     fn door_count(&self) -> usize {

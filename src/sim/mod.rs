@@ -240,6 +240,11 @@ pub trait Plant {
     /// Advances the simulation by one base step.
     fn step(&mut self);
 
+    /// Why the state after the last step is no longer a state the simulation can go on from
+    /// (a non-finite or absurdly large entry of `q` or `v`, or an engine that reset itself
+    /// after its own instability check), `None` while it is one.
+    fn divergence(&self) -> Option<String>;
+
     /// Number of doors in the world (0 for a backend without world objects, the default).
     fn door_count(&self) -> usize {
         0

@@ -140,6 +140,14 @@ impl OperatorTrial {
                 ""
             }
         );
+        if let Some(fault) = &self.outcome.fault {
+            s += &format!(
+                "fault                       {} at {:.3} s: {}\n",
+                fault.kind.name(),
+                fault.at_s,
+                fault.detail
+            );
+        }
         s += &format!(
             "attempts / failed           {} / {}{}\n",
             self.outcome.attempts.len(),

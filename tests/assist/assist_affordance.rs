@@ -316,3 +316,57 @@ fn bad_template_files_get_specific_errors() {
     );
     assert!(load_template(Path::new("/no/such/template.toml")).is_err());
 }
+
+/// A waypoint beyond what a simulation can mean is refused; merely unusual is a warning that
+/// `validate` lists for a template as for a scenario.
+#[test]
+fn template_quantities_have_physical_ranges() {
+    let path = affordances().join("push-lever-door.toml");
+    for (replace, with, field, expected) in [
+        (
+            "duration_s = 1.5",
+            "duration_s = 1e300",
+            "waypoints[0].duration_s",
+            "1e300 s is outside [0.001, 600] s",
+        ),
+        (
+            "position_m = [0.0, 0.0, -0.10]",
+            "position_m = [0.0, 0.0, -40.0]",
+            "waypoints[0].position_m",
+            "its distance from the frame: 40.0 m is outside [0, 5] m",
+        ),
+    ] {
+        let e = teleassist::assist::parse_template(&broken(replace, with), &path)
+            .expect_err("out of range");
+        let [p] = e.problems() else {
+            panic!("{with}: {e}");
+        };
+        assert_eq!(p.field, field);
+        assert!(p.expected.contains(expected), "{p}");
+    }
+    let (_, warnings) = teleassist::assist::parse_template_with_warnings(
+        &broken("duration_s = 1.5", "duration_s = 30.0"),
+        &path,
+    )
+    .expect("usable");
+    let [w] = warnings.as_slice() else {
+        panic!("{warnings:?}");
+    };
+    assert_eq!(w.field, "waypoints[0].duration_s");
+    assert!(w.expected.contains("30 s is outside [0.1, 10] s"), "{w}");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let slow = dir.path().join("slow.toml");
+    std::fs::write(&slow, broken("duration_s = 1.5", "duration_s = 30.0")).expect("write");
+    let out = crate::support::teleassist(&[std::ffi::OsStr::new("validate"), slow.as_os_str()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("slow.toml (1 warning(s))")
+            && stdout.contains("waypoints[0].duration_s: 30 s"),
+        "{stdout}"
+    );
+}

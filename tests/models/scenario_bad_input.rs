@@ -280,6 +280,21 @@ const BAD_FILES: &[BadFile] = &[
             "0.128 m away",
         ],
     },
+    BadFile {
+        file: "huge-leaf-mass.toml",
+        field: "objects[0].door.leaf_mass_kg",
+        line: None,
+        expected: &[
+            "1e300 kg is outside [0.5, 1000] kg",
+            "the range a simulation of it can mean",
+        ],
+    },
+    BadFile {
+        file: "tiny-time-step.toml",
+        field: "time.step_us",
+        line: None,
+        expected: &["10 µs is outside [100, 10000] µs"],
+    },
 ];
 
 fn bad_dir() -> PathBuf {
@@ -437,4 +452,113 @@ fn marker_inside_the_leaf_is_refused() {
     );
     assert_ne!(flush, text);
     parse_scenario(&flush, &path).unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// Out-of-range quantities: beyond what a simulation can mean is an error naming the field,
+/// the unit and the range; merely unusual is a warning, and the file is still usable.
+#[test]
+fn physical_ranges_refuse_the_meaningless_and_warn_on_the_implausible() {
+    for (from, to, field, expected) in [
+        (
+            "leaf_mass_kg = 30.0",
+            "leaf_mass_kg = 1e300",
+            "objects[0].door.leaf_mass_kg",
+            "1e300 kg is outside [0.5, 1000] kg",
+        ),
+        (
+            "lever_length_m = 0.12",
+            "lever_length_m = 50.0",
+            "objects[0].door.lever_length_m",
+            "50 m is outside [0.02, 0.5] m",
+        ),
+        (
+            "max_range_m = 4.0",
+            "max_range_m = 1e9",
+            "head_camera.max_range_m",
+            "1e9 m is outside [0.01, 1000] m",
+        ),
+        (
+            "hinge_friction_n_m = 0.5",
+            "hinge_friction_n_m = 5000.0",
+            "objects[0].door.hinge_friction_n_m",
+            "5000 N·m is outside [0, 1000] N·m",
+        ),
+    ] {
+        let p = problems_of(&replaced(from, to));
+        let [p] = p.as_slice() else {
+            panic!("{to}: expected one problem, got {p:?}");
+        };
+        assert_eq!(p.field, field);
+        assert!(p.expected.contains(expected), "{p}");
+    }
+    let (_, path) = good();
+    let (text, _) = good();
+    let (_, warnings) = teleassist::scenario::parse_scenario_with_warnings(&text, &path)
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(warnings.is_empty(), "{warnings:?}");
+    for (from, to, field, expected) in [
+        (
+            "leaf_mass_kg = 30.0",
+            "leaf_mass_kg = 200.0",
+            "objects[0].door.leaf_mass_kg",
+            "200 kg is outside [10, 100] kg, what real ones span",
+        ),
+        (
+            "handle_height_m = 0.97",
+            "handle_height_m = 1.5",
+            "objects[0].door.handle_height_m",
+            "ADA 2010 §404.2.7",
+        ),
+        (
+            "handle_spring_stiffness_n_m_per_rad = 2.5",
+            "handle_spring_stiffness_n_m_per_rad = 9.0",
+            "objects[0].door.handle_spring_stiffness_n_m_per_rad",
+            "the force at the grip that unlatches the door",
+        ),
+    ] {
+        let (_, warnings) =
+            teleassist::scenario::parse_scenario_with_warnings(&replaced(from, to), &path)
+                .unwrap_or_else(|e| panic!("{to}: a warning, not an error: {e}"));
+        let [w] = warnings.as_slice() else {
+            panic!("{to}: expected one warning, got {warnings:?}");
+        };
+        assert_eq!(w.field, field);
+        assert!(w.expected.contains(expected), "{w}");
+    }
+    // `validate` lists the warnings and succeeds.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let heavy = dir.path().join("heavy.toml");
+    let text = replaced("leaf_mass_kg = 30.0", "leaf_mass_kg = 200.0").replace(
+        "urdf = \"../robots/nadia/nadia.urdf\"",
+        &format!(
+            "urdf = {:?}",
+            root().join("robots/nadia/nadia.urdf").display().to_string()
+        ),
+    );
+    std::fs::write(&heavy, text).expect("write");
+    let out = teleassist(&[OsStr::new("validate"), heavy.as_os_str()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("heavy.toml (1 warning(s))"), "{stdout}");
+    assert!(
+        stdout.contains("warning: objects[0].door.leaf_mass_kg: 200 kg"),
+        "{stdout}"
+    );
+}
+
+/// The README's table of ranges is the code's.
+#[test]
+fn the_readme_lists_every_physical_range() {
+    let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let ranges = teleassist::scenario::ranges::SCENARIO_RANGES
+        .iter()
+        .chain(teleassist::scenario::ranges::TEMPLATE_RANGES);
+    for range in ranges {
+        let row = range.markdown_row();
+        assert!(readme.contains(&row), "README.md lacks the row\n{row}");
+    }
 }

@@ -12,4 +12,5 @@ mod slurm_merge;
 mod study_feasibility;
 mod study_figures;
 mod study_punch;
+mod study_resume;
 mod study_statistics;

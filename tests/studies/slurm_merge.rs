@@ -7,9 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use crate::support::feasibility_setup::cli_plan;
 use crate::support::root;
 use teleassist::operator::Method;
-use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
     Shard, StudyPlan, TrialRecord, index_ranges, merge_shards, plan_differences, shard_file_name,
     shard_of_file_name, shards_in_dir, trials_csv,
@@ -17,20 +17,7 @@ use teleassist::studies::feasibility::{
 
 /// The plan of `study scenarios/door-feasibility.toml --operators 1 --time-limit 4` (12 trials).
 fn plan() -> StudyPlan {
-    StudyPlan {
-        scenario: "scenarios/door-feasibility.toml".into(),
-        profiles: vec![
-            "operators/expert.toml".into(),
-            "operators/novice.toml".into(),
-        ],
-        populations: vec!["expert".into(), "novice".into()],
-        operators: 1,
-        seed: 1,
-        starts: vec!["left".into(), "centre".into(), "right".into()],
-        time_limit_s: 4.0,
-        // What the command line runs without `--plant`.
-        plant: PlantBackend::default(),
-    }
+    cli_plan(1, 4.0)
 }
 
 /// Shard `k/n` of `plan` as its file's text, with made-up outcomes.
@@ -49,6 +36,7 @@ fn shard_text(plan: &StudyPlan, k: u64, n: u64) -> String {
             fell_back_to_dc: false,
             fell: false,
             max_opening: "0.400000".into(),
+            fault: None,
         })
         .collect();
     trials_csv(plan, shard, &records)

@@ -3,8 +3,9 @@
 //! is small so that it runs in a debug test: one operator per population, one start pose,
 //! trials cut at 3 simulated seconds (the paper's protocol is the README's main command).
 
-use teleassist::operator::load_profile;
-use teleassist::runtime::{RunError, TrialSettings, TrialSetup};
+use teleassist::operator::{OperatorProfile, load_profile};
+use teleassist::runtime::{FaultKind, InjectedFault, RunError, TrialSettings, TrialSetup};
+use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
     Shard, StudyPlan, StudyReport, merge_shards, run_study, trials_csv,
 };
@@ -19,10 +20,11 @@ fn report_files(report: &StudyReport) -> [String; 3] {
     ]
 }
 
-#[test]
-fn thread_count_and_shards_do_not_change_a_byte() {
-    let scenario = root().join("scenarios/door-feasibility.toml");
-    let setup = TrialSetup::door_assistance(&scenario, TrialSettings::default()).expect("setup");
+/// The expert and novice profiles and a study of one operator each from the right start, seed 5.
+fn one_operator_from_the_right(
+    time_limit_s: f64,
+    plant: PlantBackend,
+) -> (Vec<OperatorProfile>, StudyPlan) {
     let profile_files = ["operators/expert.toml", "operators/novice.toml"];
     let profiles: Vec<_> = profile_files
         .iter()
@@ -35,16 +37,31 @@ fn thread_count_and_shards_do_not_change_a_byte() {
         operators: 1,
         seed: 5,
         starts: vec!["right".into()],
-        time_limit_s: 3.0,
-        plant: teleassist::sim::PlantBackend::default(),
+        time_limit_s,
+        plant,
     };
+    (profiles, plan)
+}
+
+#[test]
+fn thread_count_and_shards_do_not_change_a_byte() {
+    let scenario = root().join("scenarios/door-feasibility.toml");
+    let setup = TrialSetup::door_assistance(&scenario, TrialSettings::default()).expect("setup");
+    let (profiles, plan) = one_operator_from_the_right(3.0, PlantBackend::default());
     let run = |threads: usize, shard: Shard| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .expect("pool");
         pool.install(|| {
-            run_study::<RunError>(&setup, &plan, &profiles, shard, false, &|_, _| Ok(()))
+            run_study::<RunError>(
+                &setup,
+                &plan,
+                &profiles,
+                &plan.shard_keys(shard),
+                false,
+                &|_, _| Ok(()),
+            )
         })
         .expect("study runs")
         .into_iter()
@@ -184,5 +201,62 @@ fn the_study_writes_every_file_without_a_system_font() {
             path.display(),
             bytes.len()
         );
+    }
+}
+
+/// A trial whose physics diverges (forced here by [`InjectedFault`]) ends as a named outcome at
+/// the moment it broke down; the study runs its other trials and reports it, on both plants.
+#[test]
+fn a_diverging_trial_is_a_named_outcome_and_the_study_completes() {
+    let scenario = root().join("scenarios/door-feasibility.toml");
+    for plant in [PlantBackend::default(), PlantBackend::Rapier] {
+        let (profiles, plan) = one_operator_from_the_right(1.5, plant);
+        let broken = plan.key_at(2); // novice 1, right: both methods share the seed
+        let mut settings = TrialSettings::default();
+        settings.plant.backend = plant;
+        settings.injected_fault = Some(InjectedFault {
+            seed: plan.trial_seed(broken),
+            at_s: 0.5,
+        });
+        let setup = TrialSetup::door_assistance(&scenario, settings).expect("setup");
+        let trials = run_study::<RunError>(
+            &setup,
+            &plan,
+            &profiles,
+            &plan.keys(),
+            false,
+            &|_, _| Ok(()),
+        )
+        .expect("the study completes");
+        assert_eq!(trials.len(), 4);
+        for t in &trials {
+            let fault = t.trial.outcome.fault.as_ref();
+            if t.record.key.population == broken.population {
+                let fault = fault
+                    .unwrap_or_else(|| panic!("{plant}: {:?} did not break down", t.record.key));
+                assert_eq!(fault.kind, FaultKind::Diverged, "{plant}: {fault:?}");
+                assert!((0.5..0.6).contains(&fault.at_s), "{plant}: {fault:?}");
+                assert_eq!(t.record.fault, Some(FaultKind::Diverged));
+                assert!(!t.record.completed && !t.record.fell);
+                assert_eq!(t.record.time_on_task_ms, (fault.at_s * 1e3).round() as u64);
+            } else {
+                assert!(fault.is_none(), "{plant}: {fault:?}");
+                assert_eq!(t.record.time_on_task_ms, 1500);
+            }
+        }
+        let report = StudyReport::new(plan.clone(), trials.into_iter().map(|t| t.record).collect());
+        let csv = report.trials_csv();
+        assert_eq!(csv.matches(",diverged\n").count(), 2, "{csv}");
+        assert!(
+            report.markdown().contains("| novice | DC | "),
+            "{}",
+            report.markdown()
+        );
+        let novice_dc = report
+            .cells
+            .iter()
+            .find(|c| c.population == "novice" && c.method == "DC")
+            .expect("cell");
+        assert_eq!(novice_dc.faults, 1);
     }
 }

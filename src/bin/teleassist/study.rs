@@ -1,6 +1,7 @@
 //! `teleassist study`: the feasibility study (paper Table II), whole or one shard.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 use std::time::Instant;
 
 use teleassist::files::write_atomically;
@@ -8,8 +9,8 @@ use teleassist::record;
 use teleassist::runtime::{TrialSetup, WallTimes};
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
-    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialKey, index_ranges, run_study,
-    shard_file_name, shards_in_dir, trials_csv, write_report,
+    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialJournal, TrialKey, TrialRecord,
+    index_ranges, run_study, shard_file_name, shards_in_dir, trials_csv, write_report,
 };
 use teleassist::studies::operator_trial::OperatorTrial;
 
@@ -111,7 +112,6 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         shards_in_dir(out, &plan, Some(shard.count))?;
     }
     let slice = shard.unwrap_or(Shard::WHOLE);
-    let bar = progress::bar(plan.shard_keys(slice).len() as u64, "trials");
     let record_dir = args.record.as_deref();
     let scene_model = record_dir
         .map(|dir| {
@@ -121,13 +121,32 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             record::SceneModel::of(&setup).map_err(|e| failed(&e))
         })
         .transpose()?;
-    let on_trial = |key: TrialKey, trial: &OperatorTrial| -> Result<(), CliError> {
+    // Opened before the first trial: an output directory that cannot be written is named now.
+    let (journal, kept) = TrialJournal::open(out, &plan, slice)?;
+    let journal = Arc::new(journal);
+    let keys: Vec<TrialKey> = plan
+        .shard_keys(slice)
+        .into_iter()
+        .filter(|key| kept.binary_search_by_key(key, |r| r.key).is_err())
+        .collect();
+    let total = plan.shard_len(slice);
+    if !kept.is_empty() {
+        eprintln!(
+            "resuming {}: {} of {total} trials already run",
+            journal.path().display(),
+            kept.len()
+        );
+    }
+    let bar = progress::bar(total, "trials");
+    bar.set_position(kept.len() as u64);
+    stop_cleanly_on_signal(&journal, &bar)?;
+    let on_trial = |row: &TrialRecord, trial: &OperatorTrial| -> Result<(), CliError> {
         if let (Some(dir), Some(scene_model)) = (record_dir, scene_model.as_ref()) {
             let failed =
                 |e: &dyn std::fmt::Display| CliError::argument("--record", dir.display(), e);
             let name = record::trial_file_name(
-                &plan.populations[key.population],
-                key.operator,
+                &plan.populations[row.key.population],
+                row.key.operator,
                 trial.method,
                 &trial.outcome,
             );
@@ -135,6 +154,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
                 .map_err(|e| failed(&e))?;
             write_atomically(&dir.join(name), &bytes).map_err(|e| failed(&e))?;
         }
+        journal.append(row)?;
         bar.inc(1);
         Ok(())
     };
@@ -143,23 +163,24 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             &setup,
             &plan,
             &profiles,
-            slice,
+            &keys,
             record_dir.is_some(),
             &on_trial,
         )
     })?;
     bar.finish_and_clear();
-    let records: Vec<_> = trials.iter().map(|t| t.record.clone()).collect();
+    let mut records = kept.clone();
+    records.extend(trials.iter().map(|t| t.record.clone()));
+    records.sort_by_key(|r| r.key);
     let out_error = |e: &dyn std::fmt::Display| CliError::argument("--out", out.display(), e);
     let wrote = if let Some(shard) = shard {
         let path = out.join(shard_file_name(shard));
-        std::fs::create_dir_all(out).map_err(|e| out_error(&e))?;
         write_atomically(&path, trials_csv(&plan, shard, &records).as_bytes())
             .map_err(|e| out_error(&e))?;
         println!(
             "shard {shard}: {} of {} trials",
             records.len(),
-            plan.keys().len()
+            plan.trial_count()
         );
         path.display().to_string()
     } else {
@@ -171,6 +192,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             out.display()
         )
     };
+    journal.remove()?;
     let mut wall = WallTimes::default();
     for t in &trials {
         wall += t.trial.outcome.profile.total();
@@ -180,9 +202,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         .map(|t| t.trial.outcome.figures.simulated_seconds)
         .sum();
     let share = |x: f64| 100.0 * x / wall.total_s.max(1e-9);
+    let resumed = if kept.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} kept from the stopped run)", kept.len())
+    };
     println!(
-        "wrote {wrote}: {} trials, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",
-        trials.len(),
+        "wrote {wrote}: {} trials{resumed}, {simulated:.0} simulated s in {:.1} s wall on {} threads; trial time: plant {:.0} %, control {:.0} %, assistance {:.0} %, operator {:.1} %, other {:.0} %",
+        trials.len() + kept.len(),
         started.elapsed().as_secs_f64(),
         pool.current_num_threads(),
         share(wall.plant_s),
@@ -215,4 +242,41 @@ fn print_shard_plan(plan: &StudyPlan, count: u64, out: &std::path::Path) -> Resu
     println!("present={}", index_ranges(&present));
     println!("missing={}", index_ranges(&missing));
     Ok(())
+}
+
+/// SIGINT and SIGTERM (and SIGHUP) end the study without a half-written row: the handler holds
+/// the journal, so no row is being written, then says how to resume and exits with 130. The
+/// trials in flight are abandoned; the next run starts them again.
+fn stop_cleanly_on_signal(
+    journal: &Arc<TrialJournal>,
+    bar: &indicatif::ProgressBar,
+) -> Result<(), CliError> {
+    let (journal, bar) = (Arc::clone(journal), bar.clone());
+    let command: Vec<String> = std::env::args().map(|a| shell_word(&a)).collect();
+    ctrlc::set_handler(move || {
+        let _no_row_in_flight = journal.hold();
+        bar.abandon();
+        eprintln!(
+            "\nstopped: {} of {} trials are kept in {}; to run the rest, give the same command again:\n  {}",
+            bar.position(),
+            bar.length().unwrap_or(0),
+            journal.path().display(),
+            command.join(" ")
+        );
+        std::process::exit(130);
+    })
+    .map_err(|e| CliError::argument("signal handler", "SIGINT", e))
+}
+
+/// `word` as a POSIX shell reads it back: bare when it is plain, else single-quoted.
+fn shell_word(word: &str) -> String {
+    let plain = !word.is_empty()
+        && word
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b"-_./=:,+@%".contains(&b));
+    if plain {
+        word.to_string()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
 }

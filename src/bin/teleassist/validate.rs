@@ -1,21 +1,32 @@
-//! `teleassist validate`: every problem of each scenario file.
+//! `teleassist validate`: every problem of each scenario or affordance-template file, and every
+//! quantity outside its plausible physical range as a warning (`teleassist::scenario::ranges`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use teleassist::scenario::{FileError, Problem};
 
 use crate::CliError;
 
 #[derive(clap::Args)]
 pub struct Args {
+    /// Scenario files, or affordance templates (a file with `waypoints` is one).
     #[arg(required = true)]
-    scenarios: Vec<PathBuf>,
+    files: Vec<PathBuf>,
 }
 
-/// Prints `ok: <file>` or every problem of each scenario; fails if any file has a problem.
+/// Prints `ok: <file>` and its warnings, or every problem of each file; fails if any file has
+/// a problem (warnings do not fail).
 pub fn run(args: &Args) -> Result<(), CliError> {
     let mut failed = 0;
-    for path in &args.scenarios {
-        match teleassist::scenario::load_scenario(path) {
-            Ok(_) => println!("ok: {}", path.display()),
+    for path in &args.files {
+        match checked(path) {
+            Ok(warnings) if warnings.is_empty() => println!("ok: {}", path.display()),
+            Ok(warnings) => {
+                println!("ok: {} ({} warning(s))", path.display(), warnings.len());
+                for w in warnings {
+                    println!("  warning: {w}");
+                }
+            }
             Err(e) => {
                 failed += 1;
                 eprintln!("error: {e}");
@@ -26,4 +37,20 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         return Err(CliError::Reported(format!("{failed} files with problems")));
     }
     Ok(())
+}
+
+/// The warnings of a valid file: a template when its TOML has `waypoints`, else a scenario.
+fn checked(path: &Path) -> Result<Vec<Problem>, FileError> {
+    let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let is_template = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("waypoints"));
+    if is_template {
+        teleassist::assist::parse_template_with_warnings(&text, path).map(|(_, w)| w)
+    } else {
+        teleassist::scenario::parse_scenario_with_warnings(&text, path).map(|(_, w)| w)
+    }
 }

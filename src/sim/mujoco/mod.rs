@@ -43,7 +43,7 @@
 
 mod mjcf;
 
-use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
+use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase, MjtWarning};
 use nalgebra::{DVector, Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use self::mjcf::{RobotGeom, write_scene};
@@ -438,6 +438,27 @@ impl Engine for MujocoPlant {
             v + omega.cross(&(p.coords - Vector3::from(data.xipos()[id])))
         };
         core.record_touches(shapes, velocity_at);
+    }
+
+    /// MuJoCo resets `qpos`, `qvel` and `qacc` to the model's defaults, with a warning, when
+    /// one of them turns non-finite or beyond its `mjMAXVAL` (1e10): the state read back would
+    /// look sane while the trial's motion is lost.
+    fn engine_reset(&self) -> Option<String> {
+        let warnings = self.data.warning();
+        [
+            (MjtWarning::mjWARN_BADQPOS, "qpos"),
+            (MjtWarning::mjWARN_BADQVEL, "qvel"),
+            (MjtWarning::mjWARN_BADQACC, "qacc"),
+        ]
+        .into_iter()
+        .map(|(w, what)| (w as usize, what))
+        .find(|&(w, _)| warnings[w].number > 0)
+        .map(|(w, what)| {
+            format!(
+                "MuJoCo reset its state after a bad {what} (warning {w}, {} times)",
+                warnings[w].number
+            )
+        })
     }
 }
 

@@ -18,16 +18,22 @@
 //! trials, and [`StudyReport`] (`report.rs`) renders the merged rows into the same bytes as one run. One run
 //! goes through the same rows (times kept in whole milliseconds), so the two cannot drift.
 //!
+//! **Resume.** A run journals each trial's row as it finishes (`journal.rs`, [`TrialJournal`]);
+//! a run started where a stopped run of the same plan and shard left its journal runs only the
+//! trials missing from it, and writes the bytes one uninterrupted run does.
+//!
 //! **Statistics** ([`crate::studies::statistics`]): per population and method, the mean (SD) over
 //! operators of each operator's completion rate, mean time on task over its completed trials,
 //! and mean failed attempts, as the paper reports them; a 95 % percentile bootstrap interval of
 //! each mean over operators; and a paired sign-flip permutation test of DC against DC-AA on the
 //! per-operator means. Everything is seeded from the plan: same plan, same bytes.
 
+mod journal;
 mod plan;
 mod report;
 mod shards;
 
+pub use journal::{TrialJournal, journal_file_name, read_journal};
 pub use plan::{
     MAX_OPERATORS, PAPER_OPERATORS, PAPER_TABLE_II, Shard, StudyPlan, StudyTrial, TrialKey,
     TrialRecord, run_study,
@@ -74,6 +80,7 @@ mod tests {
             fell_back_to_dc: false,
             fell: false,
             max_opening: "0.350000".into(),
+            fault: None,
         }
     }
 
@@ -228,6 +235,56 @@ mod tests {
             assert!(e.to_string().starts_with("t.csv:13: "), "{e}");
             assert!(e.to_string().contains(expected), "{e}");
         }
+    }
+
+    #[test]
+    fn faults_round_trip_and_files_from_before_the_fault_column_still_read() {
+        let plan = plan();
+        let mut rows = records(&plan);
+        rows[3].fault = Some(crate::runtime::FaultKind::Diverged);
+        rows[5].fault = Some(crate::runtime::FaultKind::ControllerFailed);
+        let text = trials_csv(&plan, Shard::WHOLE, &rows);
+        assert!(text.contains(",diverged\n") && text.contains(",controller-failed\n"));
+        let (_, _, parsed) = parse_trials_csv("t.csv", &text).expect("parses");
+        assert_eq!(parsed, rows);
+        let e = parse_trials_csv("t.csv", &text.replacen(",diverged\n", ",exploded\n", 1))
+            .expect_err("an unknown fault");
+        assert!(
+            e.to_string()
+                .contains("fault \"exploded\": expected none, diverged, controller-failed"),
+            "{e}"
+        );
+        // The layout before the column: the same rows, none of them faulted.
+        let clean = records(&plan);
+        let old: String = trials_csv(&plan, Shard::WHOLE, &clean)
+            .lines()
+            .map(|l| {
+                let l = l.strip_suffix(",fault").unwrap_or(l);
+                format!("{}\n", l.strip_suffix(",none").unwrap_or(l))
+            })
+            .collect();
+        assert!(!old.contains("none"));
+        let (_, _, parsed) = parse_trials_csv("old.csv", &old).expect("the old layout parses");
+        assert_eq!(parsed, clean);
+        let mixed = old.replacen(",0.350000\n", ",0.350000,none\n", 1);
+        let e = parse_trials_csv("t.csv", &mixed).expect_err("a row of the other layout");
+        assert!(
+            e.to_string().contains("expected 16 fields, found 17"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn index_of_inverts_key_at() {
+        let plan = plan();
+        for (j, key) in plan.keys().into_iter().enumerate() {
+            assert_eq!(plan.index_of(key), Some(j as u64));
+        }
+        let outside = TrialKey {
+            operator: 3,
+            ..plan.key_at(0)
+        };
+        assert_eq!(plan.index_of(outside), None);
     }
 
     #[test]

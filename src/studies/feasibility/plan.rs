@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use crate::operator::{Method, OperatorProfile};
 use crate::random::derive_seed;
-use crate::runtime::{FailureKind, RunError, TrialSetup};
+use crate::runtime::{FailureKind, FaultKind, RunError, TrialSetup};
 use crate::sim::PlantBackend;
 use crate::studies::operator_trial::{
     OperatorTrial, OperatorTrialSpec, population_key, run_operator_trial,
@@ -116,6 +116,20 @@ impl StudyPlan {
         }
     }
 
+    /// The place (0-based) of trial `key` in plan order, the inverse of [`StudyPlan::key_at`];
+    /// `None` for a key outside the plan.
+    pub fn index_of(&self, key: TrialKey) -> Option<u64> {
+        let method = Method::ALL.iter().position(|&m| m == key.method)? as u64;
+        let inside = key.population < self.populations.len()
+            && (1..=self.operators).contains(&key.operator)
+            && key.start < self.starts.len();
+        inside.then(|| {
+            let operators = key.population as u64 * self.operators + key.operator - 1;
+            (operators * self.starts.len() as u64 + key.start as u64) * Method::ALL.len() as u64
+                + method
+        })
+    }
+
     /// Every trial of the plan, in order.
     pub fn keys(&self) -> Vec<TrialKey> {
         self.shard_keys(Shard::WHOLE)
@@ -179,6 +193,8 @@ pub struct TrialRecord {
     pub fell: bool,
     /// Largest door opening, rad, to 6 decimals.
     pub max_opening: String,
+    /// What broke down, when the simulation could not carry the trial on.
+    pub fault: Option<FaultKind>,
 }
 
 impl TrialRecord {
@@ -194,6 +210,7 @@ impl TrialRecord {
             fell_back_to_dc: trial.fell_back_to_dc,
             fell: outcome.fell,
             max_opening: format!("{:.6}", outcome.max_opening_rad()),
+            fault: outcome.fault.as_ref().map(|f| f.kind),
         }
     }
 
@@ -214,37 +231,34 @@ pub struct StudyTrial {
     pub trial: OperatorTrial,
 }
 
-/// Runs the shard's trials in parallel on the current rayon pool; results in plan order
-/// whatever the thread count. With `record_scene` each trial keeps what an MCAP recording
-/// needs; `on_trial` sees each outcome as it finishes (to record it, count progress), after
+/// Runs the trials `keys` (a shard's, or what a resumed run has left of them) in parallel on the
+/// current rayon pool; results in the order of `keys` whatever the thread count. With `record_scene` each trial keeps what an MCAP recording
+/// needs; `on_trial` sees each row and outcome as it finishes (to record, journal, count it), after
 /// which the history and scene are dropped.
 pub fn run_study<E>(
     setup: &TrialSetup,
     plan: &StudyPlan,
     profiles: &[OperatorProfile],
-    shard: Shard,
+    keys: &[TrialKey],
     record_scene: bool,
-    on_trial: &(dyn Fn(TrialKey, &OperatorTrial) -> Result<(), E> + Sync),
+    on_trial: &(dyn Fn(&TrialRecord, &OperatorTrial) -> Result<(), E> + Sync),
 ) -> Result<Vec<StudyTrial>, E>
 where
     E: From<RunError> + Send,
 {
     use rayon::prelude::*;
-    plan.shard_keys(shard)
-        .par_iter()
+    keys.par_iter()
         .map(|&key| {
             let spec = OperatorTrialSpec {
                 record_scene,
                 ..plan.trial_spec(profiles, key)
             };
             let mut trial = run_operator_trial(setup, &spec)?;
-            on_trial(key, &trial)?;
+            let record = TrialRecord::from_trial(key, &trial);
+            on_trial(&record, &trial)?;
             trial.outcome.history = Vec::new();
             trial.outcome.scene = None;
-            Ok(StudyTrial {
-                record: TrialRecord::from_trial(key, &trial),
-                trial,
-            })
+            Ok(StudyTrial { record, trial })
         })
         .collect()
 }

@@ -45,6 +45,9 @@ pub struct Cell {
     pub failures_by_kind: [usize; 4],
     pub fell_back_to_dc: usize,
     pub fell: usize,
+    /// Trials the simulation could not carry on ([`crate::runtime::TrialFault`]): counted as
+    /// not completed, at the time they broke down.
+    pub faults: usize,
     /// The paper's mean and SD, when it reports this cell.
     pub paper: Option<PaperCell>,
 }
@@ -191,6 +194,7 @@ impl StudyReport {
                     }),
                     fell_back_to_dc: rows.iter().filter(|r| r.fell_back_to_dc).count(),
                     fell: rows.iter().filter(|r| r.fell).count(),
+                    faults: rows.iter().filter(|r| r.fault.is_some()).count(),
                     paper,
                 });
             }
@@ -318,8 +322,8 @@ impl StudyReport {
         s += "\nPaper: Penco et al. 2024, Table II (4 experts, 4 novices, 3 trials each by each method).\n\n";
         s += "## Statistics\n\n";
         s += "95 % percentile bootstrap intervals of the mean over operators (4000 resamples); p: two-sided paired sign-flip permutation test of DC-AA − DC over operators (exact up to 16 operators, so with 4 operators p ≥ 0.125 whatever the effect).\n\n";
-        s += "| population | method | completion [%] (95 % CI) | time on task [s] (95 % CI) | failed attempts (95 % CI) | failures by kind | fell back to DC | robot fell |\n";
-        s += "|---|---|---|---|---|---|---|---|\n";
+        s += "| population | method | completion [%] (95 % CI) | time on task [s] (95 % CI) | failed attempts (95 % CI) | failures by kind | fell back to DC | robot fell | faults |\n";
+        s += "|---|---|---|---|---|---|---|---|---|\n";
         let ci = |m: &Measure, digits: usize| match (m.mean, m.ci95) {
             (Some(mean), Some([lo, hi])) => {
                 format!("{mean:.digits$} [{lo:.digits$}, {hi:.digits$}]")
@@ -329,7 +333,7 @@ impl StudyReport {
         for c in &self.cells {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {}/{} | {}/{} |",
+                "| {} | {} | {} | {} | {} | {} | {}/{} | {}/{} | {}/{} |",
                 c.population,
                 c.method,
                 ci(&c.completion_percent, 1),
@@ -344,9 +348,11 @@ impl StudyReport {
                 c.trials,
                 c.fell,
                 c.trials,
+                c.faults,
+                c.trials,
             );
         }
-        s += "\nFailures by kind: missed grasp / turned but latched / both / not pushed open.\n\n";
+        s += "\nFailures by kind: missed grasp / turned but latched / both / not pushed open. Faults: trials the simulation could not carry on (the plant's state diverged, or the controller failed; the `fault` column of trials.csv), counted as not completed.\n\n";
         s += "| population | measure | operators | DC-AA − DC | p | DC-AA better |\n";
         s += "|---|---|---|---|---|---|\n";
         for c in &self.comparisons {

@@ -9,10 +9,13 @@ use std::path::Path;
 
 use super::plan::{MAX_OPERATORS, Shard, StudyPlan, TrialKey, TrialRecord};
 use crate::operator::Method;
+use crate::runtime::FaultKind;
 use crate::sim::PlantBackend;
 
 const CSV_MAGIC: &str = "# teleassist feasibility study trials";
-const CSV_COLUMNS: &str = "population,operator,start,method,seed,completed,time_on_task_s,attempts,failed_attempts,missed_grasp,turned_but_latched,both,not_pushed_open,fell_back_to_dc,fell,max_opening_rad";
+const CSV_COLUMNS: &str = "population,operator,start,method,seed,completed,time_on_task_s,attempts,failed_attempts,missed_grasp,turned_but_latched,both,not_pushed_open,fell_back_to_dc,fell,max_opening_rad,fault";
+/// The columns before `fault` was added (2026-12-24): such a file's trials had none.
+const CSV_COLUMNS_WITHOUT_FAULT: &str = "population,operator,start,method,seed,completed,time_on_task_s,attempts,failed_attempts,missed_grasp,turned_but_latched,both,not_pushed_open,fell_back_to_dc,fell,max_opening_rad";
 
 /// The plan's header fields, named and written as in the CSV (one place for the writer and for
 /// the messages that say how two plans differ).
@@ -52,6 +55,15 @@ pub fn plan_differences(theirs: &StudyPlan, ours: &StudyPlan, ours_name: &str) -
 
 /// The rows of `records` (plan order) as CSV, the plan and the shard in `#` lines before.
 pub fn trials_csv(plan: &StudyPlan, shard: Shard, records: &[TrialRecord]) -> String {
+    let mut s = trials_csv_header(plan, shard);
+    for r in records {
+        s.push_str(&trials_csv_row(plan, r));
+    }
+    s
+}
+
+/// The lines before the rows: the plan and the shard, then the column names.
+pub(super) fn trials_csv_header(plan: &StudyPlan, shard: Shard) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "{CSV_MAGIC}");
     for (name, value) in plan_fields(plan) {
@@ -59,31 +71,33 @@ pub fn trials_csv(plan: &StudyPlan, shard: Shard, records: &[TrialRecord]) -> St
     }
     let _ = writeln!(s, "# shard = {shard}");
     let _ = writeln!(s, "{CSV_COLUMNS}");
-    let flag = |b: bool| if b { "yes" } else { "no" };
-    for r in records {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{}.{:03},{},{},{},{},{},{},{},{},{}",
-            plan.populations[r.key.population],
-            r.key.operator,
-            plan.starts[r.key.start],
-            r.key.method.name(),
-            r.seed,
-            flag(r.completed),
-            r.time_on_task_ms / 1000,
-            r.time_on_task_ms % 1000,
-            r.attempts,
-            r.failed(),
-            r.failures[0],
-            r.failures[1],
-            r.failures[2],
-            r.failures[3],
-            flag(r.fell_back_to_dc),
-            flag(r.fell),
-            r.max_opening
-        );
-    }
     s
+}
+
+/// One trial's row, its newline included.
+pub(super) fn trials_csv_row(plan: &StudyPlan, r: &TrialRecord) -> String {
+    let flag = |b: bool| if b { "yes" } else { "no" };
+    format!(
+        "{},{},{},{},{},{},{}.{:03},{},{},{},{},{},{},{},{},{},{}\n",
+        plan.populations[r.key.population],
+        r.key.operator,
+        plan.starts[r.key.start],
+        r.key.method.name(),
+        r.seed,
+        flag(r.completed),
+        r.time_on_task_ms / 1000,
+        r.time_on_task_ms % 1000,
+        r.attempts,
+        r.failed(),
+        r.failures[0],
+        r.failures[1],
+        r.failures[2],
+        r.failures[3],
+        flag(r.fell_back_to_dc),
+        flag(r.fell),
+        r.max_opening,
+        r.fault.map_or("none", FaultKind::name)
+    )
 }
 
 /// A problem with a shard file, at a line (1-based; 0: the file as a whole).
@@ -100,12 +114,47 @@ pub fn parse_trials_csv(
     path: &str,
     text: &str,
 ) -> Result<(StudyPlan, Shard, Vec<TrialRecord>), ShardError> {
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    let (plan, shard, layout) = parse_trials_head(path, &mut lines)?;
+    let mut records = Vec::new();
+    for (n, line) in lines {
+        records.push(parse_trials_row(path, &plan, layout, n, line)?);
+    }
     let error = |line: usize, message: String| ShardError {
         path: path.to_string(),
         line,
         message,
     };
-    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+    let expected = plan.shard_len(shard);
+    // The length first: with it equal to the shard's, every index below is a trial of the plan.
+    let in_order = || {
+        records
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.key == plan.key_at(shard.index - 1 + i as u64 * shard.count))
+    };
+    if records.len() as u64 != expected || !in_order() {
+        return Err(error(
+            0,
+            format!(
+                "holds {} trials; shard {shard} of its plan holds {expected} (in plan order): the file is incomplete or edited",
+                records.len(),
+            ),
+        ));
+    }
+    Ok((plan, shard, records))
+}
+
+/// The lines before the rows, numbered from 1: the plan, the shard and the column names.
+pub(super) fn parse_trials_head<'a>(
+    path: &str,
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+) -> Result<(StudyPlan, Shard, Layout), ShardError> {
+    let error = |line: usize, message: String| ShardError {
+        path: path.to_string(),
+        line,
+        message,
+    };
     let mut next = |what: &str| {
         lines
             .next()
@@ -180,125 +229,143 @@ pub fn parse_trials_csv(
         plant,
     };
     let (n, columns) = next("the column names")?;
-    if columns != CSV_COLUMNS {
-        return Err(error(n, format!("expected the columns {CSV_COLUMNS:?}")));
-    }
-    let mut records = Vec::new();
-    for (n, line) in lines {
-        let fields: Vec<&str> = line.split(',').collect();
-        if fields.len() != 16 {
-            return Err(error(
-                n,
-                format!("expected 16 fields, found {}", fields.len()),
-            ));
-        }
-        let field = |i: usize| fields[i];
-        let bad = |i: usize, expected: &str| {
-            let name = CSV_COLUMNS.split(',').nth(i).unwrap_or("?");
-            error(n, format!("{name} {:?}: expected {expected}", fields[i]))
-        };
-        let index = |i: usize, names: &[String]| {
-            names
-                .iter()
-                .position(|x| x == field(i))
-                .ok_or_else(|| bad(i, &format!("one of {}", names.join(", "))))
-        };
-        let number = |i: usize| field(i).parse::<usize>().map_err(|_| bad(i, "a count"));
-        let flag = |i: usize| match field(i) {
-            "yes" => Ok(true),
-            "no" => Ok(false),
-            _ => Err(bad(i, "yes or no")),
-        };
-        let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
-        let time_on_task_ms = field(6)
-            .split_once('.')
-            .filter(|(s, ms)| digits(s) && digits(ms) && ms.len() == 3)
-            .and_then(|(s, ms)| {
-                s.parse::<u64>()
-                    .ok()?
-                    .checked_mul(1000)?
-                    .checked_add(ms.parse::<u64>().ok()?)
-            })
-            .ok_or_else(|| bad(6, "seconds with 3 decimals"))?;
-        let operator = field(1)
-            .parse::<u64>()
-            .ok()
-            .filter(|&i| (1..=plan.operators).contains(&i))
-            .ok_or_else(|| bad(1, &format!("an operator 1..={}", plan.operators)))?;
-        // A trial ends at the time limit at the latest (the limit rounded as the times are).
-        if time_on_task_ms as f64 > (plan.time_limit_s * 1000.0).round() {
-            return Err(bad(
-                6,
-                &format!("at most the time limit, {} s", plan.time_limit_s),
-            ));
-        }
-        let max_opening = field(15);
-        if !max_opening
-            .parse::<f64>()
-            .is_ok_and(|a| a.is_finite() && a >= 0.0)
-        {
-            return Err(bad(15, "a finite angle ≥ 0"));
-        }
-        let failures = [number(9)?, number(10)?, number(11)?, number(12)?];
-        let total = failures
-            .iter()
-            .try_fold(0usize, |sum, &k| sum.checked_add(k));
-        let failed = number(8)?;
-        if total != Some(failed) {
-            return Err(bad(8, "the sum of the four kinds"));
-        }
-        // Every failed attempt was an attempt, and at most the last one was not a failure.
-        let attempts = number(7)?;
-        let most = failed.saturating_add(1);
-        if !(failed..=most).contains(&attempts) {
-            return Err(bad(
-                7,
-                &format!("{failed} or {most} (the failed attempts or one more)"),
-            ));
-        }
-        let key = TrialKey {
-            population: index(0, &plan.populations)?,
-            operator,
-            start: index(2, &plan.starts)?,
-            method: Method::parse(field(3)).ok_or_else(|| bad(3, "DC or DC-AA"))?,
-        };
-        let seed = plan.trial_seed(key);
-        if field(4).parse::<u64>().ok() != Some(seed) {
-            return Err(bad(
-                4,
-                &format!("{seed}, the seed the plan gives this trial"),
-            ));
-        }
-        records.push(TrialRecord {
-            key,
-            seed,
-            completed: flag(5)?,
-            time_on_task_ms,
-            attempts,
-            failures,
-            fell_back_to_dc: flag(13)?,
-            fell: flag(14)?,
-            max_opening: max_opening.to_string(),
-        });
-    }
-    let expected = plan.shard_len(shard);
-    // The length first: with it equal to the shard's, every index below is a trial of the plan.
-    let in_order = || {
-        records
-            .iter()
-            .enumerate()
-            .all(|(i, r)| r.key == plan.key_at(shard.index - 1 + i as u64 * shard.count))
+    let layout = match columns {
+        CSV_COLUMNS => Layout::WithFault,
+        CSV_COLUMNS_WITHOUT_FAULT => Layout::WithoutFault,
+        _ => return Err(error(n, format!("expected the columns {CSV_COLUMNS:?}"))),
     };
-    if records.len() as u64 != expected || !in_order() {
+    Ok((plan, shard, layout))
+}
+
+/// Which columns a trials CSV has: today's, or those before the `fault` column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Layout {
+    WithFault,
+    WithoutFault,
+}
+
+/// Row `line` (at line `n`) of a trials CSV of `plan` in `layout`, every field checked against
+/// the plan.
+pub(super) fn parse_trials_row(
+    path: &str,
+    plan: &StudyPlan,
+    layout: Layout,
+    n: usize,
+    line: &str,
+) -> Result<TrialRecord, ShardError> {
+    let error = |line: usize, message: String| ShardError {
+        path: path.to_string(),
+        line,
+        message,
+    };
+    let fields: Vec<&str> = line.split(',').collect();
+    let count = match layout {
+        Layout::WithFault => 17,
+        Layout::WithoutFault => 16,
+    };
+    if fields.len() != count {
         return Err(error(
-            0,
-            format!(
-                "holds {} trials; shard {shard} of its plan holds {expected} (in plan order): the file is incomplete or edited",
-                records.len(),
-            ),
+            n,
+            format!("expected {count} fields, found {}", fields.len()),
         ));
     }
-    Ok((plan, shard, records))
+    let field = |i: usize| fields[i];
+    let bad = |i: usize, expected: &str| {
+        let name = CSV_COLUMNS.split(',').nth(i).unwrap_or("?");
+        error(n, format!("{name} {:?}: expected {expected}", fields[i]))
+    };
+    let index = |i: usize, names: &[String]| {
+        names
+            .iter()
+            .position(|x| x == field(i))
+            .ok_or_else(|| bad(i, &format!("one of {}", names.join(", "))))
+    };
+    let number = |i: usize| field(i).parse::<usize>().map_err(|_| bad(i, "a count"));
+    let flag = |i: usize| match field(i) {
+        "yes" => Ok(true),
+        "no" => Ok(false),
+        _ => Err(bad(i, "yes or no")),
+    };
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    let time_on_task_ms = field(6)
+        .split_once('.')
+        .filter(|(s, ms)| digits(s) && digits(ms) && ms.len() == 3)
+        .and_then(|(s, ms)| {
+            s.parse::<u64>()
+                .ok()?
+                .checked_mul(1000)?
+                .checked_add(ms.parse::<u64>().ok()?)
+        })
+        .ok_or_else(|| bad(6, "seconds with 3 decimals"))?;
+    let operator = field(1)
+        .parse::<u64>()
+        .ok()
+        .filter(|&i| (1..=plan.operators).contains(&i))
+        .ok_or_else(|| bad(1, &format!("an operator 1..={}", plan.operators)))?;
+    // A trial ends at the time limit at the latest (the limit rounded as the times are).
+    if time_on_task_ms as f64 > (plan.time_limit_s * 1000.0).round() {
+        return Err(bad(
+            6,
+            &format!("at most the time limit, {} s", plan.time_limit_s),
+        ));
+    }
+    let max_opening = field(15);
+    if !max_opening
+        .parse::<f64>()
+        .is_ok_and(|a| a.is_finite() && a >= 0.0)
+    {
+        return Err(bad(15, "a finite angle ≥ 0"));
+    }
+    let failures = [number(9)?, number(10)?, number(11)?, number(12)?];
+    let total = failures
+        .iter()
+        .try_fold(0usize, |sum, &k| sum.checked_add(k));
+    let failed = number(8)?;
+    if total != Some(failed) {
+        return Err(bad(8, "the sum of the four kinds"));
+    }
+    // Every failed attempt was an attempt, and at most the last one was not a failure.
+    let attempts = number(7)?;
+    let most = failed.saturating_add(1);
+    if !(failed..=most).contains(&attempts) {
+        return Err(bad(
+            7,
+            &format!("{failed} or {most} (the failed attempts or one more)"),
+        ));
+    }
+    // The field count is the layout's: a file without the column had no faults.
+    let fault = match fields.get(16).copied() {
+        None | Some("none") => None,
+        Some(name) => Some(FaultKind::parse(name).ok_or_else(|| {
+            let names: Vec<&str> = FaultKind::ALL.iter().map(|k| k.name()).collect();
+            bad(16, &format!("none, {}", names.join(", ")))
+        })?),
+    };
+    let key = TrialKey {
+        population: index(0, &plan.populations)?,
+        operator,
+        start: index(2, &plan.starts)?,
+        method: Method::parse(field(3)).ok_or_else(|| bad(3, "DC or DC-AA"))?,
+    };
+    let seed = plan.trial_seed(key);
+    if field(4).parse::<u64>().ok() != Some(seed) {
+        return Err(bad(
+            4,
+            &format!("{seed}, the seed the plan gives this trial"),
+        ));
+    }
+    Ok(TrialRecord {
+        key,
+        seed,
+        completed: flag(5)?,
+        time_on_task_ms,
+        attempts,
+        failures,
+        fell_back_to_dc: flag(13)?,
+        fell: flag(14)?,
+        max_opening: max_opening.to_string(),
+        fault,
+    })
 }
 
 /// Merges the shards `1/n … n/n` of one plan (any order) into the plan's rows.
