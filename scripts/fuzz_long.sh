@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Long fuzzing runs, recorded: for each TARGET, runs `cargo fuzz` for SECONDS on the committed
 # corpus (fuzz/corpus/TARGET) and seeds, minimizes the corpus (`cargo fuzz cmin`), and appends
-# one row to results/fuzz-runs.csv (results/fuzz.md sums them). A crash stops the script with
+# one row to results/fuzz-runs.csv; scripts/fuzz_table.py then rewrites results/fuzz.md's table. A crash stops the script with
 # libFuzzer's artifact named; fix it, add the input as a regression test, and run again.
 #
 #   scripts/fuzz_long.sh SECONDS TARGET [TARGET ...]
@@ -33,4 +33,5 @@ when = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%MZ")
 print(f"{target},{when},{seconds},{runs},{rate},{cov},{ft},{files},0")
 PY
   rm -f "$log"
+  python3 scripts/fuzz_table.py
 done

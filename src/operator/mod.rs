@@ -29,7 +29,8 @@ pub use policy::{
 pub use profile::{
     AwarenessParams, AwarenessProfile, Distribution, Domain, MAX_REDRAWS, MotorParams,
     MotorProfile, OperatorParams, OperatorProfile, ProfileError, TimingParams, TimingProfile,
-    TrackingParams, TrackingProfile, load_profile, parse_profile,
+    TrackingParams, TrackingProfile, load_profile, parse_profile, parse_profile_with_warnings,
+    profile_ranges,
 };
 pub use script::{SETTLED_FROM, Script, ScriptDriver, ScriptedPush};
 pub use scripted::{ScriptedOperator, ScriptedOperatorSpec};

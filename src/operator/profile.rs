@@ -37,6 +37,8 @@ use toml::Spanned;
 use crate::random::{standard_normal, uniform};
 use crate::scenario::Problem;
 use crate::scenario::load::{FileError, Validator, toml_problem};
+use crate::scenario::ranges::QuantityRange;
+use std::f64::consts::PI;
 
 /// Redraws of an out-of-domain normal or lognormal draw before falling back to its centre.
 pub const MAX_REDRAWS: usize = 64;
@@ -220,15 +222,26 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
-/// Checks one parameter's distribution against its domain; every problem carries `field` and
-/// the parameter's line.
+/// What validating a profile found: problems (the file is refused) and warnings.
+#[derive(Default)]
+struct Found {
+    problems: Vec<Problem>,
+    warnings: Vec<Problem>,
+}
+
+/// Checks one parameter's distribution against its domain, then against its physical range
+/// (`range.field` names it): the spread (a fixed value, a uniform's ends, a normal's mean ± 3 sd,
+/// a lognormal's median·exp(±3 sigma)) must stay meaningful, and the centre (the value, the mean,
+/// the median, the uniform's middle) should be plausible, else a warning. Every problem and
+/// warning carries the parameter's line.
 fn validate_distribution(
     text: &str,
-    field: &str,
     spanned: &Spanned<DistributionFile>,
     domain: Domain,
-    problems: &mut Vec<Problem>,
+    quantity: &QuantityRange,
+    found: &mut Found,
 ) -> Option<Distribution> {
+    let field = quantity.field;
     let line = line_of(text, spanned.span().start);
     let mut v = Validator::default();
     let file = spanned.get_ref();
@@ -328,11 +341,31 @@ fn validate_distribution(
     } else {
         None
     };
+    if let Some(d) = distribution.filter(|_| v.problems.is_empty()) {
+        let (centre, [low, high]) = match d {
+            Distribution::Fixed(x) => (x, [x, x]),
+            Distribution::Normal { mean, sd } => (mean, [mean - 3.0 * sd, mean + 3.0 * sd]),
+            Distribution::Uniform { low, high } => (0.5 * (low + high), [low, high]),
+            Distribution::LogNormal { median, sigma } => (
+                median,
+                [median * (-3.0 * sigma).exp(), median * (3.0 * sigma).exp()],
+            ),
+        };
+        let [m0, m1] = quantity.meaningful;
+        let reach = if low < m0 { low } else { high };
+        if low < m0 || high > m1 {
+            v.physical_of(field, "the population reaches", reach, quantity);
+        } else {
+            v.physical_of(field, "its centre", centre, quantity);
+        }
+    }
     let ok = v.problems.is_empty();
-    problems.extend(v.problems.into_iter().map(|p| Problem {
+    let at_line = |p: Problem| Problem {
         line: Some(line),
         ..p
-    }));
+    };
+    found.problems.extend(v.problems.into_iter().map(at_line));
+    found.warnings.extend(v.warnings.into_iter().map(at_line));
     distribution.filter(|_| ok)
 }
 
@@ -343,7 +376,8 @@ macro_rules! parameter_section {
         $(#[$profile_doc:meta])* $Profile:ident,
         $(#[$params_doc:meta])* $Params:ident,
         $File:ident, $section:literal {
-            $( $(#[$doc:meta])* $field:ident: $domain:expr, )+
+            $( $(#[$doc:meta])* $field:ident: $domain:expr,
+               $unit:literal, [$p0:expr, $p1:expr], [$m0:expr, $m1:expr], $source:literal; )+
         }
     ) => {
         #[derive(Debug, Clone, Deserialize)]
@@ -365,14 +399,26 @@ macro_rules! parameter_section {
         }
 
         impl $File {
-            fn validate(&self, text: &str, problems: &mut Vec<Problem>) -> Option<$Profile> {
+            /// The section's physical ranges, in file order.
+            const RANGES: &'static [QuantityRange] = &[$(
+                QuantityRange {
+                    field: concat!($section, ".", stringify!($field)),
+                    unit: $unit,
+                    plausible: [$p0, $p1],
+                    meaningful: [$m0, $m1],
+                    source: $source,
+                },
+            )+];
+
+            fn validate(&self, text: &str, found: &mut Found) -> Option<$Profile> {
+                let mut ranges = Self::RANGES.iter();
                 $(
                     let $field = validate_distribution(
                         text,
-                        concat!($section, ".", stringify!($field)),
                         &self.$field,
                         $domain,
-                        problems,
+                        ranges.next()?,
+                        found,
                     );
                 )+
                 Some($Profile { $( $field: $field?, )+ })
@@ -403,26 +449,44 @@ parameter_section! {
     MotorFile, "motor" {
         /// Fitts' law intercept `a` of `MT = a + b log₂(D/W + 1)`, s.
         fitts_intercept_s: Domain::NON_NEGATIVE,
+            "s", [0.0, 0.4], [0.0, 10.0],
+            "MacKenzie 1992: Fitts intercepts of 0.1–0.2 s";
         /// Fitts' law slope `b`, s/bit.
         fitts_slope_s_per_bit: Domain::POSITIVE,
+            "s/bit", [0.05, 0.4], [0.0, 10.0],
+            "MacKenzie 1992: slopes of 0.1–0.2 s/bit, slower through a remote robot";
         /// Per-axis SD of the aimed endpoint's offset from the goal, m (speed-independent).
         constant_noise_m: Domain::NON_NEGATIVE,
+            "m", [0.0, 0.03], [0.0, 1.0],
+            "aimed endpoints scatter by millimetres to a couple of centimetres per axis";
         /// Per-axis SD of the aimed orientation's offset from the goal, rad.
         constant_noise_rad: Domain::NON_NEGATIVE,
+            "rad", [0.0, 0.2], [0.0, PI],
+            "aimed orientations scatter by a few degrees";
         /// Signal-dependent noise: per-axis SD of the path deviation per unit of current
         /// speed, m per m/s (and rad per rad/s for orientation), s.
         signal_dependent_noise_s: Domain::NON_NEGATIVE,
+            "s", [0.0, 0.05], [0.0, 1.0],
+            "Harris & Wolpert 1998: noise SD proportional to speed, a few percent of it";
         /// Correlation time of the signal-dependent deviation (a unit-variance
         /// Ornstein–Uhlenbeck process scaled by the speed), s.
         noise_correlation_s: Domain::POSITIVE,
+            "s", [0.01, 1.0], [0.0, 60.0],
+            "a path deviation smooth over a fraction of a reach";
         /// Physiological tremor frequency, Hz.
         tremor_frequency_hz: Domain::BELOW_TRACKER_NYQUIST_HZ,
+            "Hz", [4.0, 12.0], [0.0, 45.0],
+            "Elble & Koller 1990: physiological tremor 8–12 Hz, pathological down to 4 Hz";
         /// Physiological tremor amplitude per axis (peak of the sinusoid), m.
         tremor_amplitude_m: Domain::NON_NEGATIVE,
+            "m", [0.0, 0.002], [0.0, 0.1],
+            "Elble & Koller 1990: physiological tremor below 1 mm";
         /// Peak hand speed the operator allows itself when driving the robot, m/s: a reach
         /// takes at least `1.875·D/v` (the minimum-jerk peak is 1.875 times the mean speed), so
         /// that the robot can follow; `D` counts a turn at 0.1 m per radian.
         peak_speed_m_per_s: Domain::POSITIVE,
+            "m/s", [0.05, 2.0], [0.0, 20.0],
+            "human reaching peaks at 1–2 m/s; driving a robot, a few tenths";
     }
 }
 
@@ -434,8 +498,12 @@ parameter_section! {
     TrackingFile, "tracking" {
         /// Per-axis SD of the white position jitter of each tracked sample, m.
         jitter_m: Domain::NON_NEGATIVE,
+            "m", [0.0, 0.005], [0.0, 0.5],
+            "Niehorster et al. 2017: VR controller jitter sub-mm to mm";
         /// Per-axis SD of the white orientation jitter of each tracked sample, rad.
         jitter_rad: Domain::NON_NEGATIVE,
+            "rad", [0.0, 0.05], [0.0, PI],
+            "the same trackers' orientation jitter, hundredths of a degree to a few degrees";
     }
 }
 
@@ -447,19 +515,33 @@ parameter_section! {
     TimingFile, "timing" {
         /// Mean simple reaction time, s.
         reaction_time_s: Domain::POSITIVE,
+            "s", [0.1, 1.0], [0.0, 60.0],
+            "Card, Moran & Newell 1983: simple reaction time about 0.25 s, choice reactions longer";
         /// Mean time to read the assistance panel, s.
         panel_reading_s: Domain::POSITIVE,
+            "s", [0.2, 10.0], [0.0, 600.0],
+            "reading a few words at 3–5 words a second, with search";
         /// Mean time to judge a previewed motion, s.
         preview_judging_s: Domain::POSITIVE,
+            "s", [0.2, 20.0], [0.0, 600.0],
+            "one to a few looks along a previewed path";
         /// Trial-to-trial coefficient of variation of each of these times.
         trial_variability_cv: Domain::SMALL_FRACTION,
+            "", [0.0, 0.6], [0.0, 1.0],
+            "response-time coefficients of variation of 0.1–0.5";
         /// Mean time to look at the remote scene and judge where the hand is after a move
         /// (also the length of a pause in driving the joystick), s.
         visual_check_s: Domain::POSITIVE,
+            "s", [0.1, 10.0], [0.0, 600.0],
+            "a glance and a decision, a few reaction times";
         /// Joystick tilt held while executing an accepted motion, of full tilt.
         joystick_tilt: Domain::UNIT_FRACTION,
+            "", [0.1, 1.0], [0.0, 1.0],
+            "a tilt below a tenth barely moves the motion on";
         /// Rate of pauses while driving the joystick, per s (0: steady).
         joystick_pause_rate_per_s: Domain::NON_NEGATIVE,
+            "1/s", [0.0, 2.0], [0.0, 100.0],
+            "a pause every few seconds at most while executing";
     }
 }
 
@@ -471,20 +553,34 @@ parameter_section! {
     AwarenessFile, "awareness" {
         /// Perceived distance as a fraction of the true viewing distance.
         depth_bias_fraction: Domain::POSITIVE,
+            "", [0.5, 1.2], [0.0, 10.0],
+            "Renner, Velichkovsky & Helmert 2013: VR distances judged at 74 % on average, individual studies spread widely around it";
         /// SD of the believed position per metre of viewing distance.
         noise_per_metre: Domain::NON_NEGATIVE,
+            "", [0.0, 0.2], [0.0, 10.0],
+            "distance judgements scatter by a few to about twenty percent";
         /// Hand-to-object distance below which bias and noise shrink in proportion, m.
         near_hand_shrink_distance_m: Domain::POSITIVE,
+            "m", [0.05, 1.0], [0.0, 10.0],
+            "the hand-object offset is seen directly within tens of cm";
         /// Fraction of an observed error corrected in the belief after a failed attempt.
         learning_rate: Domain::UNIT_FRACTION,
+            "", [0.05, 1.0], [0.0, 1.0],
+            "a fraction of an observed error corrected on the next attempt";
         /// SD of the judged hand-to-object offset along the line of sight once the hand is at
         /// the object, m (the residual that remains when the offset is seen directly).
         contact_judgement_m: Domain::NON_NEGATIVE,
+            "m", [0.0, 0.05], [0.0, 1.0],
+            "residual depth misjudgement at the object: millimetres to a few cm";
         /// Believed hand-to-object offset below which the operator closes the gripper, m.
         align_tolerance_m: Domain::POSITIVE,
+            "m", [0.002, 0.05], [0.0, 1.0],
+            "closing the gripper within millimetres to a few cm of the grip";
         /// Fraction of the lever's travel the operator first turns it by, believing that
         /// unlatches the door (the latch itself is unseen).
         unlatch_turn_fraction: Domain::UNIT_FRACTION,
+            "", [0.2, 1.0], [0.0, 1.0],
+            "a first turn of a lever of a fifth to all of its travel";
     }
 }
 
@@ -558,6 +654,26 @@ pub fn load_profile(path: &Path) -> Result<OperatorProfile, ProfileError> {
 /// Parses and validates profile text; `path` names the file in errors. Every semantic problem
 /// is reported, each with its field path and the line of its parameter.
 pub fn parse_profile(text: &str, path: &Path) -> Result<OperatorProfile, ProfileError> {
+    parse_profile_with_warnings(text, path).map(|(profile, _)| profile)
+}
+
+/// Every parameter's physical range ([`crate::scenario::ranges`]'s rule), in file order.
+pub fn profile_ranges() -> Vec<QuantityRange> {
+    [
+        MotorFile::RANGES,
+        TrackingFile::RANGES,
+        TimingFile::RANGES,
+        AwarenessFile::RANGES,
+    ]
+    .concat()
+}
+
+/// [`parse_profile`], with the parameters whose centre lies outside its plausible range as
+/// warnings.
+pub fn parse_profile_with_warnings(
+    text: &str,
+    path: &Path,
+) -> Result<(OperatorProfile, Vec<Problem>), ProfileError> {
     let invalid = |problems| FileError::Invalid {
         path: path.to_path_buf(),
         problems,
@@ -568,22 +684,28 @@ pub fn parse_profile(text: &str, path: &Path) -> Result<OperatorProfile, Profile
     if file.name.trim().is_empty() {
         v.fail("name", "a non-empty name");
     }
-    let mut problems = v.problems;
-    let motor = file.motor.validate(text, &mut problems);
-    let tracking = file.tracking.validate(text, &mut problems);
-    let timing = file.timing.validate(text, &mut problems);
-    let awareness = file.awareness.validate(text, &mut problems);
+    let mut found = Found {
+        problems: v.problems,
+        warnings: Vec::new(),
+    };
+    let motor = file.motor.validate(text, &mut found);
+    let tracking = file.tracking.validate(text, &mut found);
+    let timing = file.timing.validate(text, &mut found);
+    let awareness = file.awareness.validate(text, &mut found);
     match (motor, tracking, timing, awareness) {
-        (Some(motor), Some(tracking), Some(timing), Some(awareness)) if problems.is_empty() => {
-            Ok(OperatorProfile {
+        (Some(motor), Some(tracking), Some(timing), Some(awareness))
+            if found.problems.is_empty() =>
+        {
+            let profile = OperatorProfile {
                 name: file.name,
                 description: file.description,
                 motor,
                 tracking,
                 timing,
                 awareness,
-            })
+            };
+            Ok((profile, found.warnings))
         }
-        _ => Err(invalid(problems)),
+        _ => Err(invalid(found.problems)),
     }
 }

@@ -619,7 +619,7 @@ impl Validator {
         let checked = if what.is_empty() {
             range.check(value)
         } else {
-            range.check_shown(value, &format!("{value:.1}"))
+            range.check_shown(value, &ranges::shown_rounded(value))
         };
         match checked {
             Ok(None) => true,

@@ -113,6 +113,13 @@ ranges! {
         "a leaf swings to at most about 90° on its stop";
 }
 
+/// A derived value to 4 significant digits, written as [`shown`] writes a file's.
+pub(crate) fn shown_rounded(value: f64) -> String {
+    // Decimal rounding through the formatter: exact where scaling by a power of ten is not.
+    let rounded = format!("{value:.3e}").parse().unwrap_or(value);
+    shown(rounded)
+}
+
 /// A file's value as written, in exponent form when plain digits would be unreadable.
 fn shown(value: f64) -> String {
     let magnitude = value.abs();

@@ -333,7 +333,7 @@ fn template_quantities_have_physical_ranges() {
             "position_m = [0.0, 0.0, -0.10]",
             "position_m = [0.0, 0.0, -40.0]",
             "waypoints[0].position_m",
-            "its distance from the frame: 40.0 m is outside [0, 5] m",
+            "its distance from the frame: 40 m is outside [0, 5] m",
         ),
     ] {
         let e = teleassist::assist::parse_template(&broken(replace, with), &path)

@@ -306,3 +306,58 @@ fn draws_beyond_a_physical_bound_are_redrawn_not_clamped() {
     println!("fraction below mean − 2 sd: {below:.5} (truncated normal: 0.02180)");
     assert!((below / 0.02180 - 1.0).abs() < 0.15, "{below}");
 }
+
+/// A population that reaches beyond what a simulation can mean is refused naming the
+/// parameter and its line; one centred outside what people do is a warning `validate` lists.
+#[test]
+fn profile_parameters_have_physical_ranges() {
+    let path = root().join("operators/expert.toml");
+    let text = std::fs::read_to_string(&path).expect("expert.toml");
+    let edited = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        text.replacen(from, to, 1)
+    };
+    let e = teleassist::operator::parse_profile(
+        &edited(
+            "reaction_time_s = { normal = { mean = 0.25, sd = 0.03 } }",
+            "reaction_time_s = { fixed = 1e300 }",
+        ),
+        &path,
+    )
+    .expect_err("a 1e300 s reaction time");
+    let [p] = e.problems() else {
+        panic!("{e}");
+    };
+    assert_eq!(p.field, "timing.reaction_time_s");
+    assert!(p.line.is_some());
+    assert!(
+        p.expected
+            .contains("the population reaches: 1e300 s is outside [0, 60] s"),
+        "{p}"
+    );
+    let (_, warnings) = teleassist::operator::parse_profile_with_warnings(
+        &edited(
+            "reaction_time_s = { normal = { mean = 0.25, sd = 0.03 } }",
+            "reaction_time_s = { lognormal = { median = 3.0, sigma = 0.2 } }",
+        ),
+        &path,
+    )
+    .expect("usable");
+    let [w] = warnings.as_slice() else {
+        panic!("{warnings:?}");
+    };
+    assert_eq!(w.field, "timing.reaction_time_s");
+    assert!(
+        w.expected.contains(
+            "its centre: 3 s is outside [0.1, 1] s, what real ones span (Card, Moran & Newell 1983"
+        ),
+        "{w}"
+    );
+    for shipped in ["expert", "novice", "demonstrator"] {
+        let path = root().join(format!("operators/{shipped}.toml"));
+        let text = std::fs::read_to_string(&path).expect("profile");
+        let (_, warnings) =
+            teleassist::operator::parse_profile_with_warnings(&text, &path).expect("valid");
+        assert!(warnings.is_empty(), "{shipped}: {warnings:?}");
+    }
+}

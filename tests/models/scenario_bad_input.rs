@@ -554,9 +554,11 @@ fn physical_ranges_refuse_the_meaningless_and_warn_on_the_implausible() {
 #[test]
 fn the_readme_lists_every_physical_range() {
     let readme = std::fs::read_to_string(root().join("README.md")).expect("README.md");
+    let profiles = teleassist::operator::profile_ranges();
     let ranges = teleassist::scenario::ranges::SCENARIO_RANGES
         .iter()
-        .chain(teleassist::scenario::ranges::TEMPLATE_RANGES);
+        .chain(teleassist::scenario::ranges::TEMPLATE_RANGES)
+        .chain(&profiles);
     for range in ranges {
         let row = range.markdown_row();
         assert!(readme.contains(&row), "README.md lacks the row\n{row}");

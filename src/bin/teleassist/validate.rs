@@ -1,4 +1,5 @@
-//! `teleassist validate`: every problem of each scenario or affordance-template file, and every
+//! `teleassist validate`: every problem of each scenario, affordance-template or operator-profile
+//! file, and every
 //! quantity outside its plausible physical range as a warning (`teleassist::scenario::ranges`).
 
 use std::path::{Path, PathBuf};
@@ -9,7 +10,8 @@ use crate::CliError;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// Scenario files, or affordance templates (a file with `waypoints` is one).
+    /// Scenario files, affordance templates (a file with `waypoints`) or operator profiles (a
+    /// file with `[motor]`).
     #[arg(required = true)]
     files: Vec<PathBuf>,
 }
@@ -39,17 +41,19 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The warnings of a valid file: a template when its TOML has `waypoints`, else a scenario.
+/// The warnings of a valid file: a template when its TOML has `waypoints`, an operator profile
+/// when it has `[motor]`, else a scenario.
 fn checked(path: &Path) -> Result<Vec<Problem>, FileError> {
     let text = std::fs::read_to_string(path).map_err(|source| FileError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    let is_template = text
-        .parse::<toml::Table>()
-        .is_ok_and(|t| t.contains_key("waypoints"));
-    if is_template {
+    let table = text.parse::<toml::Table>().ok();
+    let has = |key: &str| table.as_ref().is_some_and(|t| t.contains_key(key));
+    if has("waypoints") {
         teleassist::assist::parse_template_with_warnings(&text, path).map(|(_, w)| w)
+    } else if has("motor") {
+        teleassist::operator::parse_profile_with_warnings(&text, path).map(|(_, w)| w)
     } else {
         teleassist::scenario::parse_scenario_with_warnings(&text, path).map(|(_, w)| w)
     }
