@@ -21,25 +21,78 @@ pub struct WriteError {
 
 /// Writes `contents` to `path` through a temporary sibling and a rename.
 pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
-    let io_error = |source| WriteError {
-        path: path.to_owned(),
-        source,
+    write_all_atomically(&[(path, contents)])
+}
+
+/// Writes every file of `files` (path, contents) as one result: all the temporary siblings
+/// first, then the renames, so a write that fails (a full disk) leaves every path as it was —
+/// never some files of the new result beside others of an old one.
+pub fn write_all_atomically(files: &[(&Path, &[u8])]) -> Result<(), WriteError> {
+    let mut written: Vec<(PathBuf, &Path)> = Vec::with_capacity(files.len());
+    let remove_all = |written: &[(PathBuf, &Path)]| {
+        for (temporary, _) in written {
+            let _ = std::fs::remove_file(temporary);
+        }
     };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io_error(std::io::Error::other("not a file path")))?;
-    let mut temporary_name = std::ffi::OsString::from(".");
-    temporary_name.push(file_name);
-    temporary_name.push(format!(".tmp{}", std::process::id()));
-    let temporary = path.with_file_name(temporary_name);
-    if let Err(e) = std::fs::write(&temporary, contents) {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(io_error(e));
+    for &(path, contents) in files {
+        let io_error = |source| WriteError {
+            path: path.to_owned(),
+            source,
+        };
+        let Some(file_name) = path.file_name() else {
+            remove_all(&written);
+            return Err(io_error(std::io::Error::other("not a file path")));
+        };
+        let mut temporary_name = std::ffi::OsString::from(".");
+        temporary_name.push(file_name);
+        temporary_name.push(format!(".tmp{}", std::process::id()));
+        let temporary = path.with_file_name(temporary_name);
+        if let Err(e) = std::fs::write(&temporary, contents) {
+            let _ = std::fs::remove_file(&temporary);
+            remove_all(&written);
+            return Err(io_error(e));
+        }
+        written.push((temporary, path));
     }
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        io_error(e)
-    })
+    for (i, (temporary, path)) in written.iter().enumerate() {
+        if let Err(source) = std::fs::rename(temporary, path) {
+            remove_all(&written[i..]);
+            return Err(WriteError {
+                path: path.to_path_buf(),
+                source,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Bytes an unprivileged process may still write on the file system that holds `dir`
+/// (`statvfs`: available blocks times the fragment size); `None` on a platform without it.
+pub fn available_bytes(dir: &Path) -> std::io::Result<Option<u64>> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let path = std::ffi::CString::new(dir.as_os_str().as_bytes())
+            .map_err(|_| std::io::Error::other("a path with a NUL byte"))?;
+        let mut stats = std::mem::MaybeUninit::<libc::statvfs>::uninit();
+        // SAFETY: `path` is a NUL-terminated string and `stats` is a writable statvfs that the
+        // call fills when it returns 0.
+        let status = unsafe { libc::statvfs(path.as_ptr(), stats.as_mut_ptr()) };
+        if status != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        // SAFETY: the call returned 0, so it initialized `stats`.
+        let stats = unsafe { stats.assume_init() };
+        #[allow(clippy::unnecessary_cast)] // the field types differ between platforms
+        Ok(Some(
+            (stats.f_bavail as u64).saturating_mul(stats.f_frsize as u64),
+        ))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        Ok(None)
+    }
 }
 
 /// A labelled CSV that does not read back.
@@ -177,6 +230,25 @@ mod tests {
     use super::*;
 
     const HEADER: &str = "task,demo,sample,time_s,a,qx,qy,qz,qw";
+
+    /// A result whose third file cannot be written leaves the first two as they were (old
+    /// bytes, no new file) and no temporary behind.
+    #[test]
+    fn a_result_is_written_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let (a, b) = (dir.path().join("a.md"), dir.path().join("b.csv"));
+        std::fs::write(&a, "old").expect("write");
+        let unwritable = dir.path().join("missing/c.json");
+        let e =
+            write_all_atomically(&[(&a, b"new"), (&b, b"new"), (&unwritable, b"new")]).unwrap_err();
+        assert_eq!(e.path, unwritable);
+        assert_eq!(std::fs::read_to_string(&a).expect("a"), "old");
+        assert!(!b.exists());
+        let left: Vec<_> = std::fs::read_dir(dir.path()).expect("dir").collect();
+        assert_eq!(left.len(), 1, "{left:?}");
+        write_all_atomically(&[(&a, b"new"), (&b, b"new")]).expect("written");
+        assert_eq!(std::fs::read_to_string(&b).expect("b"), "new");
+    }
 
     #[test]
     fn demonstrations_are_grouped_and_checked() {

@@ -229,4 +229,10 @@ impl ControlChain {
     pub fn wbc_failures(&self) -> u64 {
         self.wbc.failures()
     }
+
+    /// Simulated time over which every WBC tick has failed, up to now, s (0 after a solved
+    /// tick).
+    pub fn wbc_failing_for_s(&self) -> f64 {
+        f64::from(self.wbc.consecutive_failures()) * self.wbc.settings().dt
+    }
 }

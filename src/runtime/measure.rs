@@ -4,9 +4,10 @@
 //! the MCAP scene track. Everything here reads the plant as ground truth, after the driver and
 //! the assistance have acted.
 
-use nalgebra::{DVector, UnitQuaternion, Vector3};
+use nalgebra::{DVector, UnitQuaternion, Vector2, Vector3};
 
 use super::attempts::AttemptTracker;
+use super::balance::BalanceTrace;
 use super::metrics::{BalanceMonitor, TrialFigures};
 use super::outcome::{DoorFigures, PalmTracking};
 use super::scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
@@ -131,6 +132,8 @@ pub(super) struct Sample<'a> {
     pub autonomy: Option<&'a Autonomy>,
     pub door: Option<&'a DoorState>,
     pub ghost_q: &'a DVector<f64>,
+    /// The support polygon the balance is measured against (empty: not known yet).
+    pub polygon: &'a [Vector2<f64>],
 }
 
 /// Everything a trial measures and keeps (module documentation).
@@ -142,6 +145,8 @@ pub(super) struct Measures {
     pub history: Vec<TrialSample>,
     pub scene: Option<SceneTrack>,
     balance: BalanceMonitor,
+    /// With the history: the feet's wrench between samples.
+    trace: Option<BalanceTrace>,
     settle: Option<SettleMeasure>,
     keep_history: bool,
     success_angle: f64,
@@ -174,6 +179,9 @@ impl Measures {
             history: Vec::with_capacity(if keep_history { samples } else { 0 }),
             scene: keep_scene.then(|| SceneTrack::with_capacity(model.nq(), samples)),
             balance: BalanceMonitor::new(model, plant)?,
+            trace: keep_history
+                .then(|| BalanceTrace::new(model, plant))
+                .transpose()?,
             settle: None,
             keep_history,
             success_angle: success_angle.unwrap_or(f64::INFINITY),
@@ -204,6 +212,10 @@ impl Measures {
         if !self.keep_history {
             return;
         }
+        let balance = match self.trace.as_mut() {
+            Some(trace) => trace.sample(model, plant, s.polygon),
+            None => return,
+        };
         forward_kinematics(model, &mut self.ghost_data, s.ghost_q);
         let ghost_palm =
             update_frame_placement(model, &mut self.ghost_data, hand_palm).to_isometry();
@@ -221,6 +233,7 @@ impl Measures {
             leaf_angle_rad: s.door.map_or(0.0, |d| d.opening_angle_rad),
             latched: s.door.is_some_and(|d| d.latched),
             blend_weight: s.autonomy.and_then(Autonomy::blend_weight),
+            balance,
         });
     }
 
@@ -241,6 +254,9 @@ impl Measures {
     ) -> Next {
         self.balance
             .record(model, plant, polygon, &mut self.figures);
+        if let Some(trace) = self.trace.as_mut() {
+            trace.after_step(plant, self.balance.com());
+        }
         if let Some(settle) = self.settle.as_mut() {
             settle.record(t, plant, frames);
         }

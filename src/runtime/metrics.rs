@@ -159,7 +159,7 @@ impl TrialFigures {
 
 /// Signed distance of `p` to the boundary of the counter-clockwise convex polygon (positive
 /// inside).
-fn polygon_margin(polygon: &[Vector2<f64>], p: &Vector2<f64>) -> f64 {
+pub(super) fn polygon_margin(polygon: &[Vector2<f64>], p: &Vector2<f64>) -> f64 {
     let mut margin = f64::INFINITY;
     for k in 0..polygon.len() {
         let a = polygon[k];
@@ -203,6 +203,11 @@ impl BalanceMonitor {
             corners,
             corner_start,
         })
+    }
+
+    /// The CoM the last [`BalanceMonitor::record`] computed (world).
+    pub fn com(&self) -> &Vector3<f64> {
+        &self.data.com
     }
 
     /// Folds the plant's state after a step into `figures` (`polygon`: the support polygon,

@@ -20,6 +20,7 @@
 //! wall-clock time goes (`profile.rs`), and one error ([`RunError`]).
 
 pub mod attempts;
+mod balance;
 mod camera;
 pub mod chain;
 mod error;
@@ -34,6 +35,7 @@ mod spec;
 pub mod truth;
 
 pub use attempts::{Attempt, FailureKind, PUSHED_M};
+pub use balance::BalanceSample;
 pub use chain::ControlChain;
 pub use error::RunError;
 pub use metrics::{BalanceMonitor, FALL_DROP, LIFT_THRESHOLD, TrialFigures};
@@ -41,7 +43,9 @@ pub use outcome::{
     AssistanceRecord, DoorFigures, FaultKind, PalmTracking, TrialFault, TrialOutcome,
 };
 pub use profile::{TrialProfile, WallTimes};
-pub use run::run_trial;
+pub use run::{QP_FAILING_LIMIT_S, run_trial};
 pub use scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
-pub use setup::{InjectedFault, SetupAssistance, SetupDoor, TrialSettings, TrialSetup};
+pub use setup::{
+    InjectedFault, InjectedFaultKind, SetupAssistance, SetupDoor, TrialSettings, TrialSetup,
+};
 pub use spec::{PalmPush, Recording, TrialSpec};

@@ -9,6 +9,7 @@ use super::scene::{SceneTrack, TrialSample};
 use crate::assist::{Event, LogEntry};
 use crate::pose::Pose;
 use crate::sim::Side;
+use nalgebra::Vector3;
 
 /// What one trial did (times in simulated s from its start).
 #[derive(Debug, Clone, PartialEq)]
@@ -79,15 +80,24 @@ pub enum FaultKind {
     Diverged,
     /// The control chain returned an error in the middle of the trial.
     ControllerFailed,
+    /// The whole-body QP failed on every tick for longer than
+    /// [`crate::runtime::QP_FAILING_LIMIT_S`]: the robot was on the controller's safe joint
+    /// hold, not balanced, and what followed says nothing of the operator or the assistance.
+    QpFailing,
 }
 
 impl FaultKind {
-    pub const ALL: [FaultKind; 2] = [FaultKind::Diverged, FaultKind::ControllerFailed];
+    pub const ALL: [FaultKind; 3] = [
+        FaultKind::Diverged,
+        FaultKind::ControllerFailed,
+        FaultKind::QpFailing,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
             FaultKind::Diverged => "diverged",
             FaultKind::ControllerFailed => "controller-failed",
+            FaultKind::QpFailing => "qp-failing",
         }
     }
 
@@ -136,7 +146,9 @@ impl TrialOutcome {
              hand_x,hand_y,hand_z,hand_qx,hand_qy,hand_qz,hand_qw,\
              target_x,target_y,target_z,target_qx,target_qy,target_qz,target_qw,\
              palm_x,palm_y,palm_z,palm_qx,palm_qy,palm_qz,palm_qw,\
-             ghost_x,ghost_y,ghost_z,ghost_qx,ghost_qy,ghost_qz,ghost_qw\n",
+             ghost_x,ghost_y,ghost_z,ghost_qx,ghost_qy,ghost_qz,ghost_qw,\
+             com_x,com_y,com_z,com_margin,capture_margin,cop_x,cop_y,cop_margin,feet_fx,feet_fy,feet_fz,\
+             other_fx,other_fy,other_fz,other_mx,other_my,other_mz\n",
         );
         let pose = |p: &Pose| {
             let q = crate::pose::quaternion_to_xyzw(&p.rotation);
@@ -146,9 +158,11 @@ impl TrialOutcome {
                 v.x, v.y, v.z, q[0], q[1], q[2], q[3]
             )
         };
+        let vector = |v: &Vector3<f64>| format!("{:.3},{:.3},{:.3}", v.x, v.y, v.z);
         for h in &self.history {
+            let b = &h.balance;
             s += &format!(
-                "{:.3},{:?},{},{:.6},{:.6},{},{},{},{},{}\n",
+                "{:.3},{:?},{},{:.6},{:.6},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{}\n",
                 h.time_s,
                 h.state,
                 h.gripper_closed,
@@ -158,7 +172,18 @@ impl TrialOutcome {
                 pose(&h.hand),
                 pose(&h.palm_target),
                 pose(&h.palm),
-                pose(&h.ghost_palm)
+                pose(&h.ghost_palm),
+                b.com.x,
+                b.com.y,
+                b.com.z,
+                b.com_margin_m,
+                b.capture_margin_m,
+                b.cop.x,
+                b.cop.y,
+                b.cop_margin_m,
+                vector(&b.feet_force),
+                vector(&b.other_force),
+                vector(&b.other_moment)
             );
         }
         s

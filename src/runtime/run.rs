@@ -15,7 +15,7 @@ use super::measure::{Frames, Measures, Next, Sample};
 use super::outcome::{AssistanceRecord, FaultKind, TrialFault, TrialOutcome};
 use super::profile::TrialProfile;
 use super::scene::HISTORY_EVERY_TICKS;
-use super::setup::{InjectedFault, TrialSetup};
+use super::setup::{InjectedFault, InjectedFaultKind, TrialSetup};
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
 use crate::assist::{
@@ -27,6 +27,14 @@ use crate::pose::Pose;
 use crate::random::derive_seed;
 use crate::robot::{Force, HEAD_CAMERA, MissingFrame, Model, fingers_in_palm};
 use crate::sim::{DoorId, DoorState, GripperCommand, Plant, Side, WorldObjectId, build_plant};
+
+/// How long the whole-body QP may fail on every tick before the trial ends as a
+/// [`FaultKind::QpFailing`] fault, s. The controller answers a failed tick with the last
+/// torques (20 ms) and then a joint hold, which keeps the posture but not the balance; a
+/// standing humanoid left unbalanced tips within about a second (the pendulum time
+/// √(h/g) ≈ 0.3 s at a 0.9 m CoM height, a few of them to leave the support polygon), so after
+/// 0.5 s the trial's course belongs to the hold, not to the operator or the assistance.
+pub const QP_FAILING_LIMIT_S: f64 = 0.5;
 
 /// Runs one trial of `setup` as `spec` says, driven by `operator`: the only loop in the crate
 /// that steps a plant in a trial.
@@ -77,6 +85,18 @@ pub fn run_trial(
                 kind: FaultKind::Diverged,
                 at_s: t,
                 detail,
+            });
+            break;
+        }
+        let failing_s = trial.chain.wbc_failing_for_s();
+        if failing_s > QP_FAILING_LIMIT_S {
+            fault = Some(TrialFault {
+                kind: FaultKind::QpFailing,
+                at_s: t,
+                detail: format!(
+                    "the whole-body QP failed on every tick for {failing_s:.3} s (last: {:?})",
+                    trial.measures.figures.last_wbc_failure
+                ),
             });
             break;
         }
@@ -396,6 +416,7 @@ impl<'a> Trial<'a> {
                 autonomy: self.autonomy.as_ref(),
                 door: self.door.as_ref().map(|(_, truth)| truth.get()),
                 ghost_q: self.chain.ghost_configuration(),
+                polygon: self.chain.support_polygon(),
             };
             let palm = self.frames.palms[hand.index()];
             self.measures.sample(self.model, &*self.plant, palm, sample);
@@ -425,7 +446,18 @@ impl<'a> Trial<'a> {
     /// The chain's work before base tick `tick` at `t` (with the push, if any) and the step.
     fn step(&mut self, tick: u64, t: f64) -> Result<(), RunError> {
         let started = Instant::now();
+        let injected = self
+            .injected_fault
+            .filter(|f| f.seed == self.spec.seed && t >= f.at_s)
+            .map(|f| f.kind);
         let known_wrench = match (self.spec.push, self.push) {
+            _ if injected == Some(InjectedFaultKind::QpFailure) => Some((
+                self.frames.palms[self.hand.index()],
+                Force {
+                    linear: Vector3::repeat(f64::NAN),
+                    angular: Vector3::zeros(),
+                },
+            )),
             (Some(push), Some(force)) if push.known_to_wbc => Some((
                 self.frames.palms[push.side.index()],
                 Force {
@@ -465,8 +497,7 @@ impl<'a> Trial<'a> {
                 None => self.plant.clear_external_wrenches(),
             }
         }
-        let injected = self.injected_fault;
-        if injected.is_some_and(|f| f.seed == self.spec.seed && t >= f.at_s) {
+        if injected == Some(InjectedFaultKind::Divergence) {
             let up = Force {
                 linear: Vector3::new(0.0, 0.0, InjectedFault::FORCE_N),
                 angular: Vector3::zeros(),

@@ -29,6 +29,9 @@ pub struct TrialSample {
     pub latched: bool,
     /// The blending weight at the play head ([`crate::assist::Autonomy::blend_weight`]).
     pub blend_weight: Option<f64>,
+    /// CoM and centre of pressure against the support polygon, and the external wrench
+    /// besides the feet ([`crate::runtime::BalanceSample`]).
+    pub balance: super::balance::BalanceSample,
 }
 
 /// Previews whose buffers are reserved before the trial (a trial shows one or two).

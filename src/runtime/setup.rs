@@ -42,13 +42,24 @@ pub struct TrialSettings {
     pub injected_fault: Option<InjectedFault>,
 }
 
-/// From `at_s` on, the trials with seed `seed` push the pelvis with [`InjectedFault::FORCE_N`]:
-/// a real divergence of the plant, whatever its engine, for the tests of what a study does with
-/// a trial that breaks down.
+/// From `at_s` on, the trials with seed `seed` break down as `kind` says: a real breakdown of
+/// the plant or of the controller, whatever the engine, for the tests of what a study does with
+/// a trial that cannot go on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InjectedFault {
     pub seed: u64,
     pub at_s: f64,
+    pub kind: InjectedFaultKind,
+}
+
+/// How an [`InjectedFault`] breaks a trial.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InjectedFaultKind {
+    /// The pelvis is pushed with [`InjectedFault::FORCE_N`]: the plant's state diverges.
+    Divergence,
+    /// The whole-body controller is told of a non-finite wrench at the operated palm, so every
+    /// QP from then on has bad data and fails (the plant itself is untouched).
+    QpFailure,
 }
 
 impl InjectedFault {

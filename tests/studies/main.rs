@@ -12,5 +12,6 @@ mod slurm_merge;
 mod study_feasibility;
 mod study_figures;
 mod study_punch;
+mod study_rerun;
 mod study_resume;
 mod study_statistics;

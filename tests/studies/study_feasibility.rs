@@ -4,7 +4,10 @@
 //! trials cut at 3 simulated seconds (the paper's protocol is the README's main command).
 
 use teleassist::operator::{OperatorProfile, load_profile};
-use teleassist::runtime::{FaultKind, InjectedFault, RunError, TrialSettings, TrialSetup};
+use teleassist::runtime::{
+    FaultKind, InjectedFault, InjectedFaultKind, QP_FAILING_LIMIT_S, RunError, TrialSettings,
+    TrialSetup,
+};
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
     Shard, StudyPlan, StudyReport, merge_shards, run_study, trials_csv,
@@ -204,59 +207,80 @@ fn the_study_writes_every_file_without_a_system_font() {
     }
 }
 
-/// A trial whose physics diverges (forced here by [`InjectedFault`]) ends as a named outcome at
-/// the moment it broke down; the study runs its other trials and reports it, on both plants.
+/// A trial that breaks down (forced here by [`InjectedFault`]: the plant diverging, the
+/// whole-body QP failing on every tick) ends as a named outcome at the moment it broke down;
+/// the study runs its other trials and reports it, on both plants.
 #[test]
-fn a_diverging_trial_is_a_named_outcome_and_the_study_completes() {
+fn a_trial_that_breaks_down_is_a_named_outcome_and_the_study_completes() {
     let scenario = root().join("scenarios/door-feasibility.toml");
+    let injected_at_s = 0.5;
+    // The divergence is seen within a step or so; the failing QP once it has failed for
+    // longer than the limit.
+    let cases = [
+        (InjectedFaultKind::Divergence, FaultKind::Diverged, 0.0..0.1),
+        (
+            InjectedFaultKind::QpFailure,
+            FaultKind::QpFailing,
+            QP_FAILING_LIMIT_S..QP_FAILING_LIMIT_S + 0.01,
+        ),
+    ];
     for plant in [PlantBackend::default(), PlantBackend::Rapier] {
-        let (profiles, plan) = one_operator_from_the_right(1.5, plant);
-        let broken = plan.key_at(2); // novice 1, right: both methods share the seed
-        let mut settings = TrialSettings::default();
-        settings.plant.backend = plant;
-        settings.injected_fault = Some(InjectedFault {
-            seed: plan.trial_seed(broken),
-            at_s: 0.5,
-        });
-        let setup = TrialSetup::door_assistance(&scenario, settings).expect("setup");
-        let trials = run_study::<RunError>(
-            &setup,
-            &plan,
-            &profiles,
-            &plan.keys(),
-            false,
-            &|_, _| Ok(()),
-        )
-        .expect("the study completes");
-        assert_eq!(trials.len(), 4);
-        for t in &trials {
-            let fault = t.trial.outcome.fault.as_ref();
-            if t.record.key.population == broken.population {
-                let fault = fault
-                    .unwrap_or_else(|| panic!("{plant}: {:?} did not break down", t.record.key));
-                assert_eq!(fault.kind, FaultKind::Diverged, "{plant}: {fault:?}");
-                assert!((0.5..0.6).contains(&fault.at_s), "{plant}: {fault:?}");
-                assert_eq!(t.record.fault, Some(FaultKind::Diverged));
-                assert!(!t.record.completed && !t.record.fell);
-                assert_eq!(t.record.time_on_task_ms, (fault.at_s * 1e3).round() as u64);
-            } else {
-                assert!(fault.is_none(), "{plant}: {fault:?}");
-                assert_eq!(t.record.time_on_task_ms, 1500);
+        for (injected, expected, after_s) in cases.clone() {
+            let (profiles, plan) = one_operator_from_the_right(1.5, plant);
+            let broken = plan.key_at(2); // novice 1, right: both methods share the seed
+            let mut settings = TrialSettings::default();
+            settings.plant.backend = plant;
+            settings.injected_fault = Some(InjectedFault {
+                seed: plan.trial_seed(broken),
+                at_s: injected_at_s,
+                kind: injected,
+            });
+            let setup = TrialSetup::door_assistance(&scenario, settings).expect("setup");
+            let trials = run_study::<RunError>(
+                &setup,
+                &plan,
+                &profiles,
+                &plan.keys(),
+                false,
+                &|_, _| Ok(()),
+            )
+            .expect("the study completes");
+            assert_eq!(trials.len(), 4);
+            for t in &trials {
+                let fault = t.trial.outcome.fault.as_ref();
+                if t.record.key.population == broken.population {
+                    let fault = fault.unwrap_or_else(|| {
+                        panic!("{plant}: {:?} did not break down", t.record.key)
+                    });
+                    assert_eq!(fault.kind, expected, "{plant}: {fault:?}");
+                    assert!(
+                        after_s.contains(&(fault.at_s - injected_at_s)),
+                        "{plant}: {fault:?}"
+                    );
+                    assert_eq!(t.record.fault, Some(expected));
+                    assert!(!t.record.completed && !t.record.fell);
+                    assert_eq!(t.record.time_on_task_ms, (fault.at_s * 1e3).round() as u64);
+                } else {
+                    assert!(fault.is_none(), "{plant}: {fault:?}");
+                    assert_eq!(t.record.time_on_task_ms, 1500);
+                }
             }
+            let report =
+                StudyReport::new(plan.clone(), trials.into_iter().map(|t| t.record).collect());
+            let csv = report.trials_csv();
+            let column = format!(",{}\n", expected.name());
+            assert_eq!(csv.matches(&column).count(), 2, "{csv}");
+            assert!(
+                report.markdown().contains("| novice | DC | "),
+                "{}",
+                report.markdown()
+            );
+            let novice_dc = report
+                .cells
+                .iter()
+                .find(|c| c.population == "novice" && c.method == "DC")
+                .expect("cell");
+            assert_eq!(novice_dc.faults, 1);
         }
-        let report = StudyReport::new(plan.clone(), trials.into_iter().map(|t| t.record).collect());
-        let csv = report.trials_csv();
-        assert_eq!(csv.matches(",diverged\n").count(), 2, "{csv}");
-        assert!(
-            report.markdown().contains("| novice | DC | "),
-            "{}",
-            report.markdown()
-        );
-        let novice_dc = report
-            .cells
-            .iter()
-            .find(|c| c.population == "novice" && c.method == "DC")
-            .expect("cell");
-        assert_eq!(novice_dc.faults, 1);
     }
 }

@@ -163,3 +163,81 @@ fn an_unknown_start_and_a_bad_time_limit_are_errors() {
     }
     assert!(driver.seen.is_empty(), "no trial ran");
 }
+
+/// The history's balance trace measures the wrench the world exerts on the robot besides its
+/// feet from the momentum balance alone: standing, it is nothing and the feet carry the weight;
+/// under the push script's known 40 N on the right palm it is that force, with its moment about
+/// the CoM, on both plants.
+#[test]
+fn the_balance_trace_measures_a_known_push_on_the_palm() {
+    use teleassist::operator::Script;
+    use teleassist::robot::{GRAVITY, nadia_urdf_path};
+    use teleassist::runtime::{PalmPush, Recording};
+    use teleassist::sim::PlantBackend;
+
+    for backend in [PlantBackend::default(), PlantBackend::Rapier] {
+        let mut settings = TrialSettings::default();
+        settings.plant.backend = backend;
+        let setup = TrialSetup::robot_alone(&nadia_urdf_path(), settings).expect("setup");
+        let push = Script::Push.push().expect("the push script pushes");
+        let spec = TrialSpec {
+            stop_on_fall: false,
+            push: Some(PalmPush {
+                side: Side::Right,
+                force: push.force,
+                from_s: push.from_s,
+                until_s: push.until_s,
+                known_to_wbc: false,
+            }),
+            record: Recording {
+                history: true,
+                ..Recording::default()
+            },
+            ..TrialSpec::new(&setup.starts[0].name, push.until_s + 0.5, 0)
+        };
+        let outcome = run_trial(&setup, &spec, &mut Script::Push.driver()).expect("runs");
+        let weight = -GRAVITY.z * setup.model.total_mass();
+        let mut pushed = 0;
+        for sample in &outcome.history {
+            let t = sample.time_s;
+            let b = &sample.balance;
+            // Settled before the push, and well inside it (the force switches at a control
+            // tick, so an interval that straddles the switch sees part of it).
+            let expected = if (1.0..push.from_s - 0.05).contains(&t) {
+                nalgebra::Vector3::zeros()
+            } else if (push.from_s + 0.05..push.until_s - 0.05).contains(&t) {
+                pushed += 1;
+                push.force
+            } else {
+                continue;
+            };
+            let error = (b.other_force - expected).norm();
+            assert!(
+                error < 2.0,
+                "{backend} at {t} s: {:?} for {expected:?}",
+                b.other_force
+            );
+            assert!(
+                (b.feet_force.z - weight).abs() < 0.03 * weight,
+                "{backend} at {t} s: the feet carry {} N of {weight} N",
+                b.feet_force.z
+            );
+            assert!(
+                b.cop_margin_m > 0.0 && b.com_margin_m > 0.0,
+                "{backend} at {t}: {b:?}"
+            );
+            if expected.norm() > 0.0 {
+                // The push acts at the palm: its moment about the CoM is (palm − CoM) × F.
+                let lever = sample.palm.translation.vector - b.com;
+                let moment = lever.cross(&expected);
+                let error = (b.other_moment - moment).norm();
+                assert!(
+                    error < 0.1 * moment.norm() + 0.5,
+                    "{backend} at {t} s: moment {:?} for {moment:?}",
+                    b.other_moment
+                );
+            }
+        }
+        assert!(pushed > 50, "{backend}: {pushed} samples inside the push");
+    }
+}

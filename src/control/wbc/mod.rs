@@ -331,6 +331,10 @@ impl<S: QpSolver> WholeBodyController<S> {
         self.failures
     }
 
+    /// Ticks whose QP failed since the last solved one (0 when the last tick solved).
+    pub fn consecutive_failures(&self) -> u32 {
+        self.consecutive_failures
+    }
     /// Tells the controller about an external wrench on a frame (world axes, moment about the
     /// frame origin), compensated as a feed-forward in the dynamics; `None` forgets it. An
     /// unknown push is left to the feedback.

@@ -19,7 +19,55 @@ use super::shards::{
     ShardError, parse_trials_head, parse_trials_row, plan_differences, trials_csv_header,
     trials_csv_row,
 };
-use crate::files::write_atomically;
+use crate::files::{available_bytes, write_atomically};
+
+/// Most bytes of a trials-CSV row besides its population and start names: the operator, the
+/// method, a 20-digit seed, a time, the counts, the flags, the opening's shortest round-trip
+/// float and the fault add up to under 190 (the longest row of the 600-trial cross-check is
+/// 183 bytes with 6-letter names).
+const ROW_BYTES_BESIDES_NAMES: u64 = 256;
+
+/// Bytes of a study's tables and figures beyond its trials (`table.md`, `summary.json`, the PNG
+/// and SVG figure: 130 kB for the 600-trial cross-check), with room to spare.
+const REPORT_BYTES: u64 = 4 << 20;
+
+/// An upper bound on what a run of `plan`'s `shard` writes in its output directory: the
+/// journal, then the trials CSV (or the shard file) with the same rows, and the report.
+pub fn output_bytes_bound(plan: &StudyPlan, shard: Shard) -> u64 {
+    let longest = |names: &[String]| names.iter().map(String::len).max().unwrap_or(0) as u64;
+    let row = ROW_BYTES_BESIDES_NAMES + longest(&plan.populations) + longest(&plan.starts);
+    let head = trials_csv_header(plan, shard).len() as u64;
+    2 * (head + plan.shard_len(shard) * row) + REPORT_BYTES
+}
+
+/// Refuses a study whose output directory `dir` has fewer than `needed` bytes free (`available`;
+/// `None` where the platform cannot tell): a full disk is named before the first trial, not
+/// found when the results are written.
+fn check_free_space(dir: &Path, needed: u64, available: Option<u64>) -> Result<(), ShardError> {
+    match available {
+        Some(free) if free < needed => Err(ShardError {
+            path: dir.display().to_string(),
+            line: 0,
+            message: format!(
+                "{} free on its file system, and the study writes up to {} (its journal, \
+                 trials and report); free some space or choose another --out",
+                shown_bytes(free),
+                shown_bytes(needed)
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Bytes in kB or MB (decimal, 3 significant digits), as a reader wants them.
+fn shown_bytes(bytes: u64) -> String {
+    let b = bytes as f64;
+    if b < 1e6 {
+        format!("{:.1} kB", b / 1e3)
+    } else {
+        format!("{:.1} MB", b / 1e6)
+    }
+}
 
 /// The journal's file name in the output directory of a run of `shard`.
 pub fn journal_file_name(shard: Shard) -> String {
@@ -64,6 +112,12 @@ impl TrialJournal {
             line: 0,
             message: format!("cannot create the output directory: {e}"),
         })?;
+        let available = available_bytes(dir).map_err(|e| ShardError {
+            path: dir.display().to_string(),
+            line: 0,
+            message: format!("cannot tell the free space of the output directory: {e}"),
+        })?;
+        check_free_space(dir, output_bytes_bound(plan, shard), available)?;
         let mut records = match std::fs::read_to_string(&path) {
             Ok(text) => read_journal(&name, &text, plan, shard)?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
@@ -177,4 +231,87 @@ pub fn read_journal(
         records.push(record);
     }
     Ok(records)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::operator::Method;
+    use crate::runtime::FaultKind;
+    use crate::sim::PlantBackend;
+    use crate::studies::feasibility::TrialKey;
+
+    fn plan(population: &str, start: &str) -> StudyPlan {
+        StudyPlan {
+            scenario: "scenarios/a-door.toml".into(),
+            profiles: vec!["operators/a.toml".into()],
+            populations: vec![population.into()],
+            operators: 200,
+            seed: u64::MAX,
+            starts: vec![start.into()],
+            time_limit_s: 1e6,
+            plant: PlantBackend::Rapier,
+        }
+    }
+
+    /// The bound holds for the longest row the trials CSV can carry: every number at its
+    /// widest, the longest fault name, long names.
+    #[test]
+    fn the_output_bound_covers_the_widest_rows() {
+        for (population, start) in [
+            ("e", "l"),
+            ("a-population-named-at-length", "far-left-start"),
+        ] {
+            let plan = plan(population, start);
+            let widest = TrialRecord {
+                key: TrialKey {
+                    population: 0,
+                    operator: 200,
+                    start: 0,
+                    method: Method::Assisted,
+                },
+                seed: u64::MAX,
+                completed: false,
+                time_on_task_ms: 1_000_000_000,
+                attempts: 1_000_000,
+                failures: [250_000; 4],
+                fell_back_to_dc: true,
+                fell: true,
+                max_opening: "-3.141593".into(),
+                fault: Some(FaultKind::ControllerFailed),
+            };
+            let row = trials_csv_row(&plan, &widest).len() as u64;
+            let names = (population.len() + start.len()) as u64;
+            assert!(row <= ROW_BYTES_BESIDES_NAMES + names, "{row} bytes");
+            let bound = output_bytes_bound(&plan, Shard::WHOLE);
+            let trials = plan.shard_len(Shard::WHOLE);
+            let head = trials_csv_header(&plan, Shard::WHOLE).len() as u64;
+            assert!(bound >= 2 * (head + trials * row) + REPORT_BYTES);
+        }
+    }
+
+    #[test]
+    fn too_little_free_space_is_refused_naming_the_directory_and_both_sizes() {
+        let dir = Path::new("/data/out");
+        let e = check_free_space(dir, 5_000_000, Some(120_000)).unwrap_err();
+        let message = e.to_string();
+        assert!(
+            message.starts_with("/data/out: 120.0 kB free")
+                && message.contains("writes up to 5.0 MB"),
+            "{message}"
+        );
+        assert!(check_free_space(dir, 5_000_000, Some(5_000_000)).is_ok());
+        // A platform that cannot tell: the writes themselves will say.
+        assert!(check_free_space(dir, 5_000_000, None).is_ok());
+    }
+
+    #[test]
+    fn the_free_space_of_a_real_directory_is_known() {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let free = available_bytes(dir.path()).expect("statvfs");
+        if cfg!(unix) {
+            assert!(free.is_some_and(|b| b > 0), "{free:?}");
+        }
+        assert!(available_bytes(&dir.path().join("missing")).is_err() || cfg!(not(unix)));
+    }
 }

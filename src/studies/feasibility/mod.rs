@@ -41,7 +41,7 @@ pub use plan::{
 pub use report::{Cell, Comparison, Measure, PaperCell, StudyReport, write_report};
 pub use shards::{
     ShardError, index_ranges, merge_shards, parse_trials_csv, plan_differences, shard_file_name,
-    shard_of_file_name, shards_in_dir, trials_csv,
+    shard_of_file_name, shards_in_dir, trials_csv, trials_csv_row,
 };
 
 #[cfg(test)]
@@ -250,8 +250,9 @@ mod tests {
         let e = parse_trials_csv("t.csv", &text.replacen(",diverged\n", ",exploded\n", 1))
             .expect_err("an unknown fault");
         assert!(
-            e.to_string()
-                .contains("fault \"exploded\": expected none, diverged, controller-failed"),
+            e.to_string().contains(
+                "fault \"exploded\": expected none, diverged, controller-failed, qp-failing"
+            ),
             "{e}"
         );
         // The layout before the column: the same rows, none of them faulted.

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use super::plan::{PAPER_TABLE_II, Shard, StudyPlan, TrialRecord};
 use super::shards::trials_csv;
-use crate::files::{WriteError, write_atomically};
+use crate::files::{WriteError, write_all_atomically};
 use crate::operator::Method;
 use crate::plot::{Figure, Line, Panel, PlotError, Rgb};
 use crate::random::derive_seed;
@@ -528,8 +528,11 @@ pub fn write_report(dir: &Path, report: &StudyReport) -> Result<(), PlotError> {
         path: dir.to_owned(),
         source,
     })?;
-    for (name, contents) in files {
-        write_atomically(&dir.join(name), contents)?;
-    }
-    Ok(())
+    let paths = files.map(|(name, _)| dir.join(name));
+    let files: Vec<(&Path, &[u8])> = paths
+        .iter()
+        .zip(files)
+        .map(|(path, (_, contents))| (path.as_path(), contents))
+        .collect();
+    Ok(write_all_atomically(&files)?)
 }

@@ -75,7 +75,7 @@ pub(super) fn trials_csv_header(plan: &StudyPlan, shard: Shard) -> String {
 }
 
 /// One trial's row, its newline included.
-pub(super) fn trials_csv_row(plan: &StudyPlan, r: &TrialRecord) -> String {
+pub fn trials_csv_row(plan: &StudyPlan, r: &TrialRecord) -> String {
     let flag = |b: bool| if b { "yes" } else { "no" };
     format!(
         "{},{},{},{},{},{},{}.{:03},{},{},{},{},{},{},{},{},{},{}\n",
