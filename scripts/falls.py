@@ -18,6 +18,10 @@ centroidal momentum balance (src/runtime/balance.rs). For each fall the report g
   as a door pushed on pushes back), its vertical component, the palm's distance from its
   commanded target at that moment (the controller pressing the hand on), and the force's
   impulse over the window;
+- the CoM's margin at the force's peak, and the static tipping ratio there: the force's
+  moment about the floor at the palm's height over the most the weight can restore with the
+  CoM at that margin (`|F_h| z_palm / (m g · margin)`; above 1 the push alone tips a rigid
+  robot standing so, whatever its ankles do; the weight from the feet in the first second);
 - how much of the 3 s before `t_capture` the centre of pressure was pinned within 2 cm of
   the polygon's edge (the feet at their tipping limit, so nothing the ankles do can add a
   restoring moment);
@@ -69,6 +73,8 @@ def load(history):
             "closed": r["gripper_closed"] == "true",
             "com": (f(r, "com_x"), f(r, "com_y")),
             "palm": (f(r, "palm_x"), f(r, "palm_y")),
+            "palm_z": f(r, "palm_z"),
+            "feet_fz": f(r, "feet_fz"),
             "palm_error": math.dist(
                 [f(r, "palm_x"), f(r, "palm_y"), f(r, "palm_z")],
                 [f(r, "target_x"), f(r, "target_y"), f(r, "target_z")],
@@ -117,6 +123,12 @@ def analyse(samples):
         return (s["force"][0] * d[0] + s["force"][1] * d[1]) / n
 
     impulse = sum(horizontal(s) for s in window) * dt
+    # The weight, from the feet while the robot stands untouched in its first second.
+    standing = sorted(s["feet_fz"] for s in samples if 0.5 <= s["t"] <= 1.0)
+    weight = standing[len(standing) // 2]
+    # Statics: the push's moment about the ground at the palm's height against the most the
+    # weight can restore with the CoM where it is (the CoP at the polygon's edge).
+    tipping = horizontal(peak) * peak["palm_z"] / (weight * max(peak["com_margin"], 1e-3))
     cop = [s for s in samples if t_capture - WINDOW_COP_S <= s["t"] <= t_capture]
     pinned = sum(1 for s in cop if s["cop_margin"] < PINNED_M) / max(len(cop), 1)
     return {
@@ -128,6 +140,8 @@ def analyse(samples):
         "peak_toward_palm_n": toward_palm(peak),
         "peak_vertical_n": peak["force"][2],
         "peak_palm_error_mm": 1e3 * peak["palm_error"],
+        "peak_com_margin_mm": 1e3 * peak["com_margin"],
+        "tipping": tipping,
         "impulse_ns": impulse,
         "pinned": pinned,
         "mechanism": "push-back" if horizontal(peak) > PUSH_N else "free",
@@ -223,6 +237,7 @@ def main():
         soon = [r for r in released if r["since_release"] is not None and r["since_release"] <= 2.0]
         away = [r for r in pushed if r["peak_toward_palm_n"] < 0]
         pinned = [r for r in pushed if r["pinned"] >= 0.5]
+        tipped = [r for r in pushed if r["tipping"] > 1.0]
         lines += [
             f"Of the {len(pushed)} push-back falls: the gripper was open when the capture point "
             f"left the polygon in {len(released)} ({len(soon)} within 2 s of the release); the "
@@ -231,24 +246,29 @@ def main():
             f"(median {median([r['peak_n'] for r in pushed]):.0f} N) and its impulse over the "
             f"{WINDOW_FORCE_S} s window {median([r['impulse_ns'] for r in pushed]):.0f} N s at "
             f"the median; the centre of pressure was pinned within {100 * PINNED_M:.0f} cm of "
-            f"the edge for at least half of the {WINDOW_COP_S} s before in {len(pinned)}.",
+            f"the edge for at least half of the {WINDOW_COP_S} s before in {len(pinned)}; the "
+            f"static tipping ratio at the peak exceeded 1 in {len(tipped)} (CoM margin then "
+            f"{min(r['peak_com_margin_mm'] for r in pushed):.0f}–"
+            f"{max(r['peak_com_margin_mm'] for r in pushed):.0f} mm, median "
+            f"{median([r['peak_com_margin_mm'] for r in pushed]):.0f}).",
             "",
         ]
     lines += [
-        "| study | trial | rerun = row | time on task s | capture point out s | CoM out s | gripper closed then | since last release s | peak force N (toward palm) | its vertical N | palm from target mm | impulse N s | CoP pinned | mechanism |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| study | trial | rerun = row | time on task s | capture point out s | CoM out s | gripper closed then | since last release s | peak force N (toward palm) | its vertical N | palm from target mm | CoM margin then mm | tipping ratio | impulse N s | CoP pinned | mechanism |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     fmt = lambda v, p=2: "—" if v is None else f"{v:.{p}f}"
     for study, label, row, same, r in table:
         if r is None:
             lines.append(f"| {os.path.dirname(study)} | {label} | {'yes' if same else 'no'} | "
-                         f"{row['time_on_task_s']} | — | — | — | — | — | — | — | — | — | capture point never out |")
+                         f"{row['time_on_task_s']} | — | — | — | — | — | — | — | — | — | — | — | capture point never out |")
             continue
         lines.append(
             f"| {os.path.dirname(study)} | {label} | {'yes' if same else 'no'} | {row['time_on_task_s']} | "
             f"{fmt(r['t_capture'])} | {fmt(r['t_com'])} | {'yes' if r['closed'] else 'no'} | "
             f"{fmt(r['since_release'])} | {r['peak_n']:.0f} ({r['peak_toward_palm_n']:+.0f}) | "
             f"{r['peak_vertical_n']:+.0f} | {r['peak_palm_error_mm']:.0f} | "
+            f"{r['peak_com_margin_mm']:.0f} | {r['tipping']:.1f} | "
             f"{r['impulse_ns']:.0f} | {100 * r['pinned']:.0f} % | {r['mechanism']} |")
     figure = os.path.splitext(args.out)[0] + ".svg"
     svg(falls, figure)

@@ -4,6 +4,7 @@
 
 use nalgebra::{DMatrix, UnitQuaternion};
 
+use super::basis::Basis;
 use super::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
 use super::error::PrompError;
 use super::model::{LearnOptions, linspace_phases};
@@ -26,6 +27,9 @@ pub struct LeaveOneOutOptions {
     /// `κ` added to the diagonal of the learned `Σ_w` before conditioning
     /// ([`PoseProMP::with_added_weight_variance`]); 0 is the paper's model.
     pub added_weight_variance: f64,
+    /// How the demonstrations' columns are learned: a pose (`T × 7`, the default) or, for a
+    /// position-only model, `Plain { dims: 3 }` on `T × 3` demonstrations.
+    pub layout: ValueLayout,
 }
 
 impl Default for LeaveOneOutOptions {
@@ -35,6 +39,7 @@ impl Default for LeaveOneOutOptions {
             observation_fraction: DEFAULT_OBSERVATION_FRACTION,
             via_variance: DEFAULT_VIA_POINT_VARIANCE,
             added_weight_variance: 0.0,
+            layout: ValueLayout::Pose,
         }
     }
 }
@@ -97,60 +102,237 @@ pub fn leave_one_out(
             .filter(|(i, _)| *i != held_out)
             .map(|(_, (_, d))| d.clone())
             .collect();
-        let model = PoseProMP::learn(ValueLayout::Pose, &training, &options.learn)?
-            .model
-            .with_added_weight_variance(options.added_weight_variance)?;
-        let samples = target.nrows();
-        let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
-        let own_phases = linspace_phases(samples);
-        let learned_target = model.to_learned_rows(target)?;
-        let goal = ViaPoint::new(
-            1.0,
-            learned_target.row(samples - 1).transpose(),
-            options.via_variance,
-        );
-        let condition_at = |phases: &[f64]| -> Result<PoseProMP, PrompError> {
-            let mut via: Vec<ViaPoint> = (0..observed)
-                .map(|j| {
-                    ViaPoint::new(
-                        phases[j],
-                        learned_target.row(j).transpose(),
-                        options.via_variance,
-                    )
+        folds.push(evaluate_fold(&training, name, target, options)?);
+        on_fold(held_out);
+    }
+    Ok(folds)
+}
+
+/// Learns on `training` and scores the conditioning of `target` (named `name`) as
+/// [`leave_one_out`] does for each fold.
+fn evaluate_fold(
+    training: &[DMatrix<f64>],
+    name: &str,
+    target: &DMatrix<f64>,
+    options: &LeaveOneOutOptions,
+) -> Result<FoldResult, PrompError> {
+    let model = PoseProMP::learn(options.layout, training, &options.learn)?
+        .model
+        .with_added_weight_variance(options.added_weight_variance)?;
+    let samples = target.nrows();
+    let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
+    let own_phases = linspace_phases(samples);
+    let learned_target = model.to_learned_rows(target)?;
+    let goal = ViaPoint::new(
+        1.0,
+        learned_target.row(samples - 1).transpose(),
+        options.via_variance,
+    );
+    let condition_at = |phases: &[f64]| -> Result<PoseProMP, PrompError> {
+        let mut via: Vec<ViaPoint> = (0..observed)
+            .map(|j| {
+                ViaPoint::new(
+                    phases[j],
+                    learned_target.row(j).transpose(),
+                    options.via_variance,
+                )
+            })
+            .collect();
+        via.push(goal.clone());
+        model.condition_on_via_points(&via)
+    };
+
+    let prior = trajectory_error(&model, target, &own_phases)?;
+    let conditioned = trajectory_error(&condition_at(&own_phases)?, target, &own_phases)?;
+
+    let period = model.promp().sample_period();
+    let prefix = ObservedPrefix::uniform(learned_target.rows(0, observed).into_owned(), period);
+    let duration = model.promp().mean_duration();
+    let mean_timing = phases_at_times(&prefix.times, duration, 1.0);
+    let conditioned_mean_timing =
+        trajectory_error(&condition_at(&mean_timing)?, target, &own_phases)?;
+    let estimate = estimate_speed(model.promp(), &prefix, &SpeedSearch::default())?;
+    let estimated_timing = phases_at_times(&prefix.times, duration, estimate.speed);
+    let conditioned_estimated_speed =
+        trajectory_error(&condition_at(&estimated_timing)?, target, &own_phases)?;
+
+    Ok(FoldResult {
+        name: name.to_string(),
+        samples,
+        observed,
+        prior,
+        conditioned,
+        conditioned_mean_timing,
+        conditioned_estimated_speed,
+        estimated_speed: estimate.speed,
+        true_speed: duration / ((samples - 1) as f64 * period),
+    })
+}
+
+/// A setting [`nested_leave_one_out`] may choose: the IHMC basis with `basis_count`
+/// functions (its width `1/m²` follows the count) and the added weight variance `κ`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    pub basis_count: usize,
+    pub added_weight_variance: f64,
+}
+
+/// The basis counts of the nested choice: from 5 (a smooth reach, a function per 10 samples
+/// of a 45-sample demonstration) up past IHMC's 20 to 25, where such a reach is fitted almost
+/// sample by sample.
+pub const NESTED_BASIS_COUNTS: [usize; 6] = [5, 7, 10, 15, 20, 25];
+/// The added weight variances of the nested choice: none (the paper's model), then decades up
+/// to 0.1, where the learned Σ_w no longer shapes the conditioning.
+pub const NESTED_KAPPAS: [f64; 7] = [0.0, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 1e-1];
+
+/// Every pairing of [`NESTED_BASIS_COUNTS`] and [`NESTED_KAPPAS`], in that order.
+pub fn nested_candidates() -> Vec<Candidate> {
+    NESTED_BASIS_COUNTS
+        .iter()
+        .flat_map(|&basis_count| {
+            NESTED_KAPPAS
+                .iter()
+                .map(move |&added_weight_variance| Candidate {
+                    basis_count,
+                    added_weight_variance,
                 })
-                .collect();
-            via.push(goal.clone());
-            model.condition_on_via_points(&via)
-        };
+        })
+        .collect()
+}
 
-        let prior = trajectory_error(&model, target, &own_phases)?;
-        let conditioned = trajectory_error(&condition_at(&own_phases)?, target, &own_phases)?;
+/// What the inner folds minimise: the mean conditioned position RMS in units of 3 cm plus the
+/// orientation RMS in units of 0.06 rad — the two targets of the real-data evaluation weighted
+/// equally, so neither error is bought with the other.
+pub fn selection_score(e: &TrajectoryError) -> f64 {
+    e.position_rms / 0.03 + e.orientation_rms / 0.06
+}
 
-        let period = model.promp().sample_period();
-        let prefix = ObservedPrefix::uniform(learned_target.rows(0, observed).into_owned(), period);
-        let duration = model.promp().mean_duration();
-        let mean_timing = phases_at_times(&prefix.times, duration, 1.0);
-        let conditioned_mean_timing =
-            trajectory_error(&condition_at(&mean_timing)?, target, &own_phases)?;
-        let estimate = estimate_speed(model.promp(), &prefix, &SpeedSearch::default())?;
-        let estimated_timing = phases_at_times(&prefix.times, duration, estimate.speed);
-        let conditioned_estimated_speed =
-            trajectory_error(&condition_at(&estimated_timing)?, target, &own_phases)?;
+/// One outer fold of [`nested_leave_one_out`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct NestedFold {
+    /// The held-out demonstration scored with the choice of the inner folds.
+    pub outer: FoldResult,
+    /// What the inner folds chose.
+    pub choice: Candidate,
+    /// Its inner score ([`selection_score`] of the inner folds' mean conditioned error).
+    pub inner_score: f64,
+}
 
-        folds.push(FoldResult {
-            name: name.clone(),
-            samples,
-            observed,
-            prior,
-            conditioned,
-            conditioned_mean_timing,
-            conditioned_estimated_speed,
-            estimated_speed: estimate.speed,
-            true_speed: duration / ((samples - 1) as f64 * period),
+/// Nested leave-one-out: for each held-out demonstration, every candidate is scored by a
+/// leave-one-out over the others alone (the inner folds, never the held-out one), the best
+/// ([`selection_score`] of the own-phase conditioned error; the first in `candidates` on a tie)
+/// is learned on all the others, and the held-out demonstration is scored with it. Needs 4
+/// demonstrations (an inner leave-one-out of 3).
+pub fn nested_leave_one_out(
+    demonstrations: &[(String, DMatrix<f64>)],
+    options: &LeaveOneOutOptions,
+    candidates: &[Candidate],
+    mut on_fold: impl FnMut(usize),
+) -> Result<Vec<NestedFold>, PrompError> {
+    if demonstrations.len() < 4 || candidates.is_empty() {
+        return Err(PrompError::InvalidArgument {
+            what: "nested leave-one-out".into(),
+            reason: format!(
+                "{} demonstrations and {} candidates; at least 4 and 1 are needed",
+                demonstrations.len(),
+                candidates.len()
+            ),
+        });
+    }
+    let with = |c: &Candidate| -> Result<LeaveOneOutOptions, PrompError> {
+        Ok(LeaveOneOutOptions {
+            learn: LearnOptions {
+                basis: Basis::ihmc(c.basis_count)?,
+                ..options.learn.clone()
+            },
+            added_weight_variance: c.added_weight_variance,
+            ..options.clone()
+        })
+    };
+    let mut folds = Vec::with_capacity(demonstrations.len());
+    for (held_out, (name, target)) in demonstrations.iter().enumerate() {
+        let inner: Vec<(String, DMatrix<f64>)> = demonstrations
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != held_out)
+            .map(|(_, d)| d.clone())
+            .collect();
+        let mut best: Option<(Candidate, f64)> = None;
+        for c in candidates {
+            let inner_folds = leave_one_out(&inner, &with(c)?, |_| {})?;
+            let score = selection_score(&mean_errors(&inner_folds, |f| f.conditioned));
+            if best.is_none_or(|(_, s)| score < s) {
+                best = Some((*c, score));
+            }
+        }
+        let (choice, inner_score) = best.expect("at least one candidate");
+        let training: Vec<DMatrix<f64>> = inner.into_iter().map(|(_, d)| d).collect();
+        folds.push(NestedFold {
+            outer: evaluate_fold(&training, name, target, &with(&choice)?)?,
+            choice,
+            inner_score,
         });
         on_fold(held_out);
     }
     Ok(folds)
+}
+
+/// Markdown table of [`nested_leave_one_out`]: each outer fold's choice and its held-out
+/// errors, and their means — the result of the evaluation.
+pub fn render_nested_markdown(folds: &[NestedFold]) -> String {
+    let mut out = String::from(
+        "\n## Nested leave-one-out: κ and the basis count chosen without the held-out demonstration\n\n\
+         For each held-out demonstration, every pairing of a basis count m (IHMC basis, width \
+         1/m²) and an added weight variance κ is scored by a leave-one-out over the other \
+         demonstrations alone (score: mean conditioned position RMS / 3 cm + orientation RMS / \
+         0.06 rad, own-phase timing); the best is learned on all of them and scores the held-out \
+         one. The means below are the evaluation's result; no choice saw the fold it is scored on.\n\n\
+         | fold | chosen m | chosen κ | inner score | prior pos | prior rot | cond. pos | cond. rot | est.-speed pos | est.-speed rot |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let kappa = |k: f64| {
+        if k == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{k:e}")
+        }
+    };
+    for f in folds {
+        let o = &f.outer;
+        out.push_str(&format!(
+            "| {} | {} | {} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
+            o.name,
+            f.choice.basis_count,
+            kappa(f.choice.added_weight_variance),
+            f.inner_score,
+            100.0 * o.prior.position_rms,
+            o.prior.orientation_rms,
+            100.0 * o.conditioned.position_rms,
+            o.conditioned.orientation_rms,
+            100.0 * o.conditioned_estimated_speed.position_rms,
+            o.conditioned_estimated_speed.orientation_rms,
+        ));
+    }
+    let outer: Vec<FoldResult> = folds.iter().map(|f| f.outer.clone()).collect();
+    let prior = mean_errors(&outer, |f| f.prior);
+    let conditioned = mean_errors(&outer, |f| f.conditioned);
+    let estimated = mean_errors(&outer, |f| f.conditioned_estimated_speed);
+    let worse = outer
+        .iter()
+        .filter(|f| f.conditioned.position_rms > f.prior.position_rms)
+        .count();
+    out.push_str(&format!(
+        "| **mean** | | | | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n\n\
+         Folds whose conditioned position is worse than their prior: {worse} of {}.\n",
+        100.0 * prior.position_rms,
+        prior.orientation_rms,
+        100.0 * conditioned.position_rms,
+        conditioned.orientation_rms,
+        100.0 * estimated.position_rms,
+        estimated.orientation_rms,
+        outer.len()
+    ));
+    out
 }
 
 /// Mean conditioned error (observations at the held-out demonstration's own phases) for each

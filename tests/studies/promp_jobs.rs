@@ -65,7 +65,9 @@ fn real_data_job_writes_a_deterministic_report_or_skips() {
     }
     let report = std::fs::read_to_string(&out).unwrap();
     assert!(report.contains("| **mean** |"));
-    assert_eq!(report.matches(".csv |").count(), 6);
+    // Six ReachHandle folds, plain and nested; three PushDoorWorldFrame folds.
+    assert_eq!(report.matches(".csv |").count(), 6 + 6 + 3);
+    assert!(report.contains("## Nested leave-one-out"));
     let second = teleassist(&args);
     assert!(second.status.success());
     assert_eq!(std::fs::read_to_string(&out).unwrap(), report);
@@ -108,4 +110,58 @@ fn demo_job_is_deterministic_per_seed() {
     assert_ne!(a, c);
     let text = String::from_utf8(a).unwrap();
     assert_eq!(text.matches("| synthetic-").count(), 12);
+}
+
+/// The nested choice never sees the demonstration it is scored on: changing the held-out
+/// demonstration changes its score but not what its inner folds chose; fewer than four
+/// demonstrations (an inner leave-one-out of two) are refused.
+#[test]
+fn the_nested_choice_is_blind_to_the_held_out_demonstration() {
+    use rand::SeedableRng;
+    use teleassist::promp::evaluation::{Candidate, nested_leave_one_out};
+    use teleassist::promp::synthetic::{ReachSpec, reach_demonstrations};
+
+    let spec = ReachSpec {
+        count: 5,
+        ..ReachSpec::default()
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let named: Vec<(String, DMatrix<f64>)> = reach_demonstrations(&spec, &mut rng)
+        .into_iter()
+        .enumerate()
+        .map(|(i, d)| (format!("d{i}"), d))
+        .collect();
+    let candidates = [
+        Candidate {
+            basis_count: 7,
+            added_weight_variance: 0.0,
+        },
+        Candidate {
+            basis_count: 7,
+            added_weight_variance: 1e-3,
+        },
+        Candidate {
+            basis_count: 15,
+            added_weight_variance: 1e-4,
+        },
+    ];
+    let options = LeaveOneOutOptions {
+        learn: teleassist::promp::LearnOptions {
+            sample_period: spec.sample_period,
+            ..Default::default()
+        },
+        ..LeaveOneOutOptions::default()
+    };
+    let folds = nested_leave_one_out(&named, &options, &candidates, |_| {}).expect("nested");
+    assert_eq!(folds.len(), 5);
+    let mut moved = named.clone();
+    for mut row in moved[0].1.row_iter_mut() {
+        row[0] += 0.05; // the held-out reach 5 cm off
+    }
+    let again = nested_leave_one_out(&moved, &options, &candidates, |_| {}).expect("nested");
+    assert_eq!(again[0].choice, folds[0].choice);
+    assert_eq!(again[0].inner_score, folds[0].inner_score);
+    assert_ne!(again[0].outer.prior, folds[0].outer.prior);
+    let e = nested_leave_one_out(&named[..3], &options, &candidates, |_| {}).unwrap_err();
+    assert!(e.to_string().contains("at least 4"), "{e}");
 }
