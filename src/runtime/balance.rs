@@ -33,6 +33,10 @@ pub struct BalanceSample {
     /// linear inverted pendulum) to the support polygon's edge, m: outside, the robot cannot
     /// stop without a step, whatever its ankles do.
     pub capture_margin_m: f64,
+    /// Signed distance of the ghost robot's CoM (the IK's output, whose CoM the whole-body
+    /// controller tracks) to the same polygon, m: where the controller is asked to hold the
+    /// CoM.
+    pub ghost_com_margin_m: f64,
     /// The feet's centre of pressure over the interval (NaN without a vertical load).
     pub cop: Vector2<f64>,
     /// Its signed distance to the support polygon's edge, m: at 0 the feet begin to tip.
@@ -168,6 +172,7 @@ impl BalanceTrace {
             com,
             com_margin_m: margin(Vector2::new(com.x, com.y)),
             capture_margin_m: margin(capture),
+            ghost_com_margin_m: f64::NAN,
             cop,
             cop_margin_m: margin(cop),
             feet_force,

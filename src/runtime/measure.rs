@@ -8,7 +8,7 @@ use nalgebra::{DVector, UnitQuaternion, Vector2, Vector3};
 
 use super::attempts::AttemptTracker;
 use super::balance::BalanceTrace;
-use super::metrics::{BalanceMonitor, TrialFigures};
+use super::metrics::{BalanceMonitor, TrialFigures, polygon_margin};
 use super::outcome::{DoorFigures, PalmTracking};
 use super::scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
 use crate::assist::{Autonomy, OperatorInput};
@@ -16,7 +16,7 @@ use crate::control::FrameTarget;
 use crate::operator::SettleGoals;
 use crate::pose::{Pose, geodesic_angle};
 use crate::robot::{
-    Data, FrameIndex, MissingFrame, Model, forward_kinematics, frames_forward_kinematics,
+    Data, FrameIndex, MissingFrame, Model, center_of_mass, frames_forward_kinematics,
     update_frame_placement,
 };
 use crate::sim::{DoorId, DoorState, Plant, Side};
@@ -212,11 +212,16 @@ impl Measures {
         if !self.keep_history {
             return;
         }
-        let balance = match self.trace.as_mut() {
+        let mut balance = match self.trace.as_mut() {
             Some(trace) => trace.sample(model, plant, s.polygon),
             None => return,
         };
-        forward_kinematics(model, &mut self.ghost_data, s.ghost_q);
+        // The ghost's kinematics, for its palm and its CoM.
+        center_of_mass(model, &mut self.ghost_data, s.ghost_q);
+        if !s.polygon.is_empty() {
+            let c = self.ghost_data.com;
+            balance.ghost_com_margin_m = polygon_margin(s.polygon, &Vector2::new(c.x, c.y));
+        }
         let ghost_palm =
             update_frame_placement(model, &mut self.ghost_data, hand_palm).to_isometry();
         self.history.push(TrialSample {

@@ -147,7 +147,7 @@ impl TrialOutcome {
              target_x,target_y,target_z,target_qx,target_qy,target_qz,target_qw,\
              palm_x,palm_y,palm_z,palm_qx,palm_qy,palm_qz,palm_qw,\
              ghost_x,ghost_y,ghost_z,ghost_qx,ghost_qy,ghost_qz,ghost_qw,\
-             com_x,com_y,com_z,com_margin,capture_margin,cop_x,cop_y,cop_margin,feet_fx,feet_fy,feet_fz,\
+             com_x,com_y,com_z,com_margin,capture_margin,ghost_com_margin,cop_x,cop_y,cop_margin,feet_fx,feet_fy,feet_fz,\
              other_fx,other_fy,other_fz,other_mx,other_my,other_mz\n",
         );
         let pose = |p: &Pose| {
@@ -162,7 +162,7 @@ impl TrialOutcome {
         for h in &self.history {
             let b = &h.balance;
             s += &format!(
-                "{:.3},{:?},{},{:.6},{:.6},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{}\n",
+                "{:.3},{:?},{},{:.6},{:.6},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{}\n",
                 h.time_s,
                 h.state,
                 h.gripper_closed,
@@ -178,6 +178,7 @@ impl TrialOutcome {
                 b.com.z,
                 b.com_margin_m,
                 b.capture_margin_m,
+                b.ghost_com_margin_m,
                 b.cop.x,
                 b.cop.y,
                 b.cop_margin_m,

@@ -223,7 +223,7 @@ fn the_balance_trace_measures_a_known_push_on_the_palm() {
                 b.feet_force.z
             );
             assert!(
-                b.cop_margin_m > 0.0 && b.com_margin_m > 0.0,
+                b.cop_margin_m > 0.0 && b.com_margin_m > 0.0 && b.ghost_com_margin_m > 0.0,
                 "{backend} at {t}: {b:?}"
             );
             if expected.norm() > 0.0 {
