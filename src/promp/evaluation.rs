@@ -300,36 +300,27 @@ pub fn render_nested_markdown(folds: &[NestedFold]) -> String {
     for f in folds {
         let o = &f.outer;
         out.push_str(&format!(
-            "| {} | {} | {} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
+            "| {} | {} | {} | {:.3} | {} | {} | {} |\n",
             o.name,
             f.choice.basis_count,
             kappa(f.choice.added_weight_variance),
             f.inner_score,
-            100.0 * o.prior.position_rms,
-            o.prior.orientation_rms,
-            100.0 * o.conditioned.position_rms,
-            o.conditioned.orientation_rms,
-            100.0 * o.conditioned_estimated_speed.position_rms,
-            o.conditioned_estimated_speed.orientation_rms,
+            error_cells(&o.prior),
+            error_cells(&o.conditioned),
+            error_cells(&o.conditioned_estimated_speed),
         ));
     }
     let outer: Vec<FoldResult> = folds.iter().map(|f| f.outer.clone()).collect();
-    let prior = mean_errors(&outer, |f| f.prior);
-    let conditioned = mean_errors(&outer, |f| f.conditioned);
-    let estimated = mean_errors(&outer, |f| f.conditioned_estimated_speed);
     let worse = outer
         .iter()
         .filter(|f| f.conditioned.position_rms > f.prior.position_rms)
         .count();
     out.push_str(&format!(
-        "| **mean** | | | | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n\n\
+        "| **mean** | | | | {} | {} | {} |\n\n\
          Folds whose conditioned position is worse than their prior: {worse} of {}.\n",
-        100.0 * prior.position_rms,
-        prior.orientation_rms,
-        100.0 * conditioned.position_rms,
-        conditioned.orientation_rms,
-        100.0 * estimated.position_rms,
-        estimated.orientation_rms,
+        error_cells(&mean_errors(&outer, |f| f.prior)),
+        error_cells(&mean_errors(&outer, |f| f.conditioned)),
+        error_cells(&mean_errors(&outer, |f| f.conditioned_estimated_speed)),
         outer.len()
     ));
     out
@@ -446,44 +437,7 @@ pub fn render_markdown(title: &str, preamble: &str, folds: &[FoldResult]) -> Str
         "Position RMS in cm, orientation RMS in rad (geodesic), over all samples of the \
          held-out demonstration.\n\n",
     );
-    out.push_str(
-        "| fold | samples | observed | prior pos | prior rot | cond. pos | cond. rot | \
-         mean-timing pos | mean-timing rot | est.-speed pos | est.-speed rot | speed est. / true |\n",
-    );
-    out.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for f in folds {
-        out.push_str(&format!(
-            "| {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} / {:.2} |\n",
-            f.name,
-            f.samples,
-            f.observed,
-            100.0 * f.prior.position_rms,
-            f.prior.orientation_rms,
-            100.0 * f.conditioned.position_rms,
-            f.conditioned.orientation_rms,
-            100.0 * f.conditioned_mean_timing.position_rms,
-            f.conditioned_mean_timing.orientation_rms,
-            100.0 * f.conditioned_estimated_speed.position_rms,
-            f.conditioned_estimated_speed.orientation_rms,
-            f.estimated_speed,
-            f.true_speed,
-        ));
-    }
-    let prior = mean_errors(folds, |f| f.prior);
-    let conditioned = mean_errors(folds, |f| f.conditioned);
-    let timed = mean_errors(folds, |f| f.conditioned_mean_timing);
-    let speed = mean_errors(folds, |f| f.conditioned_estimated_speed);
-    out.push_str(&format!(
-        "| **mean** | | | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} | |\n",
-        100.0 * prior.position_rms,
-        prior.orientation_rms,
-        100.0 * conditioned.position_rms,
-        conditioned.orientation_rms,
-        100.0 * timed.position_rms,
-        timed.orientation_rms,
-        100.0 * speed.position_rms,
-        speed.orientation_rms,
-    ));
+    out.push_str(&render_fold_table(folds));
     out.push_str(
         "\nColumns: *prior* is the learned mean; *cond.* conditions on the first third of the \
          held-out demonstration at its own phases j/(T-1) plus its final pose at phase 1; \
@@ -491,5 +445,41 @@ pub fn render_markdown(title: &str, preamble: &str, folds: &[FoldResult]) -> Str
          *est.-speed* at s·t / mean duration with s estimated from the observed prefix by \
          maximum likelihood (true s = mean duration / held-out duration).\n",
     );
+    out
+}
+
+/// `position cm | orientation rad` cells of one error, as every table of the reports shows it.
+pub fn error_cells(e: &TrajectoryError) -> String {
+    format!("{:.2} | {:.3}", 100.0 * e.position_rms, e.orientation_rms)
+}
+
+/// The table of [`render_markdown`]: a row per fold with every timing, and their means.
+pub fn render_fold_table(folds: &[FoldResult]) -> String {
+    let mut out = String::from(
+        "| fold | samples | observed | prior pos | prior rot | cond. pos | cond. rot | \
+         mean-timing pos | mean-timing rot | est.-speed pos | est.-speed rot | speed est. / true |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for f in folds {
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} / {:.2} |\n",
+            f.name,
+            f.samples,
+            f.observed,
+            error_cells(&f.prior),
+            error_cells(&f.conditioned),
+            error_cells(&f.conditioned_mean_timing),
+            error_cells(&f.conditioned_estimated_speed),
+            f.estimated_speed,
+            f.true_speed,
+        ));
+    }
+    out.push_str(&format!(
+        "| **mean** | | | {} | {} | {} | {} | |\n",
+        error_cells(&mean_errors(folds, |f| f.prior)),
+        error_cells(&mean_errors(folds, |f| f.conditioned)),
+        error_cells(&mean_errors(folds, |f| f.conditioned_mean_timing)),
+        error_cells(&mean_errors(folds, |f| f.conditioned_estimated_speed)),
+    ));
     out
 }

@@ -11,8 +11,8 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::promp::evaluation::{
     FoldResult, LeaveOneOutOptions, added_variance_sweep, leave_one_out, mean_errors,
-    nested_candidates, nested_leave_one_out, render_markdown, render_nested_markdown,
-    render_sweep_markdown,
+    nested_candidates, nested_leave_one_out, render_fold_table, render_markdown,
+    render_nested_markdown, render_sweep_markdown,
 };
 use crate::promp::io::{DemoLayout, read_demonstrations};
 use crate::promp::synthetic::{ReachSpec, reach_demonstrations};
@@ -57,17 +57,7 @@ pub fn real_data_report(
     if !dir.is_dir() {
         return Ok(None);
     }
-    let demonstrations = read_demonstrations(std::slice::from_ref(&dir), DemoLayout::IhmcRight)?;
-    let named: Vec<(String, DMatrix<f64>)> = demonstrations
-        .iter()
-        .map(|d| {
-            let name = d.path.file_name().map_or_else(
-                || d.path.display().to_string(),
-                |n| n.to_string_lossy().into_owned(),
-            );
-            (name, d.values.clone())
-        })
-        .collect();
+    let named = named_demonstrations(&dir)?;
     let options = LeaveOneOutOptions::default();
     let in_dir = |source| PrompReportError::Promp {
         path: dir.clone(),
@@ -104,6 +94,22 @@ pub fn real_data_report(
 
 /// Named demonstrations, one fold each.
 type Named = Vec<(String, DMatrix<f64>)>;
+
+/// The right-hand demonstrations of IHMC's folder `dir` (layout `ihmc-right`), each named by
+/// its file name.
+fn named_demonstrations(dir: &Path) -> Result<Named, PrompReportError> {
+    let demonstrations = read_demonstrations(&[dir.to_path_buf()], DemoLayout::IhmcRight)?;
+    Ok(demonstrations
+        .into_iter()
+        .map(|d| {
+            let name = d.path.file_name().map_or_else(
+                || d.path.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            (name, d.values)
+        })
+        .collect())
+}
 
 /// Where the default model's error comes from: one setting changed at a time, each scored on
 /// the same folds (a diagnosis on the evaluation data, like the κ sweep; the nested section
@@ -238,62 +244,22 @@ fn push_door_section(
     if !dir.is_dir() {
         return Ok(String::new());
     }
-    let demonstrations = read_demonstrations(std::slice::from_ref(&dir), DemoLayout::IhmcRight)?;
-    let named: Vec<(String, DMatrix<f64>)> = demonstrations
-        .iter()
-        .map(|d| {
-            let name = d.path.file_name().map_or_else(
-                || d.path.display().to_string(),
-                |n| n.to_string_lossy().into_owned(),
-            );
-            (name, d.values.clone())
-        })
-        .collect();
+    let named = named_demonstrations(&dir)?;
     let folds =
         leave_one_out(&named, options, |_| {}).map_err(|source| PrompReportError::Promp {
             path: dir.clone(),
             source,
         })?;
-    let mut out = format!(
+    let sizes: Vec<String> = named.iter().map(|(_, d)| d.nrows().to_string()).collect();
+    let out = format!(
         "\n## PushDoorWorldFrame: reach and push, world frame\n\n\
          IHMC's {} reach-and-push demonstrations (right hand, world frame; {} samples), the \
          same leave-one-out with the default settings above (three demonstrations are too few \
-         for the nested choice: its inner folds would learn from one).\n\n\
-         | fold | samples | observed | prior pos | prior rot | cond. pos | cond. rot | est.-speed pos | est.-speed rot |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         for the nested choice: its inner folds would learn from one).\n\n{}",
         named.len(),
-        named
-            .iter()
-            .map(|(_, d)| d.nrows().to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
+        sizes.join(", "),
+        render_fold_table(&folds)
     );
-    for f in &folds {
-        out.push_str(&format!(
-            "| {} | {} | {} | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
-            f.name,
-            f.samples,
-            f.observed,
-            100.0 * f.prior.position_rms,
-            f.prior.orientation_rms,
-            100.0 * f.conditioned.position_rms,
-            f.conditioned.orientation_rms,
-            100.0 * f.conditioned_estimated_speed.position_rms,
-            f.conditioned_estimated_speed.orientation_rms,
-        ));
-    }
-    let prior = mean_errors(&folds, |f| f.prior);
-    let conditioned = mean_errors(&folds, |f| f.conditioned);
-    let estimated = mean_errors(&folds, |f| f.conditioned_estimated_speed);
-    out.push_str(&format!(
-        "| **mean** | | | {:.2} | {:.3} | {:.2} | {:.3} | {:.2} | {:.3} |\n",
-        100.0 * prior.position_rms,
-        prior.orientation_rms,
-        100.0 * conditioned.position_rms,
-        conditioned.orientation_rms,
-        100.0 * estimated.position_rms,
-        estimated.orientation_rms,
-    ));
     Ok(out)
 }
 
