@@ -88,4 +88,33 @@ fn a_study_trial_reruns_as_its_row_says_and_a_changed_row_is_reported() {
     let (_, stderr) = text(&absent);
     assert!(!absent.status.success());
     assert!(stderr.contains("has no such trial"), "{stderr}");
+
+    // What the plan fixes cannot be changed, and an operator's options need an operator.
+    for option in [["--plant", "rapier"], ["--duration", "2"]] {
+        let mut args = vec![
+            "trial",
+            "--from-study",
+            shard_arg,
+            "--population",
+            "expert",
+            "--start",
+            "left",
+        ];
+        args.extend(option);
+        let refused = teleassist(&args);
+        let (_, stderr) = text(&refused);
+        assert!(!refused.status.success());
+        assert!(stderr.contains(option[0]), "{stderr}");
+    }
+    for option in [["--method", "dc-aa"], ["--operator-index", "3"]] {
+        let mut args = vec!["trial", "--script", "stand", "--duration", "0.1"];
+        args.extend(option);
+        let refused = teleassist(&args);
+        let (_, stderr) = text(&refused);
+        assert!(!refused.status.success());
+        assert!(
+            stderr.contains(option[0]) && stderr.contains("give --operator or --from-study"),
+            "{stderr}"
+        );
+    }
 }

@@ -34,8 +34,9 @@ pub struct Args {
         conflicts_with_all = ["scenario", "from_study"]
     )]
     script: Option<Script>,
-    /// Simulated seconds (default: the script's own; for a door run, its 30 s limit).
-    #[arg(long, allow_hyphen_values = true)]
+    /// Simulated seconds (default: the script's own; for a door run, its 30 s limit; a study's
+    /// trial keeps its plan's limit).
+    #[arg(long, allow_hyphen_values = true, conflicts_with = "from_study")]
     duration: Option<f64>,
     /// Scenario file whose first door to open.
     #[arg(long, requires = "start", conflicts_with = "from_study")]
@@ -70,11 +71,13 @@ pub struct Args {
     /// Which operator of the profile's population, as numbered by `operator-sweep` (sets
     /// its draw and the trial's seed; `--seed` is not used), or by the study with
     /// `--from-study`.
-    #[arg(long, default_value_t = 1)]
-    operator_index: u64,
-    /// dc (direct control) or dc-aa (with the assistive autonomy).
-    #[arg(long, default_value = "dc")]
-    method: MethodArg,
+    /// Default 1.
+    #[arg(long)]
+    operator_index: Option<u64>,
+    /// dc (direct control) or dc-aa (with the assistive autonomy): how the operator works.
+    /// Default dc.
+    #[arg(long)]
+    method: Option<MethodArg>,
     /// Write the operator trial's time history (50 Hz) to this CSV file: the hand, its
     /// targets and the palm, the door, and the balance (CoM and centre of pressure against
     /// the support polygon, the feet's force, the external wrench besides the feet).
@@ -91,9 +94,24 @@ pub struct Args {
     #[arg(long)]
     profile: bool,
     /// Physics engine: mujoco (the default of a build with the `mujoco` feature, on by default) or
-    /// rapier.
-    #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
+    /// rapier (a study's trial runs on its plan's).
+    #[arg(
+        long,
+        default_value_t = PlantBackend::default(),
+        value_parser = parse_plant,
+        conflicts_with = "from_study"
+    )]
     plant: PlantBackend,
+}
+
+impl Args {
+    fn operator_index(&self) -> u64 {
+        self.operator_index.unwrap_or(1)
+    }
+
+    fn method(&self) -> MethodArg {
+        self.method.unwrap_or(MethodArg::Dc)
+    }
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -133,12 +151,14 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             (args.history.is_some(), "--history"),
             (args.record.is_some(), "--record"),
             (args.profile, "--profile"),
+            (args.operator_index.is_some(), "--operator-index"),
+            (args.method.is_some(), "--method"),
         ] {
             if given {
                 return Err(CliError::argument(
                     option,
                     "",
-                    "only an operator's trial keeps it: give --operator or --from-study",
+                    "only an operator's trial has it: give --operator or --from-study",
                 ));
             }
         }
@@ -204,7 +224,7 @@ fn operator(scenario: &Path, start: &str, profile: &Path, args: &Args) -> Result
         record_history: args.history.is_some(),
         record_scene: args.record.is_some(),
         record_tick_times: args.profile,
-        ..operator_trial_spec(&profile, args.operator_index, start, args.method.into())
+        ..operator_trial_spec(&profile, args.operator_index(), start, args.method().into())
     };
     let trial = run_operator_trial(&setup, &spec)?;
     report_operator_trial(&setup, &profile.name, &trial, args)
@@ -233,7 +253,7 @@ fn from_study(trials_csv: &Path, args: &Args) -> Result<(), CliError> {
                     format!("{name} has the populations {}", choices(&plan.populations)),
                 )
             })?,
-        operator: args.operator_index,
+        operator: args.operator_index(),
         start: plan.starts.iter().position(|s| s == start).ok_or_else(|| {
             CliError::argument(
                 "--start",
@@ -241,12 +261,12 @@ fn from_study(trials_csv: &Path, args: &Args) -> Result<(), CliError> {
                 format!("{name} has the starts {}", choices(&plan.starts)),
             )
         })?,
-        method: args.method.into(),
+        method: args.method().into(),
     };
     let row = rows.iter().find(|r| r.key == key).ok_or_else(|| {
         CliError::argument(
             "--operator-index",
-            args.operator_index,
+            args.operator_index(),
             format!(
                 "{name} has no such trial (operators 1..={}, or not in this shard)",
                 plan.operators
@@ -297,7 +317,8 @@ fn report_operator_trial(
     }
     println!(
         "operator                    `{}` #{}",
-        population, args.operator_index
+        population,
+        args.operator_index()
     );
     print!("{}", trial.render());
     if args.profile {
@@ -315,7 +336,7 @@ fn report_operator_trial(
         std::fs::create_dir_all(dir).map_err(|e| record_error(&e))?;
         let path = dir.join(record::trial_file_name(
             population,
-            args.operator_index,
+            args.operator_index(),
             trial.method,
             &trial.outcome,
         ));
