@@ -10,8 +10,9 @@ The expectations come from the `.summary.json` that `--record` writes beside the
 the Rust writer says it wrote): the topics, their schema names and encodings, the message count
 of each, and the log-time range. The script reads the file twice, independently of the Rust
 reader: once through its summary section (channels, schemas, statistics) with CRC checks, and
-once by iterating every message in file order, decoding each as JSON. Any mismatch is printed
-and the exit status is 1.
+once by iterating every message in file order, decoding each: the Foxglove types with
+Foxglove's published protobuf schemas (`foxglove-schemas-protobuf`), our own topics as JSON.
+Any mismatch is printed and the exit status is 1.
 """
 
 import argparse
@@ -20,7 +21,16 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from google.protobuf.descriptor_pb2 import FileDescriptorSet
 from mcap.reader import make_reader
+
+# Foxglove's published message classes, by schema name.
+FOXGLOVE_TYPES = {
+    "foxglove.FrameTransforms": FrameTransforms,
+    "foxglove.SceneUpdate": SceneUpdate,
+}
 
 
 def main() -> int:
@@ -57,8 +67,14 @@ def main() -> int:
                 check(f"{topic} schema", schema and schema.name, want["schema"])
                 check(f"{topic} schema encoding", schema and schema.encoding, want["schema_encoding"])
                 check(f"{topic} message encoding", channel.message_encoding, want["message_encoding"])
-                if schema is not None:
+                if schema is not None and schema.encoding == "jsonschema":
                     json.loads(schema.data)  # the schema text is JSON
+                elif schema is not None and schema.encoding == "protobuf":
+                    descriptors = FileDescriptorSet.FromString(schema.data)
+                    names = {
+                        f"{f.package}.{m.name}" for f in descriptors.file for m in f.message_type
+                    }
+                    check(f"{topic} schema defines its type", schema.name in names, True)
             stats = summary.statistics
             check("statistics message count", stats and stats.message_count, expected["messages"])
             if stats is not None:
@@ -76,10 +92,22 @@ def main() -> int:
         for schema, channel, message in reader.iter_messages(log_time_order=False):
             counts[channel.topic] += 1
             times.append(message.log_time)
-            try:
-                json.loads(message.data)
-            except ValueError as e:
-                problems.append(f"{channel.topic} message {message.sequence}: not JSON ({e})")
+            if channel.message_encoding == "protobuf":
+                decoder = FOXGLOVE_TYPES.get(schema.name if schema else "")
+                if decoder is None:
+                    problems.append(f"{channel.topic}: no published type for {schema and schema.name}")
+                    continue
+                decoded = decoder.FromString(message.data)
+                if decoded.SerializeToString() != message.data:
+                    problems.append(f"{channel.topic} message {message.sequence}: fields unknown to Foxglove's schema")
+                if channel.topic == "/tf":
+                    stamp = decoded.transforms[0].timestamp
+                    check(f"/tf message {message.sequence} time", stamp.seconds * 10**9 + stamp.nanos, message.log_time)
+            else:
+                try:
+                    json.loads(message.data)
+                except ValueError as e:
+                    problems.append(f"{channel.topic} message {message.sequence}: not JSON ({e})")
             want = want_topics.get(channel.topic)
             if want is not None and (schema is None or schema.name != want["schema"]):
                 problems.append(f"{channel.topic} message {message.sequence}: wrong schema")
@@ -97,7 +125,10 @@ def main() -> int:
             print(f"{args.file}: {p}", file=sys.stderr)
         return 1
     total = sum(counts.values())
-    print(f"{args.file}: ok ({len(counts)} topics, {total} messages, official mcap reader)")
+    print(
+        f"{args.file}: ok ({len(counts)} topics, {total} messages, official mcap reader, "
+        "Foxglove types decoded with foxglove-schemas-protobuf)"
+    )
     return 0
 
 

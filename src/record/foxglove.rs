@@ -1,33 +1,90 @@
-//! The Foxglove message schemas the recording uses, as JSON (`foxglove.FrameTransforms`,
-//! `foxglove.SceneUpdate`; field names from Foxglove's schema documentation), and the two
-//! project topics (`teleassist.OperatorInput`, `teleassist.AssistanceState`).
+//! The messages of a recording: Foxglove's well-known schemas as the SDK's typed (protobuf)
+//! messages, built from our poses and colours here, and the two project topics
+//! (`teleassist.OperatorInput`, `teleassist.AssistanceState`) as JSON with a JSON Schema of
+//! ours.
 //!
-//! Foxglove recognizes a schema by its name and reads JSON messages by field name; the schema
-//! text is a JSON Schema of the fields written here (not every optional field of Foxglove's
-//! own), so that generic MCAP tools can show it. Numbers are rounded to 1e-6 (µm, µrad) before
-//! printing, which keeps the messages short and the bytes deterministic.
+//! The project topics stay JSON: they are ours, small, read by people and scripts more than by
+//! Foxglove's panels (its Raw Messages and Plot panels read JSON by field name). Their numbers
+//! are rounded to 1e-6 (µm, µrad) before printing, which keeps them short and the bytes
+//! deterministic; the protobuf messages carry the full doubles.
 
+use foxglove::messages as fx;
 use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::pose::Pose;
 
-/// `sec`/`nsec` (a Foxglove `time` or `duration`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Time {
-    pub sec: u32,
-    pub nsec: u32,
+/// Simulated nanoseconds as a Foxglove timestamp; seconds saturate at `u32::MAX`.
+pub fn timestamp(ns: u64) -> fx::Timestamp {
+    fx::Timestamp::new(
+        u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
+        (ns % 1_000_000_000) as u32,
+    )
 }
 
-impl Time {
-    pub const ZERO: Time = Time { sec: 0, nsec: 0 };
+pub fn vector3(v: &nalgebra::Vector3<f64>) -> fx::Vector3 {
+    fx::Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
 
-    /// From nanoseconds (log time); seconds saturate at `u32::MAX`.
-    pub fn from_ns(ns: u64) -> Time {
-        Time {
-            sec: u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX),
-            nsec: (ns % 1_000_000_000) as u32,
-        }
+pub fn point3(v: &nalgebra::Vector3<f64>) -> fx::Point3 {
+    fx::Point3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+pub fn quaternion(q: &nalgebra::UnitQuaternion<f64>) -> fx::Quaternion {
+    let [x, y, z, w] = crate::pose::quaternion_to_xyzw(q);
+    fx::Quaternion { x, y, z, w }
+}
+
+pub fn pose(p: &Pose) -> fx::Pose {
+    fx::Pose {
+        position: Some(vector3(&p.translation.vector)),
+        orientation: Some(quaternion(&p.rotation)),
+    }
+}
+
+pub const fn color(r: f64, g: f64, b: f64, a: f64) -> fx::Color {
+    fx::Color { r, g, b, a }
+}
+
+/// The transform of `child` in `parent` at `ns`.
+pub fn frame_transform(ns: u64, parent: &str, child: &str, p: &Pose) -> fx::FrameTransform {
+    fx::FrameTransform {
+        timestamp: Some(timestamp(ns)),
+        parent_frame_id: parent.to_string(),
+        child_frame_id: child.to_string(),
+        translation: Some(vector3(&p.translation.vector)),
+        rotation: Some(quaternion(&p.rotation)),
+    }
+}
+
+/// An entity without primitives, locked to its frame, that lives until replaced or deleted.
+pub fn scene_entity(ns: u64, frame_id: &str, id: &str) -> fx::SceneEntity {
+    fx::SceneEntity {
+        timestamp: Some(timestamp(ns)),
+        frame_id: frame_id.to_string(),
+        id: id.to_string(),
+        frame_locked: true,
+        ..Default::default()
+    }
+}
+
+/// A scene update that deletes every entity of its topic.
+pub fn delete_all(ns: u64) -> fx::SceneUpdate {
+    fx::SceneUpdate {
+        deletions: vec![fx::SceneEntityDeletion {
+            timestamp: Some(timestamp(ns)),
+            r#type: fx::scene_entity_deletion::Type::All as i32,
+            id: String::new(),
+        }],
+        entities: vec![],
     }
 }
 
@@ -42,39 +99,41 @@ pub fn r6(x: f64) -> f64 {
     if r == 0.0 { 0.0 } else { r }
 }
 
+/// A vector of a project topic (JSON).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Vector3 {
+pub struct Vector3Json {
     pub x: f64,
     pub y: f64,
     pub z: f64,
 }
 
-impl Vector3 {
-    pub fn new(x: f64, y: f64, z: f64) -> Vector3 {
-        Vector3 {
+impl Vector3Json {
+    pub fn new(x: f64, y: f64, z: f64) -> Vector3Json {
+        Vector3Json {
             x: r6(x),
             y: r6(y),
             z: r6(z),
         }
     }
 
-    pub fn of(v: &nalgebra::Vector3<f64>) -> Vector3 {
-        Vector3::new(v.x, v.y, v.z)
+    pub fn of(v: &nalgebra::Vector3<f64>) -> Vector3Json {
+        Vector3Json::new(v.x, v.y, v.z)
     }
 }
 
+/// A rotation of a project topic (JSON), `x, y, z, w`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Quaternion {
+pub struct QuaternionJson {
     pub x: f64,
     pub y: f64,
     pub z: f64,
     pub w: f64,
 }
 
-impl Quaternion {
-    pub fn of(q: &nalgebra::UnitQuaternion<f64>) -> Quaternion {
+impl QuaternionJson {
+    pub fn of(q: &nalgebra::UnitQuaternion<f64>) -> QuaternionJson {
         let [x, y, z, w] = crate::pose::quaternion_to_xyzw(q);
-        Quaternion {
+        QuaternionJson {
             x: r6(x),
             y: r6(y),
             z: r6(z),
@@ -83,161 +142,20 @@ impl Quaternion {
     }
 }
 
+/// A pose of a project topic (JSON).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PoseJson {
-    pub position: Vector3,
-    pub orientation: Quaternion,
+    pub position: Vector3Json,
+    pub orientation: QuaternionJson,
 }
 
 impl PoseJson {
     pub fn of(p: &Pose) -> PoseJson {
         PoseJson {
-            position: Vector3::of(&p.translation.vector),
-            orientation: Quaternion::of(&p.rotation),
+            position: Vector3Json::of(&p.translation.vector),
+            orientation: QuaternionJson::of(&p.rotation),
         }
     }
-}
-
-/// RGBA in [0, 1].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Color {
-    pub r: f64,
-    pub g: f64,
-    pub b: f64,
-    pub a: f64,
-}
-
-impl Color {
-    pub const fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
-        Color { r, g, b, a }
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FrameTransform<'a> {
-    pub timestamp: Time,
-    pub parent_frame_id: &'a str,
-    pub child_frame_id: &'a str,
-    pub translation: Vector3,
-    pub rotation: Quaternion,
-}
-
-impl<'a> FrameTransform<'a> {
-    pub fn new(timestamp: Time, parent: &'a str, child: &'a str, pose: &Pose) -> Self {
-        FrameTransform {
-            timestamp,
-            parent_frame_id: parent,
-            child_frame_id: child,
-            translation: Vector3::of(&pose.translation.vector),
-            rotation: Quaternion::of(&pose.rotation),
-        }
-    }
-}
-
-/// `foxglove.FrameTransforms`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FrameTransforms<'a> {
-    pub transforms: Vec<FrameTransform<'a>>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct CubePrimitive {
-    pub pose: PoseJson,
-    pub size: Vector3,
-    pub color: Color,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SpherePrimitive {
-    pub pose: PoseJson,
-    pub size: Vector3,
-    pub color: Color,
-}
-
-/// Axis along Z (as a URDF cylinder's); `size` is the bounding box.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct CylinderPrimitive {
-    pub pose: PoseJson,
-    pub size: Vector3,
-    pub bottom_scale: f64,
-    pub top_scale: f64,
-    pub color: Color,
-}
-
-/// `type` 0: line strip.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LinePrimitive {
-    #[serde(rename = "type")]
-    pub kind: u8,
-    pub pose: PoseJson,
-    pub thickness: f64,
-    pub scale_invariant: bool,
-    pub points: Vec<Vector3>,
-    pub color: Color,
-    pub colors: [Color; 0],
-    pub indices: [u32; 0],
-}
-
-pub const LINE_STRIP: u8 = 0;
-
-/// A `foxglove.SceneEntity` with the primitive kinds the recording draws (the others empty).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SceneEntity {
-    pub timestamp: Time,
-    pub frame_id: String,
-    pub id: String,
-    /// Zero: until replaced or deleted.
-    pub lifetime: Time,
-    pub frame_locked: bool,
-    pub metadata: [(); 0],
-    pub arrows: [(); 0],
-    pub cubes: Vec<CubePrimitive>,
-    pub spheres: Vec<SpherePrimitive>,
-    pub cylinders: Vec<CylinderPrimitive>,
-    pub lines: Vec<LinePrimitive>,
-    pub triangles: [(); 0],
-    pub texts: [(); 0],
-    pub models: [(); 0],
-}
-
-impl SceneEntity {
-    /// An empty entity in `frame_id`, following the frame.
-    pub fn new(timestamp: Time, frame_id: String, id: String) -> SceneEntity {
-        SceneEntity {
-            timestamp,
-            frame_id,
-            id,
-            lifetime: Time::ZERO,
-            frame_locked: true,
-            metadata: [],
-            arrows: [],
-            cubes: Vec::new(),
-            spheres: Vec::new(),
-            cylinders: Vec::new(),
-            lines: Vec::new(),
-            triangles: [],
-            texts: [],
-            models: [],
-        }
-    }
-}
-
-/// `type` 1: every entity of the topic.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SceneEntityDeletion {
-    pub timestamp: Time,
-    #[serde(rename = "type")]
-    pub kind: u8,
-    pub id: String,
-}
-
-pub const DELETE_ALL: u8 = 1;
-
-/// `foxglove.SceneUpdate`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SceneUpdate {
-    pub deletions: Vec<SceneEntityDeletion>,
-    pub entities: Vec<SceneEntity>,
 }
 
 /// `teleassist.OperatorInput`: the operator's controller as the assistance received it.
@@ -297,139 +215,25 @@ fn object(title: &str, properties: Value) -> Value {
     })
 }
 
-fn time(title: &str) -> Value {
+fn vector3_schema() -> Value {
     object(
-        title,
-        json!({
-            "sec": { "type": "integer", "minimum": 0 },
-            "nsec": { "type": "integer", "minimum": 0, "maximum": 999_999_999 },
-        }),
-    )
-}
-
-fn vector3() -> Value {
-    object(
-        "foxglove.Vector3",
+        "Vector3",
         json!({ "x": number(), "y": number(), "z": number() }),
     )
 }
 
-fn point3() -> Value {
+fn quaternion_schema() -> Value {
     object(
-        "foxglove.Point3",
-        json!({ "x": number(), "y": number(), "z": number() }),
-    )
-}
-
-fn quaternion() -> Value {
-    object(
-        "foxglove.Quaternion",
+        "Quaternion",
         json!({ "x": number(), "y": number(), "z": number(), "w": number() }),
     )
 }
 
-fn pose() -> Value {
+fn pose_schema() -> Value {
     object(
         "foxglove.Pose",
-        json!({ "position": vector3(), "orientation": quaternion() }),
+        json!({ "position": vector3_schema(), "orientation": quaternion_schema() }),
     )
-}
-
-fn color() -> Value {
-    object(
-        "foxglove.Color",
-        json!({ "r": number(), "g": number(), "b": number(), "a": number() }),
-    )
-}
-
-fn array(items: Value) -> Value {
-    json!({ "type": "array", "items": items })
-}
-
-/// Arrays the recording leaves empty: any item.
-fn unused_array() -> Value {
-    json!({ "type": "array" })
-}
-
-fn frame_transforms_schema() -> Value {
-    let transform = object(
-        "foxglove.FrameTransform",
-        json!({
-            "timestamp": time("time"),
-            "parent_frame_id": string(),
-            "child_frame_id": string(),
-            "translation": vector3(),
-            "rotation": quaternion(),
-        }),
-    );
-    let mut schema = object(FRAME_TRANSFORMS, json!({ "transforms": array(transform) }));
-    schema["$schema"] = json!("https://json-schema.org/draft/2020-12/schema");
-    schema
-}
-
-fn scene_update_schema() -> Value {
-    let sized = |title: &str| {
-        object(
-            title,
-            json!({ "pose": pose(), "size": vector3(), "color": color() }),
-        )
-    };
-    let cylinder = object(
-        "foxglove.CylinderPrimitive",
-        json!({
-            "pose": pose(),
-            "size": vector3(),
-            "bottom_scale": number(),
-            "top_scale": number(),
-            "color": color(),
-        }),
-    );
-    let line = object(
-        "foxglove.LinePrimitive",
-        json!({
-            "type": { "type": "integer", "enum": [0, 1, 2] },
-            "pose": pose(),
-            "thickness": number(),
-            "scale_invariant": boolean(),
-            "points": array(point3()),
-            "color": color(),
-            "colors": array(color()),
-            "indices": array(json!({ "type": "integer", "minimum": 0 })),
-        }),
-    );
-    let entity = object(
-        "foxglove.SceneEntity",
-        json!({
-            "timestamp": time("time"),
-            "frame_id": string(),
-            "id": string(),
-            "lifetime": time("duration"),
-            "frame_locked": boolean(),
-            "metadata": unused_array(),
-            "arrows": unused_array(),
-            "cubes": array(sized("foxglove.CubePrimitive")),
-            "spheres": array(sized("foxglove.SpherePrimitive")),
-            "cylinders": array(cylinder),
-            "lines": array(line),
-            "triangles": unused_array(),
-            "texts": unused_array(),
-            "models": unused_array(),
-        }),
-    );
-    let deletion = object(
-        "foxglove.SceneEntityDeletion",
-        json!({
-            "timestamp": time("time"),
-            "type": { "type": "integer", "enum": [0, 1] },
-            "id": string(),
-        }),
-    );
-    let mut schema = object(
-        SCENE_UPDATE,
-        json!({ "deletions": array(deletion), "entities": array(entity) }),
-    );
-    schema["$schema"] = json!("https://json-schema.org/draft/2020-12/schema");
-    schema
 }
 
 fn operator_input_schema() -> Value {
@@ -437,7 +241,7 @@ fn operator_input_schema() -> Value {
         OPERATOR_INPUT,
         json!({
             "time_s": number(),
-            "hand": pose(),
+            "hand": pose_schema(),
             "gripper": { "enum": ["open", "close", null] },
             "assist_pressed": boolean(),
             "accept": boolean(),
@@ -458,19 +262,18 @@ fn assistance_state_schema() -> Value {
             "state": string(),
             "gripper_closed": boolean(),
             "preview_shown": boolean(),
-            "palm_target": pose(),
-            "ghost_palm": pose(),
+            "palm_target": pose_schema(),
+            "ghost_palm": pose_schema(),
         }),
     );
     schema["$schema"] = json!("https://json-schema.org/draft/2020-12/schema");
     schema
 }
 
-/// The JSON Schema text of schema `name` (one of the constants above).
+/// The JSON Schema text of a project topic's schema `name` ([`OPERATOR_INPUT`],
+/// [`ASSISTANCE_STATE`]).
 pub fn schema_text(name: &str) -> Option<String> {
     let schema = match name {
-        FRAME_TRANSFORMS => frame_transforms_schema(),
-        SCENE_UPDATE => scene_update_schema(),
         OPERATOR_INPUT => operator_input_schema(),
         ASSISTANCE_STATE => assistance_state_schema(),
         _ => return None,
@@ -481,64 +284,36 @@ pub fn schema_text(name: &str) -> Option<String> {
 
 #[cfg(test)]
 mod tests {
+    use foxglove::Encode;
+
     use super::*;
 
     #[test]
     fn rounding_keeps_micrometres_and_drops_negative_zero() {
         assert_eq!(r6(0.123_456_789), 0.123_457);
         assert_eq!(r6(-1e-9).to_string(), "0");
-        assert_eq!(
-            Time::from_ns(1_020_000_000),
-            Time {
-                sec: 1,
-                nsec: 20_000_000
-            }
-        );
+        let t = timestamp(1_020_000_000);
+        assert_eq!((t.sec(), t.nsec()), (1, 20_000_000));
     }
 
     #[test]
-    fn every_schema_is_an_object_schema_titled_by_its_name() {
-        for name in [
-            FRAME_TRANSFORMS,
-            SCENE_UPDATE,
-            OPERATOR_INPUT,
-            ASSISTANCE_STATE,
-        ] {
+    fn project_schemas_are_object_schemas_titled_by_their_names() {
+        for name in [OPERATOR_INPUT, ASSISTANCE_STATE] {
             let text = schema_text(name).expect("known schema");
             let v: Value = serde_json::from_str(&text).expect("JSON");
             assert_eq!(v["title"], name);
             assert_eq!(v["type"], "object");
         }
-        assert!(schema_text("foxglove.Nope").is_none());
+        assert!(schema_text(SCENE_UPDATE).is_none(), "the SDK's schema");
     }
 
     #[test]
-    fn an_entity_serializes_with_foxglove_field_names() {
-        let e = SceneEntity::new(Time::ZERO, "world".into(), "a".into());
-        let v = serde_json::to_value(SceneUpdate {
-            deletions: vec![],
-            entities: vec![e],
-        })
-        .expect("JSON");
-        let keys: Vec<&str> = v["entities"][0]
-            .as_object()
-            .expect("object")
-            .keys()
-            .map(String::as_str)
-            .collect();
-        for k in [
-            "timestamp",
-            "frame_id",
-            "id",
-            "lifetime",
-            "frame_locked",
-            "metadata",
-            "cubes",
-            "spheres",
-            "cylinders",
-            "lines",
-        ] {
-            assert!(keys.contains(&k), "{k} missing from {keys:?}");
-        }
+    fn the_sdk_names_its_schemas_as_foxglove_does() {
+        let tf = fx::FrameTransforms::get_schema().expect("schema");
+        assert_eq!(tf.name, FRAME_TRANSFORMS);
+        assert_eq!(tf.encoding, "protobuf");
+        let scene = fx::SceneUpdate::get_schema().expect("schema");
+        assert_eq!(scene.name, SCENE_UPDATE);
+        assert_eq!(fx::SceneUpdate::get_message_encoding(), "protobuf");
     }
 }

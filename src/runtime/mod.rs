@@ -43,7 +43,7 @@ pub use outcome::{
     AssistanceRecord, DoorFigures, FaultKind, PalmTracking, TrialFault, TrialOutcome,
 };
 pub use profile::{TrialProfile, WallTimes};
-pub use run::{QP_FAILING_LIMIT_S, run_trial};
+pub use run::{QP_FAILING_LIMIT_S, TrialObserver, run_trial, run_trial_observed};
 pub use scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
 pub use setup::{
     InjectedFault, InjectedFaultKind, SetupAssistance, SetupDoor, TrialSettings, TrialSetup,

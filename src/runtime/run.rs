@@ -14,7 +14,7 @@ use super::error::RunError;
 use super::measure::{Frames, Measures, Next, Sample};
 use super::outcome::{AssistanceRecord, FaultKind, TrialFault, TrialOutcome};
 use super::profile::TrialProfile;
-use super::scene::HISTORY_EVERY_TICKS;
+use super::scene::{HISTORY_EVERY_TICKS, SceneTrack, TrialSample};
 use super::setup::{InjectedFault, InjectedFaultKind, TrialSetup};
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
@@ -54,6 +54,28 @@ pub fn run_trial(
     spec: &TrialSpec,
     operator: &mut dyn Operator,
 ) -> Result<TrialOutcome, RunError> {
+    run_trial_observed(setup, spec, operator, &mut ())
+}
+
+/// Sees a trial as it runs (a live view): called after each history sample the trial keeps
+/// ([`super::Recording::history`], 50 Hz), with the history and the scene track so far. An
+/// observer reads; it cannot change the trial.
+pub trait TrialObserver {
+    fn sample(&mut self, history: &[TrialSample], scene: Option<&SceneTrack>);
+}
+
+/// No observer.
+impl TrialObserver for () {
+    fn sample(&mut self, _: &[TrialSample], _: Option<&SceneTrack>) {}
+}
+
+/// [`run_trial`], showing each kept sample to `observer`.
+pub fn run_trial_observed(
+    setup: &TrialSetup,
+    spec: &TrialSpec,
+    operator: &mut dyn Operator,
+    observer: &mut dyn TrialObserver,
+) -> Result<TrialOutcome, RunError> {
     let mut trial = Trial::build(setup, spec)?;
     operator.begin(&trial.scene(0.0, AssistState::Disengaged, None));
     trial.measures.settle_on(operator.settle_goals());
@@ -61,13 +83,21 @@ pub fn run_trial(
     let mut opened_at = None;
     let mut fault = None;
     let mut ticks_run = 0;
+    let mut observed_s = 0.0;
     for tick in 0..trial.steps {
         let tick_start = Instant::now();
         let t = tick as f64 * trial.dt;
         trial.holding = trial.plant.held_door(trial.hand).is_some();
         trial.observe(tick);
         if trial.chain.is_ik_tick(tick) {
+            let kept = trial.measures.history.len();
             trial.control_tick(tick, t, operator);
+            if trial.measures.history.len() > kept {
+                let watched = Instant::now();
+                observer.sample(&trial.measures.history, trial.measures.scene.as_ref());
+                // A live view's pacing is not the trial's time.
+                observed_s += watched.elapsed().as_secs_f64();
+            }
         }
         if let Err(e) = trial.step(tick, t) {
             fault = Some(TrialFault {
@@ -103,7 +133,8 @@ pub fn run_trial(
         let next = trial.measure(t);
         let wall = trial.profile.phase_mut(trial.holding);
         wall.simulated_s += trial.dt;
-        wall.total_s += tick_start.elapsed().as_secs_f64();
+        wall.total_s += tick_start.elapsed().as_secs_f64() - observed_s;
+        observed_s = 0.0;
         match next {
             Next::Opened => {
                 opened_at = Some(t);

@@ -1,5 +1,5 @@
 //! One measured trial of a synthetic operator (DESIGN §1, §8): a [`SyntheticOperator`] opens the
-//! scenario's door by DC or DC-AA from a start pose through [`run_trial`] on a
+//! scenario's door by DC or DC-AA from a start pose through [`run_trial`](crate::runtime::run_trial) on a
 //! [`TrialSetup::door_assistance`], until the door is open past the scenario's success angle,
 //! the robot falls or the time limit passes (`teleassist trial --scenario F --start S
 //! --operator P --method dc|dc-aa`). In DC the assistance still runs (the panel shows), but
@@ -17,7 +17,9 @@ use crate::operator::{
 };
 use crate::random::derive_seed;
 use crate::robot::fingers_in_palm;
-use crate::runtime::{Recording, RunError, TrialOutcome, TrialSetup, TrialSpec, run_trial};
+use crate::runtime::{
+    Recording, RunError, TrialObserver, TrialOutcome, TrialSetup, TrialSpec, run_trial_observed,
+};
 use crate::training::{DoorTaskError, palm_frame};
 
 /// Which operator trial to run.
@@ -84,6 +86,15 @@ pub fn run_operator_trial(
     setup: &TrialSetup,
     spec: &OperatorTrialSpec,
 ) -> Result<OperatorTrial, RunError> {
+    run_operator_trial_observed(setup, spec, &mut ())
+}
+
+/// [`run_operator_trial`], showing each kept sample to `observer` (a live view).
+pub fn run_operator_trial_observed(
+    setup: &TrialSetup,
+    spec: &OperatorTrialSpec,
+    observer: &mut dyn TrialObserver,
+) -> Result<OperatorTrial, RunError> {
     let (start_index, start) = setup.start(&spec.start_pose)?;
     let door = setup.door.as_ref().ok_or_else(|| RunError::NoDoor {
         path: setup.source.clone(),
@@ -110,7 +121,7 @@ pub fn run_operator_trial(
         },
         ..TrialSpec::new(&spec.start_pose, time_limit_s, spec.seed)
     };
-    let outcome = run_trial(setup, &trial, &mut operator)?;
+    let outcome = run_trial_observed(setup, &trial, &mut operator, observer)?;
     Ok(OperatorTrial {
         method: spec.method,
         fell_back_to_dc: spec.method == Method::Assisted && operator.in_direct_control(),

@@ -1,11 +1,15 @@
 //! MCAP recording (src/record): a recorded DC-AA trial read back with the `mcap`
-//! crate has the channels, schemas and message counts the trial implies; the same trial gives
+//! crate has the channels, schemas and message counts the trial implies, and its Foxglove
+//! messages decode with the protobuf types; the same trial gives
 //! the same bytes; hostile and truncated files are errors, and a tiny file claiming a huge
 //! record allocates nothing large; sampling the scene allocates nothing.
 
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
+use foxglove::messages::{FrameTransforms, SceneUpdate};
+use prost::Message as _;
+use prost_types::FileDescriptorSet;
 use teleassist::assist::{AssistState, OperatorInput};
 use teleassist::operator::{Method, load_profile};
 use teleassist::record::read::McapReadErrorKind;
@@ -110,18 +114,45 @@ fn recorded_trial_reads_back_with_the_channels_schemas_and_counts_of_the_trial()
             .as_ref()
             .expect("every channel has a schema");
         assert_eq!(schema.name, schema_of(&topic), "{topic}");
-        assert_eq!(schema.encoding, "jsonschema");
-        assert_eq!(m.channel.message_encoding, "json");
-        let json: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON message");
+        // Foxglove's types in the SDK's protobuf schemas, ours in JSON.
+        if topic.starts_with("/operator") || topic.starts_with("/assistance") {
+            assert_eq!(schema.encoding, "jsonschema");
+            assert_eq!(m.channel.message_encoding, "json");
+            let json: serde_json::Value = serde_json::from_slice(&m.data).expect("JSON message");
+            if topic == "/operator/input" {
+                assert!(json["hand"]["orientation"]["w"].is_number());
+            }
+        } else {
+            assert_eq!(schema.encoding, "protobuf");
+            assert_eq!(m.channel.message_encoding, "protobuf");
+            // The schema is a FileDescriptorSet naming the type.
+            let descriptors = FileDescriptorSet::decode(&schema.data[..]).expect("descriptors");
+            assert!(!descriptors.file.is_empty(), "{topic}");
+        }
         if topic == "/tf" {
             tf_times.push(m.log_time);
-            let n = json["transforms"].as_array().expect("transforms").len();
+            let tf = FrameTransforms::decode(&m.data[..]).expect("FrameTransforms");
+            let n = tf.transforms.len();
             // Robot and yellow ghost bodies, leaf and handle (and gray ghost bodies).
             let bodies = setup().model.n_bodies();
             assert!(n == 2 * bodies + 2 || n == 3 * bodies + 2, "{n} transforms");
-        }
-        if topic == "/operator/input" {
-            assert!(json["hand"]["orientation"]["w"].is_number());
+            assert!(tf.transforms.iter().all(|t| t.parent_frame_id == "world"));
+            let stamp = tf.transforms[0].timestamp.expect("timestamp");
+            assert_eq!(stamp.total_nanos(), m.log_time);
+        } else if topic != "/operator/input" && topic != "/assistance/state" {
+            let update = SceneUpdate::decode(&m.data[..]).expect("SceneUpdate");
+            assert!(
+                !update.entities.is_empty() || !update.deletions.is_empty(),
+                "{topic}: an empty scene update"
+            );
+            if topic == "/robot" {
+                assert!(
+                    update
+                        .entities
+                        .iter()
+                        .all(|e| e.frame_id.starts_with("robot/"))
+                );
+            }
         }
         *counts.entry(topic).or_default() += 1;
     }
@@ -209,7 +240,7 @@ fn truncated_and_corrupted_files_are_errors_not_panics() {
         let result = inspect_mcap(part, part.len() as u64, "cut.mcap");
         assert!(result.is_err(), "a file cut at {cut} bytes was accepted");
     }
-    // Flipped bytes: any outcome but a panic (some flips land in JSON text).
+    // Flipped bytes: any outcome but a panic (some flips land in message data).
     let mut flipped = bytes[..20_000.min(bytes.len())].to_vec();
     for i in (0..flipped.len()).step_by(97) {
         flipped[i] ^= 0xA5;
@@ -310,4 +341,82 @@ fn the_fuzz_seeds_are_read_without_panics() {
         seen += 1;
     }
     assert!(seen >= 5);
+}
+
+#[test]
+fn a_live_view_serves_the_recordings_messages_and_leaves_the_trial_as_it_was() {
+    use teleassist::record::{LiveOptions, LivePace, LiveView};
+    use teleassist::studies::operator_trial::run_operator_trial_observed;
+
+    let scene = SceneModel::of(setup()).expect("scene model");
+    let options = LiveOptions {
+        host: "127.0.0.1".into(),
+        port: 0,
+        pace: LivePace::Fast,
+        wait_s: 0.0,
+    };
+    let mut view = LiveView::start(&scene, &options).expect("a server on a free loopback port");
+    assert!(view.url("127.0.0.1").starts_with("ws://127.0.0.1:"));
+    assert!(!view.wait_for_viewer(0.0), "nobody is watching");
+    let spec = spec(Method::Assisted, 3.0);
+    let live = run_operator_trial_observed(setup(), &spec, &mut view).expect("live trial");
+    let served = view.finish(0.0).expect("served");
+    let plain = run_operator_trial(setup(), &spec).expect("trial");
+    let simulated = |o: &TrialOutcome| {
+        let mut f = o.figures.clone();
+        (f.wbc_wall_seconds, f.wall_seconds, f.real_time_factor) = (0.0, 0.0, 0.0);
+        f
+    };
+    assert_eq!(simulated(&live.outcome), simulated(&plain.outcome));
+    assert_eq!(live.outcome.history_csv(), plain.outcome.history_csv());
+    assert_eq!(live.operator_log, plain.operator_log);
+    // The live topics are the recording's, message for message.
+    let (_, recorded) = trial_mcap_bytes(&scene, &plain.outcome, plain.method).expect("recording");
+    assert_eq!(served, recorded.topics);
+}
+
+#[test]
+fn the_foxglove_layout_shows_the_recordings_topics() {
+    let text =
+        std::fs::read_to_string(root().join("scripts/foxglove-layout.json")).expect("layout");
+    let layout: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let panels = layout["configById"].as_object().expect("panels");
+    let three_d = panels
+        .iter()
+        .find(|(id, _)| id.starts_with("3D!"))
+        .map(|(_, config)| config)
+        .expect("a 3D panel");
+    assert_eq!(three_d["followTf"], "world");
+    let shown: Vec<&str> = three_d["topics"]
+        .as_object()
+        .expect("topics")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    for (topic, schema) in teleassist::record::TOPICS {
+        if schema.starts_with("foxglove.") {
+            assert!(shown.contains(&topic), "{topic} is not in the 3D panel");
+        }
+    }
+    // Every message path a panel plots names a topic of the recording.
+    let mut paths = Vec::new();
+    for config in panels.values() {
+        for p in config["paths"].as_array().into_iter().flatten() {
+            paths.push(p["value"].as_str().expect("path").to_string());
+        }
+        if let Some(p) = config["topicPath"].as_str() {
+            paths.push(p.to_string());
+        }
+    }
+    assert!(!paths.is_empty());
+    for path in &paths {
+        let topic = path.split('.').next().unwrap_or_default();
+        assert!(
+            teleassist::record::TOPICS.iter().any(|(t, _)| *t == topic),
+            "{path}: no such topic"
+        );
+    }
+    // Every panel the layout places is configured.
+    let placed = text.matches("\"first\": \"").count() + text.matches("\"second\": \"").count();
+    assert_eq!(placed, panels.len());
 }

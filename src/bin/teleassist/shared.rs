@@ -1,11 +1,16 @@
 //! What several commands take alike: the plant's name, operator profiles, the trial settings
-//! on a plant.
+//! on a plant, the live view of a trial.
 
 use std::path::PathBuf;
 
+use clap::ValueEnum;
 use teleassist::operator::{OperatorProfile, load_profile};
-use teleassist::runtime::TrialSettings;
+use teleassist::record::{self, LiveOptions, LivePace, LiveView, SceneModel};
+use teleassist::runtime::{TrialSettings, TrialSetup};
 use teleassist::sim::PlantBackend;
+use teleassist::studies::operator_trial::{
+    OperatorTrial, OperatorTrialSpec, run_operator_trial, run_operator_trial_observed,
+};
 
 use crate::CliError;
 
@@ -37,4 +42,97 @@ pub fn load_profiles(paths: &[PathBuf]) -> Result<Vec<OperatorProfile>, CliError
         }
     }
     Ok(profiles)
+}
+
+/// `--live`: serve an operator's trial to the Foxglove app while it runs.
+#[derive(clap::Args, Debug, Clone)]
+pub struct LiveArgs {
+    /// Serve the operator trial live to the Foxglove app while it runs, on the SDK's WebSocket
+    /// server at ADDR (default 127.0.0.1:8765; port 0 picks a free one): the topics of
+    /// `--record`. Open it in Foxglove with "Open connection" → "Foxglove WebSocket".
+    #[arg(
+        long,
+        value_name = "ADDR",
+        num_args = 0..=1,
+        default_missing_value = record::DEFAULT_LIVE_ADDR
+    )]
+    pub live: Option<String>,
+    /// With `--live`: real-time (one simulated second per wall second) or fast (as fast as
+    /// the trial runs).
+    #[arg(long, requires = "live", default_value = "real-time")]
+    pub live_pace: LivePaceArg,
+    /// With `--live`: how long to wait for a viewer before the trial starts (0: start at once)
+    /// and for the viewers to leave after it ends, s.
+    #[arg(long, requires = "live", default_value_t = 30.0)]
+    pub live_wait: f64,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum LivePaceArg {
+    RealTime,
+    Fast,
+}
+
+impl LiveArgs {
+    /// Runs an operator's trial, served live when `--live` is given (the trial's result is the
+    /// same either way).
+    pub fn run(
+        &self,
+        setup: &TrialSetup,
+        spec: &OperatorTrialSpec,
+    ) -> Result<OperatorTrial, CliError> {
+        let Some(addr) = &self.live else {
+            return Ok(run_operator_trial(setup, spec)?);
+        };
+        let live_error = |e: &dyn std::fmt::Display| CliError::argument("--live", addr, e);
+        let (host, port) = addr
+            .rsplit_once(':')
+            .and_then(|(host, port)| Some((host, port.parse::<u16>().ok()?)))
+            .filter(|(host, _)| !host.is_empty())
+            .ok_or_else(|| live_error(&"expected HOST:PORT, e.g. 127.0.0.1:8765"))?;
+        if !(self.live_wait.is_finite() && self.live_wait >= 0.0) {
+            return Err(CliError::argument(
+                "--live-wait",
+                self.live_wait,
+                "expected seconds, 0 or more",
+            ));
+        }
+        let options = LiveOptions {
+            host: host.to_string(),
+            port,
+            pace: match self.live_pace {
+                LivePaceArg::RealTime => LivePace::RealTime,
+                LivePaceArg::Fast => LivePace::Fast,
+            },
+            wait_s: self.live_wait,
+        };
+        let scene = SceneModel::of(setup).map_err(|e| live_error(&e))?;
+        let mut view = LiveView::start(&scene, &options).map_err(|e| live_error(&e))?;
+        println!(
+            "live view                   {} (Foxglove: Open connection → Foxglove WebSocket); \
+             waiting up to {} s for a viewer",
+            view.url(host),
+            options.wait_s
+        );
+        use std::io::Write as _;
+        let _ = std::io::stdout().flush();
+        if !view.wait_for_viewer(options.wait_s) {
+            println!("live view                   no viewer yet: the trial starts");
+        }
+        let spec = OperatorTrialSpec {
+            record_scene: true,
+            ..spec.clone()
+        };
+        let trial = run_operator_trial_observed(setup, &spec, &mut view)?;
+        let topics = view.finish(options.wait_s).map_err(|e| live_error(&e))?;
+        println!(
+            "live served                 {}",
+            topics
+                .iter()
+                .map(|t| format!("{} {}", t.topic, t.messages))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        Ok(trial)
+    }
 }

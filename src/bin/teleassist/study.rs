@@ -5,16 +5,17 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use teleassist::files::write_atomically;
+use teleassist::operator::Method;
 use teleassist::record;
 use teleassist::runtime::{TrialSetup, WallTimes};
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
-    MAX_OPERATORS, Shard, StudyPlan, StudyReport, TrialJournal, TrialKey, TrialRecord,
+    MAX_OPERATORS, Shard, StudyPlan, StudyReport, StudyTrial, TrialJournal, TrialKey, TrialRecord,
     index_ranges, run_study, shard_file_name, shards_in_dir, trials_csv, write_report,
 };
-use teleassist::studies::operator_trial::OperatorTrial;
+use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec};
 
-use crate::shared::{load_profiles, parse_plant, settings_on};
+use crate::shared::{LiveArgs, load_profiles, parse_plant, settings_on};
 use crate::{CliError, progress};
 
 #[derive(clap::Args)]
@@ -48,13 +49,58 @@ pub struct Args {
     #[arg(long, default_value = "results/feasibility")]
     out: PathBuf,
     /// Record every trial as MCAP (Foxglove schemas) in this directory:
-    /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.85 MB per simulated second).
+    /// POPULATION-OPERATOR-START-METHOD.mcap (about 0.43 MB per simulated second).
     #[arg(long)]
     record: Option<PathBuf>,
     /// Physics engine: mujoco (the default of a build with the `mujoco` feature, on by default) or
     /// rapier.
     #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
     plant: PlantBackend,
+    /// With `--live`, the trial to serve, as POPULATION:OPERATOR:START:METHOD (e.g.
+    /// novice:2:left:dc-aa); default: the study's first trial still to run. It runs alone
+    /// before the others, its row the same as without `--live`.
+    #[arg(long, requires = "live", value_name = "TRIAL")]
+    live_trial: Option<String>,
+    #[command(flatten)]
+    live: LiveArgs,
+}
+
+/// The `--live-trial` key of `plan`.
+fn parse_live_trial(plan: &StudyPlan, text: &str) -> Result<TrialKey, CliError> {
+    let parts: Vec<&str> = text.split(':').collect();
+    let bad = |why: String| CliError::argument("--live-trial", text, why);
+    let [population, operator, start, method] = parts[..] else {
+        return Err(bad(
+            "expected POPULATION:OPERATOR:START:METHOD, e.g. expert:1:left:dc".into(),
+        ));
+    };
+    let population = plan
+        .populations
+        .iter()
+        .position(|p| p == population)
+        .ok_or_else(|| {
+            bad(format!(
+                "the populations are {}",
+                plan.populations.join(", ")
+            ))
+        })?;
+    let operator = operator
+        .parse::<u64>()
+        .ok()
+        .filter(|k| (1..=plan.operators).contains(k))
+        .ok_or_else(|| bad(format!("operators are 1..={}", plan.operators)))?;
+    let start = plan
+        .starts
+        .iter()
+        .position(|s| s == start)
+        .ok_or_else(|| bad(format!("the starts are {}", plan.starts.join(", "))))?;
+    let method = Method::parse(method).ok_or_else(|| bad("methods are dc and dc-aa".into()))?;
+    Ok(TrialKey {
+        population,
+        operator,
+        start,
+        method,
+    })
 }
 
 pub fn run(args: &Args) -> Result<(), CliError> {
@@ -124,7 +170,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     // Opened before the first trial: an output directory that cannot be written is named now.
     let (journal, kept) = TrialJournal::open(out, &plan, slice)?;
     let journal = Arc::new(journal);
-    let keys: Vec<TrialKey> = plan
+    let mut keys: Vec<TrialKey> = plan
         .shard_keys(slice)
         .into_iter()
         .filter(|key| kept.binary_search_by_key(key, |r| r.key).is_err())
@@ -158,7 +204,36 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         bar.inc(1);
         Ok(())
     };
-    let trials = pool.install(|| {
+    // The live trial first, alone (served at the viewer's pace), then the rest in parallel.
+    let mut trials = Vec::new();
+    if args.live.live.is_some() {
+        let key = match &args.live_trial {
+            Some(text) => parse_live_trial(&plan, text)?,
+            None => *keys.first().ok_or_else(|| {
+                CliError::argument("--live", "", "no trial is left to run in this study")
+            })?,
+        };
+        let Some(at) = keys.iter().position(|k| *k == key) else {
+            return Err(CliError::argument(
+                "--live-trial",
+                args.live_trial.as_deref().unwrap_or_default(),
+                "not a trial this run has left to run (another shard's, or run before a resume)",
+            ));
+        };
+        keys.remove(at);
+        let spec = OperatorTrialSpec {
+            record_scene: record_dir.is_some(),
+            ..plan.trial_spec(&profiles, key)
+        };
+        // The live view prints while the bar would draw: the bar waits.
+        let mut trial = bar.suspend(|| args.live.run(&setup, &spec))?;
+        let record = TrialRecord::from_trial(key, &trial);
+        on_trial(&record, &trial)?;
+        trial.outcome.history = Vec::new();
+        trial.outcome.scene = None;
+        trials.push(StudyTrial { record, trial });
+    }
+    trials.extend(pool.install(|| {
         run_study(
             &setup,
             &plan,
@@ -167,7 +242,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             record_dir.is_some(),
             &on_trial,
         )
-    })?;
+    })?);
     bar.finish_and_clear();
     let mut records = kept.clone();
     records.extend(trials.iter().map(|t| t.record.clone()));

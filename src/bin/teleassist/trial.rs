@@ -15,15 +15,13 @@ use teleassist::sim::PlantBackend;
 use teleassist::studies::assist_sweep::{AssistedRunOptions, assisted_run};
 use teleassist::studies::door_opening::{DoorRunOptions, run_door_opening};
 use teleassist::studies::feasibility::{TrialKey, TrialRecord, parse_trials_csv, trials_csv_row};
-use teleassist::studies::operator_trial::{
-    OperatorTrial, OperatorTrialSpec, operator_trial_spec, run_operator_trial,
-};
+use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, operator_trial_spec};
 use teleassist::studies::profile::profile_table;
 use teleassist::studies::scripted::{ScriptOptions, run_script};
 use teleassist::training::DoorTask;
 
 use crate::CliError;
-use crate::shared::{load_profiles, parse_plant, settings_on};
+use crate::shared::{LiveArgs, load_profiles, parse_plant, settings_on};
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -88,6 +86,8 @@ pub struct Args {
     /// its channels and message counts.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
+    #[command(flatten)]
+    live: LiveArgs,
     /// After the operator trial, print where its wall time went: each part of the loop in
     /// wall ms per simulated s, hand free and holding the handle, and the WBC tick's
     /// percentiles.
@@ -151,6 +151,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             (args.history.is_some(), "--history"),
             (args.record.is_some(), "--record"),
             (args.profile, "--profile"),
+            (args.live.live.is_some(), "--live"),
             (args.operator_index.is_some(), "--operator-index"),
             (args.method.is_some(), "--method"),
         ] {
@@ -226,7 +227,7 @@ fn operator(scenario: &Path, start: &str, profile: &Path, args: &Args) -> Result
         record_tick_times: args.profile,
         ..operator_trial_spec(&profile, args.operator_index(), start, args.method().into())
     };
-    let trial = run_operator_trial(&setup, &spec)?;
+    let trial = args.live.run(&setup, &spec)?;
     report_operator_trial(&setup, &profile.name, &trial, args)
 }
 
@@ -282,7 +283,7 @@ fn from_study(trials_csv: &Path, args: &Args) -> Result<(), CliError> {
         record_tick_times: args.profile,
         ..plan.trial_spec(&profiles, key)
     };
-    let trial = run_operator_trial(&setup, &spec)?;
+    let trial = args.live.run(&setup, &spec)?;
     println!(
         "study trial                 {population} #{} from {start}, {} ({} plant, seed {})",
         key.operator,
