@@ -4,6 +4,7 @@
 //! collecting every semantic error with its field path, and [`ranges`] holds each quantity's
 //! physical range (outside the meaningful one an error, outside the plausible one a warning).
 
+pub mod generate;
 pub mod load;
 pub mod ranges;
 pub mod schema;

@@ -6,6 +6,7 @@
 mod assist_sweep;
 mod condition;
 mod figures;
+mod generate_doors;
 mod mcap_info;
 mod merge;
 mod operator_sweep;
@@ -100,6 +101,8 @@ enum Command {
     PrompDemo(promp_reports::DemoArgs),
     /// Check scenario files; reports every problem of each.
     Validate(validate::Args),
+    /// Write random doors within the ranges real doors span as scenario files.
+    GenerateDoors(generate_doors::Args),
     /// Print the schemas, channels, message counts and time range of an MCAP file.
     McapInfo(mcap_info::Args),
 }
@@ -129,7 +132,7 @@ const GROUPS: [(&str, &[&str]); 5] = [
             "promp-demo",
         ],
     ),
-    ("Files", &["validate", "mcap-info"]),
+    ("Files", &["validate", "generate-doors", "mcap-info"]),
     ("", &["help"]),
 ];
 
@@ -241,6 +244,7 @@ fn main() -> ExitCode {
         Command::PrompRealData(args) => promp_reports::run_real_data(&args),
         Command::PrompDemo(args) => promp_reports::run_demo(&args),
         Command::Validate(args) => validate::run(&args),
+        Command::GenerateDoors(args) => generate_doors::run(&args),
         Command::McapInfo(args) => mcap_info::run(&args),
     };
     match result {
