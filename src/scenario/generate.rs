@@ -281,36 +281,23 @@ mod tests {
 
     #[test]
     fn the_start_poses_follow_the_committed_doors() {
-        // The feasibility door's geometry, drawn or not, places its starts where the file does
-        // (within the few centimetres the file's hand-chosen numbers differ by).
-        let base = base();
-        let door = door_of(&base).clone();
-        let poses = start_poses(&door).expect("poses");
-        for (got, want) in poses.iter().zip(&base.robot.start_poses) {
-            assert_eq!(got.name, want.name);
-            for k in 0..2 {
+        // A committed door's geometry places its starts where its file does (within the few
+        // centimetres by which the files' hand-chosen numbers differ), turned the same.
+        for file in [
+            "scenarios/door-feasibility.toml",
+            "scenarios/doors/left-hinge.toml",
+            "scenarios/doors/pull.toml",
+        ] {
+            let committed = load_scenario(&root().join(file)).expect(file);
+            let poses = start_poses(door_of(&committed)).expect("poses");
+            for (got, want) in poses.iter().zip(&committed.robot.start_poses) {
+                let off = (got.position_m[0] - want.position_m[0])
+                    .hypot(got.position_m[1] - want.position_m[1]);
+                assert_eq!(got.name, want.name, "{file}");
+                assert!(off < 0.05, "{file} {}: {off} m away", got.name);
                 assert!(
-                    (got.position_m[k] - want.position_m[k]).abs() < 0.05,
-                    "{}: {:?} vs {:?}",
-                    got.name,
-                    got.position_m,
-                    want.position_m
-                );
-            }
-            assert!(
-                (got.approach_yaw_rad - want.approach_yaw_rad).abs() < 1e-9,
-                "{}",
-                got.name
-            );
-        }
-        let pull = load_scenario(&root().join("scenarios/doors/pull.toml")).expect("pull");
-        let poses = start_poses(door_of(&pull)).expect("poses");
-        for (got, want) in poses.iter().zip(&pull.robot.start_poses) {
-            assert_eq!(got.name, want.name);
-            for k in 0..2 {
-                assert!(
-                    (got.position_m[k] - want.position_m[k]).abs() < 0.05,
-                    "{}",
+                    (got.approach_yaw_rad - want.approach_yaw_rad).abs() < 1e-9,
+                    "{file} {}",
                     got.name
                 );
             }
