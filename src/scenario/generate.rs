@@ -258,12 +258,7 @@ mod tests {
                 force <= UNLATCH_FORCE_N[1] + 1e-9,
                 "door {index}: {force} N"
             );
-            let names: Vec<&str> = s
-                .robot
-                .start_poses
-                .iter()
-                .map(|p| p.name.as_str())
-                .collect();
+            let names = s.robot.start_pose_names();
             assert_eq!(names, ["left", "centre", "right"]);
             assert_eq!(s.objects.len(), 1);
         }

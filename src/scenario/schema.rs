@@ -30,6 +30,13 @@ pub struct RobotSpec {
     pub start_poses: Vec<StartPose>,
 }
 
+impl RobotSpec {
+    /// The start poses' names, in file order.
+    pub fn start_pose_names(&self) -> Vec<&str> {
+        self.start_poses.iter().map(|p| p.name.as_str()).collect()
+    }
+}
+
 /// Where the robot stands at the start of a trial: pelvis ground projection and heading.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -49,12 +49,7 @@ fn serialized_scenario_parses_back_to_the_same_value() {
 fn feasibility_scenario_has_the_papers_setup() {
     let path = root().join("scenarios/door-feasibility.toml");
     let s = load_scenario(&path).unwrap_or_else(|e| panic!("{e}"));
-    let names: Vec<&str> = s
-        .robot
-        .start_poses
-        .iter()
-        .map(|p| p.name.as_str())
-        .collect();
+    let names = s.robot.start_pose_names();
     assert_eq!(names, ["left", "centre", "right"]);
     assert_eq!(s.time.limit_s, 120.0);
     assert!(matches!(s.objects.as_slice(), [WorldObject::Door(_)]));
