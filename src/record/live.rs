@@ -35,8 +35,6 @@ pub struct LiveOptions {
     /// 0: any free port.
     pub port: u16,
     pub pace: LivePace,
-    /// How long to wait for a first viewer before the trial starts, s (0: do not wait).
-    pub wait_s: f64,
 }
 
 /// The default address, Foxglove's: `127.0.0.1:8765`.
@@ -88,6 +86,7 @@ impl ServerListener for Listener {
 
 /// A WebSocket server showing one trial as it runs (module docs); the trial's observer.
 pub struct LiveView<'a> {
+    host: String,
     server: Option<WebSocketServerHandle>,
     listener: Arc<Listener>,
     stream: SceneStream<'a>,
@@ -120,6 +119,7 @@ impl<'a> LiveView<'a> {
             .listener(listener.clone())
             .start_blocking()?;
         Ok(LiveView {
+            host: options.host.clone(),
             server: Some(server),
             listener,
             stream,
@@ -130,9 +130,9 @@ impl<'a> LiveView<'a> {
     }
 
     /// The server's address, `ws://host:port`.
-    pub fn url(&self, host: &str) -> String {
+    pub fn url(&self) -> String {
         let port = self.server.as_ref().map_or(0, WebSocketServerHandle::port);
-        format!("ws://{host}:{port}")
+        format!("ws://{}:{port}", self.host)
     }
 
     /// Waits up to `timeout_s` for a viewer's first subscription; whether one came. A viewer

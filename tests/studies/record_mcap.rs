@@ -353,10 +353,9 @@ fn a_live_view_serves_the_recordings_messages_and_leaves_the_trial_as_it_was() {
         host: "127.0.0.1".into(),
         port: 0,
         pace: LivePace::Fast,
-        wait_s: 0.0,
     };
     let mut view = LiveView::start(&scene, &options).expect("a server on a free loopback port");
-    assert!(view.url("127.0.0.1").starts_with("ws://127.0.0.1:"));
+    assert!(view.url().starts_with("ws://127.0.0.1:"));
     assert!(!view.wait_for_viewer(0.0), "nobody is watching");
     let spec = spec(Method::Assisted, 3.0);
     let live = run_operator_trial_observed(setup(), &spec, &mut view).expect("live trial");

@@ -104,19 +104,18 @@ impl LiveArgs {
                 LivePaceArg::RealTime => LivePace::RealTime,
                 LivePaceArg::Fast => LivePace::Fast,
             },
-            wait_s: self.live_wait,
         };
         let scene = SceneModel::of(setup).map_err(|e| live_error(&e))?;
         let mut view = LiveView::start(&scene, &options).map_err(|e| live_error(&e))?;
         println!(
             "live view                   {} (Foxglove: Open connection → Foxglove WebSocket); \
              waiting up to {} s for a viewer",
-            view.url(host),
-            options.wait_s
+            view.url(),
+            self.live_wait
         );
         use std::io::Write as _;
         let _ = std::io::stdout().flush();
-        if !view.wait_for_viewer(options.wait_s) {
+        if !view.wait_for_viewer(self.live_wait) {
             println!("live view                   no viewer yet: the trial starts");
         }
         let spec = OperatorTrialSpec {
@@ -124,7 +123,7 @@ impl LiveArgs {
             ..spec.clone()
         };
         let trial = run_operator_trial_observed(setup, &spec, &mut view)?;
-        let topics = view.finish(options.wait_s).map_err(|e| live_error(&e))?;
+        let topics = view.finish(self.live_wait).map_err(|e| live_error(&e))?;
         println!(
             "live served                 {}",
             topics

@@ -74,33 +74,12 @@ fn parse_live_trial(plan: &StudyPlan, text: &str) -> Result<TrialKey, CliError> 
             "expected POPULATION:OPERATOR:START:METHOD, e.g. expert:1:left:dc".into(),
         ));
     };
-    let population = plan
-        .populations
-        .iter()
-        .position(|p| p == population)
-        .ok_or_else(|| {
-            bad(format!(
-                "the populations are {}",
-                plan.populations.join(", ")
-            ))
-        })?;
     let operator = operator
         .parse::<u64>()
-        .ok()
-        .filter(|k| (1..=plan.operators).contains(k))
-        .ok_or_else(|| bad(format!("operators are 1..={}", plan.operators)))?;
-    let start = plan
-        .starts
-        .iter()
-        .position(|s| s == start)
-        .ok_or_else(|| bad(format!("the starts are {}", plan.starts.join(", "))))?;
-    let method = Method::parse(method).ok_or_else(|| bad("methods are dc and dc-aa".into()))?;
-    Ok(TrialKey {
-        population,
-        operator,
-        start,
-        method,
-    })
+        .map_err(|_| bad("the operator is a number, e.g. expert:1:left:dc".into()))?;
+    let method = Method::parse(method).ok_or_else(|| bad("the methods are dc and dc-aa".into()))?;
+    plan.trial_key(population, operator, start, method)
+        .map_err(|e| bad(format!("the {}s are {}", e.part, e.expected)))
 }
 
 pub fn run(args: &Args) -> Result<(), CliError> {
@@ -167,6 +146,12 @@ pub fn run(args: &Args) -> Result<(), CliError> {
             record::SceneModel::of(&setup).map_err(|e| failed(&e))
         })
         .transpose()?;
+    // Before the journal is opened: a bad name leaves nothing behind.
+    let live_trial = args
+        .live_trial
+        .as_deref()
+        .map(|text| parse_live_trial(&plan, text))
+        .transpose()?;
     // Opened before the first trial: an output directory that cannot be written is named now.
     let (journal, kept) = TrialJournal::open(out, &plan, slice)?;
     let journal = Arc::new(journal);
@@ -207,8 +192,8 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     // The live trial first, alone (served at the viewer's pace), then the rest in parallel.
     let mut trials = Vec::new();
     if args.live.live.is_some() {
-        let key = match &args.live_trial {
-            Some(text) => parse_live_trial(&plan, text)?,
+        let key = match live_trial {
+            Some(key) => key,
             None => *keys.first().ok_or_else(|| {
                 CliError::argument("--live", "", "no trial is left to run in this study")
             })?,

@@ -14,7 +14,7 @@ use teleassist::runtime::TrialSetup;
 use teleassist::sim::PlantBackend;
 use teleassist::studies::assist_sweep::{AssistedRunOptions, assisted_run};
 use teleassist::studies::door_opening::{DoorRunOptions, run_door_opening};
-use teleassist::studies::feasibility::{TrialKey, TrialRecord, parse_trials_csv, trials_csv_row};
+use teleassist::studies::feasibility::{TrialRecord, parse_trials_csv, trials_csv_row};
 use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, operator_trial_spec};
 use teleassist::studies::profile::profile_table;
 use teleassist::studies::scripted::{ScriptOptions, run_script};
@@ -241,29 +241,25 @@ fn from_study(trials_csv: &Path, args: &Args) -> Result<(), CliError> {
     let (plan, _, rows) = parse_trials_csv(&name, &text)?;
     let population = args.population.as_deref().unwrap_or_default();
     let start = args.start.as_deref().unwrap_or_default();
-    let choices = |names: &[String]| names.join(", ");
-    let key = TrialKey {
-        population: plan
-            .populations
-            .iter()
-            .position(|p| p == population)
-            .ok_or_else(|| {
-                CliError::argument(
-                    "--population",
-                    population,
-                    format!("{name} has the populations {}", choices(&plan.populations)),
-                )
-            })?,
-        operator: args.operator_index(),
-        start: plan.starts.iter().position(|s| s == start).ok_or_else(|| {
+    let key = plan
+        .trial_key(
+            population,
+            args.operator_index(),
+            start,
+            args.method().into(),
+        )
+        .map_err(|e| {
+            let (option, value) = match e.part {
+                "population" => ("--population", population.to_string()),
+                "start" => ("--start", start.to_string()),
+                _ => ("--operator-index", args.operator_index().to_string()),
+            };
             CliError::argument(
-                "--start",
-                start,
-                format!("{name} has the starts {}", choices(&plan.starts)),
+                option,
+                value,
+                format!("{name} has the {}s {}", e.part, e.expected),
             )
-        })?,
-        method: args.method().into(),
-    };
+        })?;
     let row = rows.iter().find(|r| r.key == key).ok_or_else(|| {
         CliError::argument(
             "--operator-index",

@@ -36,7 +36,7 @@ mod shards;
 pub use journal::{TrialJournal, journal_file_name, read_journal};
 pub use plan::{
     MAX_OPERATORS, PAPER_OPERATORS, PAPER_TABLE_II, Shard, StudyPlan, StudyTrial, TrialKey,
-    TrialRecord, run_study,
+    TrialRecord, UnknownTrial, run_study,
 };
 pub use report::{Cell, Comparison, Measure, PaperCell, StudyReport, write_report};
 pub use shards::{

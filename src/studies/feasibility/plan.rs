@@ -94,7 +94,45 @@ pub struct TrialKey {
     pub method: Method,
 }
 
+/// A trial named by its population, start and method that the plan does not have: which part
+/// (`population`, `operator`, `start`) and what the plan has instead.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnknownTrial {
+    pub part: &'static str,
+    pub expected: String,
+}
+
 impl StudyPlan {
+    /// The key of the trial named by `population`, `operator` (1-based), `start` and `method`.
+    pub fn trial_key(
+        &self,
+        population: &str,
+        operator: u64,
+        start: &str,
+        method: Method,
+    ) -> Result<TrialKey, UnknownTrial> {
+        let unknown = |part, expected| UnknownTrial { part, expected };
+        let population = self
+            .populations
+            .iter()
+            .position(|p| p == population)
+            .ok_or_else(|| unknown("population", self.populations.join(", ")))?;
+        if !(1..=self.operators).contains(&operator) {
+            return Err(unknown("operator", format!("1..={}", self.operators)));
+        }
+        let start = self
+            .starts
+            .iter()
+            .position(|s| s == start)
+            .ok_or_else(|| unknown("start", self.starts.join(", ")))?;
+        Ok(TrialKey {
+            population,
+            operator,
+            start,
+            method,
+        })
+    }
+
     /// How many trials the plan has.
     pub fn trial_count(&self) -> u64 {
         (self.populations.len() as u64)
