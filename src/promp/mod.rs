@@ -9,6 +9,8 @@
 //! - [`outlier`]: Mahalanobis outlier check and mapping onto the k-σ ellipsoid.
 //! - [`pose`]: pose/orientation ProMPs through the SO(3) log map; body-part sets.
 //! - [`io`]: demonstration CSV, model JSON, trajectory CSV.
+//! - [`ihmc`]: ProMP JSON files of IHMC's `promp` library.
+//! - [`spread`]: per-sample angular spread of orientation ProMPs.
 //! - [`evaluation`]: leave-one-out evaluation of conditioning (the two report jobs).
 //! - [`synthetic`]: seeded synthetic door-handle reach demonstrations.
 //! - [`error`]: error enums.
@@ -19,6 +21,7 @@ pub mod basis;
 pub mod condition;
 pub mod error;
 pub mod evaluation;
+pub mod ihmc;
 pub mod io;
 pub mod model;
 pub mod outlier;
@@ -26,6 +29,7 @@ pub mod phase;
 pub mod pose;
 pub mod recognize;
 pub mod speed;
+pub mod spread;
 pub mod synthetic;
 
 pub use basis::{Basis, BasisPreset};

@@ -16,5 +16,6 @@ pub mod operator_trial;
 pub mod profile;
 pub mod promp_reports;
 pub mod punch;
+pub mod punch_fit;
 pub mod scripted;
 pub mod statistics;

@@ -23,8 +23,10 @@ use std::path::{Path, PathBuf};
 use crate::files::{WriteError, push_orientation_cells, push_pose_cells, write_atomically};
 use crate::promp::DataError;
 use crate::promp::io::{DemoLayout, SavedModel, save_body_part_set, save_model};
-use crate::robot::{RobotFileError, load_robot};
-use crate::scenario::{ScenarioError, WorldObject, load_scenario, urdf_path};
+use crate::robot::{Model, RobotFileError, load_robot};
+use crate::scenario::{
+    Door, PunchTarget, Scenario, ScenarioError, WorldObject, load_scenario, urdf_path,
+};
 
 pub use door::{
     DOOR_SAMPLE_PERIOD, DoorDemonstration, DoorLibrary, DoorTask, DoorTaskError, DoorTaskLibrary,
@@ -34,9 +36,9 @@ pub use door::{
 };
 pub use ghost::{Ghost, GhostError};
 pub use punch::{
-    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD, PunchDemonstration,
-    PunchError, PunchLibrary, PunchSpec, PunchSplit, PunchTechnique, STRIKE_MISS_LIMIT_M,
-    learn_punches, orientation_rows,
+    CHEST_PART, FITTED_PUNCH, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD,
+    PunchDemonstration, PunchError, PunchFit, PunchLibrary, PunchSpec, PunchSplit, PunchTechnique,
+    STRIKE_MISS_LIMIT_M, learn_punches, orientation_rows,
 };
 
 /// Where the cached models of the scenario at `scenario_path` live under `models_root`:
@@ -130,23 +132,11 @@ pub fn train_tasks(
     let path = || scenario_path.to_path_buf();
     let scenario = load_scenario(scenario_path)?;
     let out_dir = cache_dir(scenario_path, out_root)?;
-    let door = scenario.objects.iter().find_map(|o| match o {
-        WorldObject::Door(d) => Some(d),
-        _ => None,
-    });
-    let target = scenario.objects.iter().find_map(|o| match o {
-        WorldObject::PunchTarget(t) => Some(t),
-        _ => None,
-    });
+    let (door, target) = (door_of(&scenario), punch_target_of(&scenario));
     if door.is_none() && target.is_none() {
         return Err(TrainingError::NothingToTrain { path: path() });
     }
-    let (model, _) = load_robot(&urdf_path(&scenario, scenario_path)).map_err(|source| {
-        TrainingError::Robot {
-            path: path(),
-            source: Box::new(source),
-        }
-    })?;
+    let model = scenario_robot(&scenario, scenario_path)?;
     let starts = &scenario.robot.start_poses;
     let door_library = door
         .map(|d| learn_door_library(&model, d, starts, &options.door))
@@ -198,6 +188,54 @@ pub fn train_tasks(
         files,
         door: door_library,
         punch: punch_library,
+    })
+}
+
+fn door_of(scenario: &Scenario) -> Option<&Door> {
+    scenario.objects.iter().find_map(|o| match o {
+        WorldObject::Door(d) => Some(d),
+        _ => None,
+    })
+}
+
+fn punch_target_of(scenario: &Scenario) -> Option<&PunchTarget> {
+    scenario.objects.iter().find_map(|o| match o {
+        WorldObject::PunchTarget(t) => Some(t),
+        _ => None,
+    })
+}
+
+fn scenario_robot(scenario: &Scenario, scenario_path: &Path) -> Result<Model, TrainingError> {
+    load_robot(&urdf_path(scenario, scenario_path))
+        .map(|(model, _)| model)
+        .map_err(|source| TrainingError::Robot {
+            path: scenario_path.to_path_buf(),
+            source: Box::new(source),
+        })
+}
+
+/// Records and learns the punches of the scenario at `scenario_path` with `spec`, writing
+/// nothing (the demonstrator fit runs it many times).
+pub fn learn_scenario_punches(
+    scenario_path: &Path,
+    demonstrator: &Path,
+    spec: &PunchSpec,
+) -> Result<PunchLibrary, TrainingError> {
+    let scenario = load_scenario(scenario_path)?;
+    let target = punch_target_of(&scenario).ok_or_else(|| TrainingError::NothingToTrain {
+        path: scenario_path.to_path_buf(),
+    })?;
+    let model = scenario_robot(&scenario, scenario_path)?;
+    learn_punches(
+        &model,
+        target,
+        &scenario.robot.start_poses,
+        demonstrator,
+        spec,
+    )
+    .map_err(|source| TrainingError::Punch {
+        path: scenario_path.to_path_buf(),
+        source: Box::new(source),
     })
 }
 

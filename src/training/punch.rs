@@ -33,16 +33,18 @@ use crate::operator::{
 };
 use crate::pose::{Pose, pose_from_parts, quaternion_to_xyzw};
 use crate::promp::{BodyPartSet, LearnOptions, MotionStartDetector, PrompError, ValueLayout};
-use crate::random::{derive_seed, uniform};
+use crate::random::{derive_seed, standard_normal, uniform};
 use crate::robot::{
     Data, FrameIndex, MissingFrame, Model, gaze_at, standing_configuration, update_frame_placement,
 };
 use crate::scenario::{PunchTarget, StartPose, pose_of};
 use crate::sim::Side;
 
-/// Seconds between samples of the punch demonstrations and models (100 Hz: a punch lasts
-/// 0.3–0.7 s, so 30–70 samples for the 20 basis functions; the door's 20 Hz would leave 6).
-pub const PUNCH_SAMPLE_PERIOD: f64 = 0.01;
+/// Seconds between samples of the punch demonstrations and models: 10 Hz, the rate assumed
+/// for IHMC's LeftPunch models the demonstrator is fitted to (their punches last about 4.2 s,
+/// 42–44 samples for the 20 basis functions). The paper's conditioning weighs each
+/// observed sample with the same noise, so the rate is part of the protocol.
+pub const PUNCH_SAMPLE_PERIOD: f64 = 0.1;
 
 /// Part names of the punch model set (paper Fig. 6: left hand, left forearm, chest).
 pub const LEFT_HAND_PART: &str = "left_hand";
@@ -149,9 +151,21 @@ pub struct PunchSpec {
     /// per technique (jab, hook, uppercut). Default 0.10–0.20, 0.25–0.40 (the hook is thrown
     /// with the trunk), 0.10–0.20.
     pub chest_yaw_rad: [(f64, f64); 3],
+    /// The chest's turn is `chest_turn_gain` times the draw above (the ranges give the
+    /// techniques' proportions, the gain their size). Fitted to IHMC's LeftPunch chest model
+    /// ([`FITTED_PUNCH`]).
+    pub chest_turn_gain: f64,
     /// Forward lean of the chest for the uppercut (its dip and rise), rad, uniform. Default
     /// 0.05–0.15.
     pub uppercut_lean_rad: (f64, f64),
+    /// SD of the robot's heading about the start pose's, per punch, rad (normal): where the
+    /// operator leaves the robot facing before each punch. Fitted to the spread of IHMC's
+    /// LeftPunch chest model at its start ([`FITTED_PUNCH`]).
+    pub heading_sd_rad: f64,
+    /// Every submovement takes `pace` times its Fitts time: a teleoperator paces a punch to
+    /// the robot that follows it. Fitted to the duration of IHMC's LeftPunch models
+    /// ([`FITTED_PUNCH`]).
+    pub pace: f64,
     /// From the hanging arm to the guard (not recorded), s. Default 1.2; then held 0.5 s.
     pub to_guard_s: f64,
     pub guard_hold_s: f64,
@@ -170,10 +184,42 @@ impl Default for PunchSpec {
             strike_spread: 0.4,
             overlap: (0.5, 0.7),
             chest_yaw_rad: [(0.10, 0.20), (0.25, 0.40), (0.10, 0.20)],
+            chest_turn_gain: FITTED_PUNCH.chest_turn_gain,
             uppercut_lean_rad: (0.05, 0.15),
+            heading_sd_rad: FITTED_PUNCH.heading_sd_rad,
+            pace: FITTED_PUNCH.pace,
             to_guard_s: 1.2,
             guard_hold_s: 0.5,
             settle_s: 0.05,
+        }
+    }
+}
+
+/// The demonstrator's parameters fitted to IHMC's real punches (`teleassist fit-punch`,
+/// `results/punch/fit.md`): its pace to their duration, its heading spread and chest turn to
+/// their chest's spread and turn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PunchFit {
+    pub pace: f64,
+    pub heading_sd_rad: f64,
+    pub chest_turn_gain: f64,
+}
+
+/// The fit committed in `results/punch/fit.md`, which `.ci/run` regenerates and compares.
+pub const FITTED_PUNCH: PunchFit = PunchFit {
+    pace: 11.844,
+    heading_sd_rad: 0.301,
+    chest_turn_gain: 2.014,
+};
+
+impl PunchSpec {
+    /// This spec with `fit`'s parameters.
+    pub fn with_fit(&self, fit: &PunchFit) -> PunchSpec {
+        PunchSpec {
+            pace: fit.pace,
+            heading_sd_rad: fit.heading_sd_rad,
+            chest_turn_gain: fit.chest_turn_gain,
+            ..self.clone()
         }
     }
 }
@@ -352,9 +398,10 @@ impl PunchScene<'_> {
         ));
         let model = self.model;
         let start = &self.starts[index % self.starts.len()];
-        let mut q = standing_configuration(model, start.position_m, start.approach_yaw_rad);
+        let yaw = start.approach_yaw_rad + spec.heading_sd_rad * standard_normal(&mut rng);
+        let mut q = standing_configuration(model, start.position_m, yaw);
         gaze_at(model, &mut q, &self.t_world_target.translation.vector)?;
-        let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), start.approach_yaw_rad);
+        let heading = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw);
         let t_world_robot = Pose::from_parts(
             Translation3::new(start.position_m[0], start.position_m[1], 0.0),
             heading,
@@ -394,7 +441,7 @@ impl PunchScene<'_> {
         );
         let overlap = uniform(&mut rng, spec.overlap.0, spec.overlap.1);
         let (lo, hi) = spec.chest_yaw_rad[technique.index()];
-        let yaw = uniform(&mut rng, lo, hi);
+        let turn_yaw = spec.chest_turn_gain * uniform(&mut rng, lo, hi);
         let lean = match technique {
             PunchTechnique::Uppercut => {
                 uniform(&mut rng, spec.uppercut_lean_rad.0, spec.uppercut_lean_rad.1)
@@ -450,7 +497,7 @@ impl PunchScene<'_> {
         }
         let end = hand.end_s();
         let turn = heading
-            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -yaw)
+            * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -turn_yaw)
             * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), lean)
             * heading.inverse();
         let chest_turn = MinimumJerkPose {
@@ -550,10 +597,12 @@ pub fn learn_punches(
     ) * nalgebra::Point3::from(Vector3::from(GUARD));
     let face = facing_side(target, &t_world_target, &shoulder.coords);
     let strike_width = 2.0 * face.across[0].1.min(face.across[1].1);
-    // A strike is ballistic: the demonstrator does not pace it to the robot, as it paces the
-    // reaches that drive it (the profile's peak speed), so Fitts' law alone times it.
+    // A punch is timed by Fitts' law stretched by the fitted pace, not by the profile's peak
+    // speed (which paces the door reaches to the robot's hand speed).
     let mut motor = MotorModel::of_operator(&operator);
     motor.motor.peak_speed_m_per_s = f64::INFINITY;
+    motor.motor.fitts_intercept_s *= spec.pace;
+    motor.motor.fitts_slope_s_per_bit *= spec.pace;
     let scene = PunchScene {
         model,
         frames,

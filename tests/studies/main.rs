@@ -7,6 +7,7 @@ mod support;
 
 mod promp_cli;
 mod promp_jobs;
+mod punch_fit;
 mod record_mcap;
 mod slurm_merge;
 mod study_feasibility;

@@ -14,8 +14,9 @@ use teleassist::promp::{PoseProMP, ValueLayout};
 use teleassist::robot::nadia_urdf_path;
 use teleassist::runtime::{TrialSettings, TrialSetup};
 use teleassist::training::{
-    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PunchDemonstration, PunchLibrary, PunchSplit,
-    PunchTechnique, TrainOptions, TrainingError, train_tasks,
+    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PunchDemonstration, PunchLibrary, PunchSpec,
+    PunchSplit, PunchTechnique, TrainOptions, TrainingError, demonstrator_profile_path,
+    learn_scenario_punches, train_tasks,
 };
 
 use crate::support::root;
@@ -35,6 +36,25 @@ fn punch() -> &'static (tempfile::TempDir, PunchLibrary) {
         assert!(outcome.door.is_none(), "the punch scenario has no door");
         let library = outcome.punch.expect("punch models");
         (dir, library)
+    })
+}
+
+/// The same punches with the robot at the start pose's heading every time (no heading
+/// spread), so that the target frame's axes are the robot's and a technique's shape can be
+/// measured along them.
+fn punch_square_on() -> &'static PunchLibrary {
+    static PUNCH: OnceLock<PunchLibrary> = OnceLock::new();
+    PUNCH.get_or_init(|| {
+        let spec = PunchSpec {
+            heading_sd_rad: 0.0,
+            ..PunchSpec::default()
+        };
+        learn_scenario_punches(
+            &root().join("scenarios/punch-rms.toml"),
+            &demonstrator_profile_path(),
+            &spec,
+        )
+        .expect("the punch scenario trains")
     })
 }
 
@@ -83,10 +103,11 @@ fn every_punch_ends_on_the_pad_face_near_its_aim() {
         let off_aim = (end - d.strike_point).norm();
         worst_plane = worst_plane.max(off_plane);
         worst_aim = worst_aim.max(off_aim);
-        // Within 3 cm of the face's plane, on the face, within 5 cm of the aimed point (the
-        // demonstrator's aim noise is 1 cm per axis).
+        // On the face, within 5 cm of the aimed point (the demonstrator's aim noise is 1 cm
+        // per axis, and the ghost lags along the approach, which a robot turned away from the
+        // pad makes oblique) and so of the face's plane.
         assert!(
-            off_plane < 0.03 && end.y.abs() < half.y && end.z.abs() < half.z && off_aim < 0.05,
+            end.y.abs() < half.y && end.z.abs() < half.z && off_aim < 0.05,
             "{} {} {} ends at {end:?}: {off_plane:.3} m off the face, {off_aim:.3} m off its aim",
             d.technique.name(),
             d.split.name(),
@@ -111,7 +132,7 @@ fn excursions(d: &PunchDemonstration) -> (f64, f64) {
 
 #[test]
 fn hooks_come_around_the_side_and_uppercuts_from_below() {
-    let (_, library) = punch();
+    let library = punch_square_on();
     let stats = |technique| {
         let e: Vec<(f64, f64)> = of(library, technique)
             .iter()

@@ -6,6 +6,7 @@
 mod assist_sweep;
 mod condition;
 mod figures;
+mod fit_punch;
 mod generate_doors;
 mod mcap_info;
 mod merge;
@@ -68,6 +69,12 @@ enum Command {
     /// trained there first when absent), each test punch conditioned on its first third;
     /// writes OUT/table.md, tests.csv and fig6-punch.{png,svg} and prints the table.
     Punch(punch::Args),
+    /// Fit the punch demonstrator to IHMC's LeftPunch models.
+    ///
+    /// Its pace, heading spread and chest turn set from the models' duration, chest spread at
+    /// the start and chest turn, on the training punches alone; writes OUT/fit.md with the
+    /// fit's steps and the residuals of what it does not set.
+    FitPunch(fit_punch::Args),
     /// Paper Figs. 4 and 5 for a door scenario.
     ///
     /// The open-lever ProMP with its demonstrations and updates after held-out user input, and
@@ -117,6 +124,7 @@ const GROUPS: [(&str, &[&str]); 5] = [
             "operator-sweep",
             "assist-sweep",
             "punch",
+            "fit-punch",
             "figures",
         ],
     ),
@@ -195,6 +203,8 @@ pub enum CliError {
     #[error(transparent)]
     Punch(#[from] teleassist::studies::punch::PunchStudyError),
     #[error(transparent)]
+    PunchFit(#[from] teleassist::studies::punch_fit::PunchFitError),
+    #[error(transparent)]
     Figures(#[from] teleassist::studies::figures::FiguresError),
     #[error(transparent)]
     PrompReport(#[from] teleassist::studies::promp_reports::PrompReportError),
@@ -235,6 +245,7 @@ fn main() -> ExitCode {
         Command::OperatorSweep(args) => operator_sweep::run(&args),
         Command::AssistSweep(args) => assist_sweep::run(&args),
         Command::Punch(args) => punch::run(&args),
+        Command::FitPunch(args) => fit_punch::run(&args),
         Command::Figures(args) => figures::run(&args),
         Command::Trial(args) => trial::run(&args),
         Command::TrainTasks(args) => train_tasks::run(&args),
