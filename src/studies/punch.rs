@@ -38,12 +38,13 @@ use crate::promp::model::linspace_phases;
 use crate::promp::phase::{
     DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
 };
+use crate::promp::recognize::{Decision, RecognitionOptions, recognize_each_at_speeds};
 use crate::promp::speed::{SpeedSearch, estimate_speed};
-use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError};
+use crate::promp::{BodyPartSet, DataError, PoseProMP, ProMP, PrompError};
 use crate::training::{
     CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_CSV_HEADER, PUNCH_SAMPLE_PERIOD,
     PunchLibrary, PunchSplit, PunchTechnique, TrainOptions, TrainingError, cache_dir,
-    orientation_rows, train_tasks,
+    orientation_rows, punch_learn_options, train_tasks,
 };
 
 /// The paper's Table I: (row, mean, SD), units as in the row name.
@@ -124,10 +125,7 @@ impl PunchData {
     }
 
     fn model(&self, part: &str) -> Result<&PoseProMP, PunchStudyError> {
-        self.models
-            .parts
-            .get(part)
-            .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
+        part_of(&self.models, part)
     }
 }
 
@@ -277,6 +275,11 @@ pub struct TestResult {
     pub true_speed: f64,
     /// By part name.
     pub parts: BTreeMap<String, PartResult>,
+    /// The technique recognized from the hand's prefix among per-technique models.
+    pub recognized: PunchTechnique,
+    /// By part name: the recognized technique's models conditioned at their estimated
+    /// speed.
+    pub mixture: BTreeMap<String, TrajectoryError>,
 }
 
 impl TestResult {
@@ -320,7 +323,7 @@ pub fn run_punch_study(
     data: &PunchData,
     options: &PunchStudyOptions,
 ) -> Result<Vec<TestResult>, PunchStudyError> {
-    let hand = data.model(LEFT_HAND_PART)?;
+    let per_technique = technique_models(data)?;
     let mut results = Vec::new();
     for test in data.tests() {
         let name = format!("{}-{}", test.technique.name(), test.index);
@@ -336,46 +339,149 @@ pub fn run_punch_study(
             }));
         }
         let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
-        let hand_rows = &test.parts[LEFT_HAND_PART];
-        let speed =
-            prefix_speed(hand, hand_rows, observed, &options.speed_search).map_err(promp_error)?;
-        let period = hand.promp().sample_period();
-        let duration = hand.promp().mean_duration();
-        let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
-        let timed = phases_at_times(&times, duration, speed);
-        let own = linspace_phases(samples);
-        let mut parts = BTreeMap::new();
-        for part in PARTS {
-            let model = data.model(part)?;
-            let rows = test
-                .parts
-                .get(part)
-                .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))?;
-            let run = || -> Result<PartResult, PrompError> {
-                let conditioned =
-                    condition_on_prefix(model, rows, &timed[..observed], options.via_variance)?;
-                let oracle =
-                    condition_on_prefix(model, rows, &own[..observed], options.via_variance)?;
-                Ok(PartResult {
-                    prior: trajectory_error(model, rows, &own)?,
-                    estimated_speed: trajectory_error(&conditioned, rows, &timed)?,
-                    own_timing: trajectory_error(&oracle, rows, &own)?,
-                    conditioned,
-                })
-            };
-            parts.insert(part.to_string(), run().map_err(promp_error)?);
+        let single = condition_test(&data.models, test, observed, options)?;
+        // The mixture: the technique whose hand model explains the prefix best (each at the
+        // pace it estimates), then its own models conditioned as the single one is.
+        let mut candidates = Vec::with_capacity(per_technique.len());
+        for (technique, set) in &per_technique {
+            let hand = part_of(set, LEFT_HAND_PART)?;
+            let rows = part_rows(test, LEFT_HAND_PART)?;
+            let speed =
+                prefix_speed(hand, rows, observed, &options.speed_search).map_err(promp_error)?;
+            let prefix = ObservedPrefix::uniform(
+                hand.to_learned_rows(&rows.rows(0, observed).into_owned())
+                    .map_err(promp_error)?,
+                hand.promp().sample_period(),
+            );
+            candidates.push((*technique, set, prefix, speed));
         }
+        let timed: Vec<(&ProMP, &ObservedPrefix, f64)> = candidates
+            .iter()
+            .map(|(_, set, prefix, speed)| {
+                part_of(set, LEFT_HAND_PART).map(|hand| (hand.promp(), prefix, *speed))
+            })
+            .collect::<Result<_, _>>()?;
+        let recognition = recognize_each_at_speeds(&timed, &RecognitionOptions::default())
+            .map_err(promp_error)?;
+        let best = match recognition.decision {
+            Decision::Task(k) | Decision::Ambiguous { best: k, .. } => k,
+        };
+        let (recognized, set, _, _) = &candidates[best];
+        let mixture = condition_test(set, test, observed, options)?;
+        let period = data.model(LEFT_HAND_PART)?.promp().sample_period();
+        let duration = data.model(LEFT_HAND_PART)?.promp().mean_duration();
         results.push(TestResult {
             technique: test.technique,
             index: test.index,
             samples,
             observed,
-            speed,
+            speed: single.speed,
             true_speed: duration / ((samples - 1) as f64 * period),
-            parts,
+            recognized: *recognized,
+            mixture: mixture
+                .parts
+                .into_iter()
+                .map(|(part, r)| (part, r.estimated_speed))
+                .collect(),
+            parts: single.parts,
         });
     }
     Ok(results)
+}
+
+/// A test conditioned by one set of models.
+struct Conditioned {
+    /// The pace the set's hand model estimates from the prefix.
+    speed: f64,
+    parts: BTreeMap<String, PartResult>,
+}
+
+/// Every part of `set` conditioned on the first `observed` samples of `test` at the pace the
+/// hand's prefix gives under `set`'s hand model, and at the test's own timing; scored against
+/// the whole test.
+fn condition_test(
+    set: &BodyPartSet,
+    test: &PunchRecord,
+    observed: usize,
+    options: &PunchStudyOptions,
+) -> Result<Conditioned, PunchStudyError> {
+    let promp_error = |source| PunchStudyError::Promp {
+        test: format!("{}-{}", test.technique.name(), test.index),
+        source,
+    };
+    let samples = test.samples();
+    let hand = part_of(set, LEFT_HAND_PART)?;
+    let speed = prefix_speed(
+        hand,
+        part_rows(test, LEFT_HAND_PART)?,
+        observed,
+        &options.speed_search,
+    )
+    .map_err(promp_error)?;
+    let period = hand.promp().sample_period();
+    let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
+    let timed = phases_at_times(&times, hand.promp().mean_duration(), speed);
+    let own = linspace_phases(samples);
+    let mut parts = BTreeMap::new();
+    for part in PARTS {
+        let model = part_of(set, part)?;
+        let rows = part_rows(test, part)?;
+        let run = || -> Result<PartResult, PrompError> {
+            let conditioned =
+                condition_on_prefix(model, rows, &timed[..observed], options.via_variance)?;
+            let oracle = condition_on_prefix(model, rows, &own[..observed], options.via_variance)?;
+            Ok(PartResult {
+                prior: trajectory_error(model, rows, &own)?,
+                estimated_speed: trajectory_error(&conditioned, rows, &timed)?,
+                own_timing: trajectory_error(&oracle, rows, &own)?,
+                conditioned,
+            })
+        };
+        parts.insert(part.to_string(), run().map_err(promp_error)?);
+    }
+    Ok(Conditioned { speed, parts })
+}
+
+/// One set of part models per technique, each learned from that technique's training
+/// punches as the single set is from all of them.
+fn technique_models(
+    data: &PunchData,
+) -> Result<BTreeMap<PunchTechnique, BodyPartSet>, PunchStudyError> {
+    let mut sets = BTreeMap::new();
+    for technique in PunchTechnique::ALL {
+        let mut demonstrations = BTreeMap::new();
+        for part in PARTS {
+            let layout = data.model(part)?.layout();
+            let rows: Vec<DMatrix<f64>> = data
+                .training()
+                .filter(|r| r.technique == technique)
+                .map(|r| part_rows(r, part).cloned())
+                .collect::<Result<_, _>>()?;
+            demonstrations.insert(part.to_string(), (layout, rows));
+        }
+        let set =
+            BodyPartSet::learn(&demonstrations, &punch_learn_options()).map_err(|source| {
+                PunchStudyError::Promp {
+                    test: format!("the {} models", technique.name()),
+                    source,
+                }
+            })?;
+        sets.insert(technique, set);
+    }
+    Ok(sets)
+}
+
+fn part_of<'a>(set: &'a BodyPartSet, part: &str) -> Result<&'a PoseProMP, PunchStudyError> {
+    set.parts
+        .get(part)
+        .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
+}
+
+fn part_rows<'a>(record: &'a PunchRecord, part: &str) -> Result<&'a DMatrix<f64>, PunchStudyError> {
+    record
+        .parts
+        .get(part)
+        .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
 }
 
 /// The four rows of Table I for a choice of error: (paper row, per-test values in its unit).
@@ -383,8 +489,16 @@ fn table_rows(
     results: &[TestResult],
     pick: fn(&PartResult) -> TrajectoryError,
 ) -> [(usize, Vec<f64>); 4] {
+    table_rows_of(results, |r, part| pick(&r.parts[part]))
+}
+
+/// [`table_rows`] of any per-test, per-part error.
+fn table_rows_of(
+    results: &[TestResult],
+    pick: impl Fn(&TestResult, &str) -> TrajectoryError,
+) -> [(usize, Vec<f64>); 4] {
     let of = |part: &str, f: fn(TrajectoryError) -> f64| -> Vec<f64> {
-        results.iter().map(|r| f(pick(&r.parts[part]))).collect()
+        results.iter().map(|r| f(pick(r, part))).collect()
     };
     [
         (0, of(LEFT_HAND_PART, |e| 100.0 * e.position_rms)),
@@ -411,9 +525,10 @@ pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> Str
         results.len()
     );
     s.push_str(
-        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) |\n\
-         |---|---:|---:|---:|---:|\n",
+        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) | ours: technique recognized first |\n\
+         |---|---:|---:|---:|---:|---:|\n",
     );
+    let mixture = table_rows_of(results, |r, part| r.mixture[part]);
     let est = table_rows(results, |p| p.estimated_speed);
     let own = table_rows(results, |p| p.own_timing);
     let prior = table_rows(results, |p| p.prior);
@@ -429,18 +544,43 @@ pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> Str
         };
         let _ = writeln!(
             s,
-            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} |",
+            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} | {} |",
             cell(&est[k].1),
             cell(&own[k].1),
-            cell(&prior[k].1)
+            cell(&prior[k].1),
+            cell(&mixture[k].1)
         );
     }
+    let recognized = results
+        .iter()
+        .filter(|r| r.recognized == r.technique)
+        .count();
     s.push_str(
         "\n*Estimated speed*: observations at phase s·t/D, s the pace that explains the hand's \
          prefix best (maximum likelihood), D the model's mean duration; the prediction compared \
          at the same phases (what the assistance can do online). *Own timing*: the test's own \
          phases j/(T−1), its duration known. *Prior*: the learned mean at the test's own \
-         phases. Per-test values: `tests.csv`.\n",
+         phases. *Technique recognized first* (not the paper's protocol, which has one ProMP \
+         over all techniques): one set of models per technique, learned from its 9 training \
+         punches; the set whose hand model gives the prefix the highest likelihood (each at the \
+         pace it estimates) is conditioned as above, at its estimated speed. Per-test values: \
+         `tests.csv`.\n",
+    );
+    let worse = results
+        .iter()
+        .filter(|r| {
+            r.parts.iter().any(|(part, p)| {
+                p.estimated_speed.orientation_rms > p.prior.orientation_rms
+                    || (part == LEFT_HAND_PART
+                        && p.estimated_speed.position_rms > p.prior.position_rms)
+            })
+        })
+        .count();
+    let _ = writeln!(
+        s,
+        "\nTests where conditioning (estimated speed) is worse than the prior in some row: \
+         {worse} of {n}. The technique was recognized for {recognized} of the {n} tests.",
+        n = results.len()
     );
     s
 }
@@ -450,14 +590,16 @@ pub fn tests_csv(results: &[TestResult]) -> String {
     let mut s = String::from(
         "test,technique,samples,observed,speed,true_speed,part,prior_position_cm,\
          prior_orientation_rad,estimated_position_cm,estimated_orientation_rad,\
-         own_timing_position_cm,own_timing_orientation_rad\n",
+         own_timing_position_cm,own_timing_orientation_rad,recognized,mixture_position_cm,\
+         mixture_orientation_rad\n",
     );
     for r in results {
         for part in PARTS {
             let p = &r.parts[part];
+            let m = r.mixture[part];
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{part},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{part},{},{},{},{},{},{},{},{},{}",
                 r.name(),
                 r.technique.name(),
                 r.samples,
@@ -470,6 +612,9 @@ pub fn tests_csv(results: &[TestResult]) -> String {
                 p.estimated_speed.orientation_rms,
                 100.0 * p.own_timing.position_rms,
                 p.own_timing.orientation_rms,
+                r.recognized.name(),
+                100.0 * m.position_rms,
+                m.orientation_rms,
             );
         }
     }

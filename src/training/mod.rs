@@ -38,7 +38,7 @@ pub use ghost::{Ghost, GhostError};
 pub use punch::{
     CHEST_PART, FITTED_PUNCH, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD,
     PunchDemonstration, PunchError, PunchFit, PunchLibrary, PunchSpec, PunchSplit, PunchTechnique,
-    STRIKE_MISS_LIMIT_M, learn_punches, orientation_rows,
+    STRIKE_MISS_LIMIT_M, learn_punches, orientation_rows, punch_learn_options,
 };
 
 /// Where the cached models of the scenario at `scenario_path` live under `models_root`:

@@ -567,6 +567,15 @@ impl PunchScene<'_> {
     }
 }
 
+/// How the punch models are learned: the default basis (IHMC's 20 functions) at
+/// [`PUNCH_SAMPLE_PERIOD`].
+pub fn punch_learn_options() -> LearnOptions {
+    LearnOptions {
+        sample_period: PUNCH_SAMPLE_PERIOD,
+        ..LearnOptions::default()
+    }
+}
+
 /// The `T × 4` rows `qx, qy, qz, qw` of orientations.
 pub fn orientation_rows(orientations: &[UnitQuaternion<f64>]) -> DMatrix<f64> {
     let rows: Vec<[f64; 4]> = orientations.iter().map(quaternion_to_xyzw).collect();
@@ -662,11 +671,7 @@ pub fn learn_punches(
                 .collect(),
         ),
     );
-    let options = LearnOptions {
-        sample_period: PUNCH_SAMPLE_PERIOD,
-        ..LearnOptions::default()
-    };
-    let models = BodyPartSet::learn(&parts, &options)?;
+    let models = BodyPartSet::learn(&parts, &punch_learn_options())?;
     Ok(PunchLibrary {
         target_name: target.name.clone(),
         models,

@@ -7,7 +7,6 @@ use teleassist::studies::punch::{
     PAPER_TABLE_I, PARTS, PunchData, PunchStudyOptions, cached_punch_files, load_or_train_punches,
     run_punch, run_punch_study,
 };
-use teleassist::studies::statistics::mean_sd;
 
 use crate::support::root;
 
@@ -54,19 +53,19 @@ fn conditioning_on_the_first_third_beats_the_prior() {
             );
         }
     }
-    // The hand's position: lower on average (a third of a punch does not always tell where
-    // it goes; tests.csv has the tests where it does not).
-    let mean = |f: fn(&teleassist::studies::punch::PartResult) -> f64| {
-        mean_sd(
-            &results
-                .iter()
-                .map(|r| f(&r.parts[PARTS[0]]))
-                .collect::<Vec<_>>(),
-        )
-        .0
-    };
-    assert!(mean(|p| p.estimated_speed.position_rms) < mean(|p| p.prior.position_rms));
-    assert!(mean(|p| p.own_timing.position_rms) < mean(|p| p.prior.position_rms));
+    // The hand's position too, test by test: with the demonstrator fitted to real punches no
+    // test is predicted worse than by the prior (before the fit, 3 of 10 were).
+    for r in &results {
+        let p = &r.parts[PARTS[0]];
+        assert!(
+            p.estimated_speed.position_rms < p.prior.position_rms
+                && p.own_timing.position_rms < p.prior.position_rms,
+            "{}: {:?} vs prior {:?}",
+            r.name(),
+            p.estimated_speed,
+            p.prior
+        );
+    }
 }
 
 #[test]
