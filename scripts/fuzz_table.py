@@ -5,8 +5,8 @@ corpus size and crashes of the latest. scripts/fuzz_long.sh calls it after each 
 import csv
 import pathlib
 
-TARGETS = ["urdf", "demo_csv", "model_json", "scenario", "affordance", "operator_profile",
-           "study_trials", "study_journal", "mcap_reader"]
+TARGETS = ["urdf", "demo_csv", "model_json", "ihmc_json", "scenario", "affordance",
+           "operator_profile", "study_trials", "study_journal", "mcap_reader"]
 root = pathlib.Path(__file__).resolve().parent.parent
 rows = list(csv.DictReader(open(root / "results/fuzz-runs.csv", newline="")))
 lines = ["| target | long runs | time [s] | runs | coverage (edges / features), latest run "

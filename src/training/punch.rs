@@ -16,6 +16,14 @@
 //! the kinematic IK ghost at 200 Hz ([`Ghost`], as the door demonstrations do); the palm pose, forearm
 //! and chest orientations are recorded in the target frame, trimmed at motion start by the
 //! 4 cm rule ([`MotionStartDetector`]) and sampled every [`PUNCH_SAMPLE_PERIOD`].
+//!
+//! Three of the demonstrator's parameters are fitted to IHMC's real punches
+//! ([`FITTED_PUNCH`], `teleassist fit-punch`, `results/punch/fit.md`): its pace (a
+//! teleoperated punch takes about 4 s, ten times a free one), the spread of the robot's heading
+//! before a punch and the size of the chest's turn. Giving the forearm a target in line with
+//! the hand (a straight wrist, as if its tracker drove it) was tried and left out: the
+//! forearm's mean turn then strays 0.27–0.29 rad RMS from IHMC's forearm model's, against
+//! 0.11 with the forearm where the IK puts it.
 
 use std::collections::BTreeMap;
 use std::path::Path;

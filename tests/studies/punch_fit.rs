@@ -4,10 +4,17 @@
 
 use std::path::PathBuf;
 
+use nalgebra::{DMatrix, UnitQuaternion};
 use teleassist::promp::condition::DEFAULT_VIA_POINT_VARIANCE;
 use teleassist::promp::model::linspace_phases;
 use teleassist::promp::spread::{quaternion_prediction_rms, quaternion_spread};
-use teleassist::studies::punch_fit::{IHMC_SAMPLE_PERIOD_S, PunchReference};
+use teleassist::promp::{LearnOptions, ProMP};
+use teleassist::studies::punch_fit::{
+    IHMC_SAMPLE_PERIOD_S, PunchReference, fit_punch_demonstrator,
+};
+use teleassist::training::{
+    PunchFit, PunchSpec, demonstrator_profile_path, learn_scenario_punches, orientation_rows,
+};
 
 use crate::support::{root, teleassist};
 
@@ -70,4 +77,91 @@ fn a_missing_reference_is_an_error_naming_the_file_and_writes_nothing() {
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(stderr.contains("chest.json"), "{stderr}");
     assert!(!out.path().join("fit").exists(), "nothing written");
+}
+
+/// An IHMC-format model (the `promp` library's JSON) of orientations, learned as that library
+/// does: raw quaternions, made to share one hemisphere, 20 basis functions.
+fn ihmc_json(orientations: &[&[UnitQuaternion<f64>]]) -> String {
+    let first = orientations[0][0];
+    let rows: Vec<DMatrix<f64>> = orientations
+        .iter()
+        .map(|qs| {
+            let same_side: Vec<UnitQuaternion<f64>> = qs
+                .iter()
+                .map(|q| {
+                    if q.coords.dot(&first.coords) < 0.0 {
+                        UnitQuaternion::new_unchecked(-q.into_inner())
+                    } else {
+                        *q
+                    }
+                })
+                .collect();
+            orientation_rows(&same_side)
+        })
+        .collect();
+    let options = LearnOptions {
+        sample_period: IHMC_SAMPLE_PERIOD_S,
+        ..LearnOptions::default()
+    };
+    let promp: ProMP = ProMP::learn(&rows, &options).expect("learns").promp;
+    let covariance = promp.weight_covariance();
+    let n = covariance.nrows();
+    serde_json::json!({
+        "weights": promp.mean_weights().as_slice(),
+        "covariance": (0..n)
+            .map(|r| (0..n).map(|c| covariance[(r, c)]).collect::<Vec<f64>>())
+            .collect::<Vec<_>>(),
+        "stdBasisFunction": promp.basis().width(),
+        "numSamples": promp.mean_length(),
+        "dims": promp.dims(),
+    })
+    .to_string()
+}
+
+#[test]
+fn the_fit_recovers_the_parameters_of_punches_it_did_not_see() {
+    // A reference recorded by our own demonstrator with known parameters and another seed,
+    // written in IHMC's format: the fit, on its own seed's punches, must find them again
+    // within the spread of one draw of 27 punches (seeds 1–4 of the shipped fit move the
+    // heading spread by 13 %, the chest turn by 6 %, the pace by 2 %).
+    let truth = PunchFit {
+        pace: 6.0,
+        heading_sd_rad: 0.2,
+        chest_turn_gain: 1.5,
+    };
+    let scenario = root().join("scenarios/punch-rms.toml");
+    let spec = PunchSpec {
+        seed: 7,
+        tests: 0,
+        ..PunchSpec::default()
+    }
+    .with_fit(&truth);
+    let library =
+        learn_scenario_punches(&scenario, &demonstrator_profile_path(), &spec).expect("punches");
+    let chest: Vec<&[UnitQuaternion<f64>]> =
+        library.training().map(|d| d.chest.as_slice()).collect();
+    let forearm: Vec<&[UnitQuaternion<f64>]> = library
+        .training()
+        .map(|d| d.left_forearm.as_slice())
+        .collect();
+    let dir = tempfile::tempdir().expect("temporary directory");
+    std::fs::write(dir.path().join("chest.json"), ihmc_json(&chest)).expect("write");
+    std::fs::write(dir.path().join("leftForeArm.json"), ihmc_json(&forearm)).expect("write");
+
+    let outcome =
+        fit_punch_demonstrator(&scenario, dir.path(), &demonstrator_profile_path(), |_| {})
+            .expect("fits");
+    assert!(outcome.converged, "{:?}", outcome.steps);
+    let fit = outcome.fit();
+    eprintln!("recovered {fit:?} of {truth:?}");
+    let off = |got: f64, want: f64| (got / want - 1.0).abs();
+    assert!(off(fit.pace, truth.pace) < 0.05, "{fit:?}");
+    assert!(
+        off(fit.heading_sd_rad, truth.heading_sd_rad) < 0.25,
+        "{fit:?}"
+    );
+    assert!(
+        off(fit.chest_turn_gain, truth.chest_turn_gain) < 0.15,
+        "{fit:?}"
+    );
 }
