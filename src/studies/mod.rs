@@ -17,5 +17,6 @@ pub mod profile;
 pub mod promp_reports;
 pub mod punch;
 pub mod punch_fit;
+pub mod punch_sensitivity;
 pub mod scripted;
 pub mod statistics;

@@ -170,6 +170,10 @@ pub struct PunchSpec {
     /// operator leaves the robot facing before each punch. Fitted to the spread of IHMC's
     /// LeftPunch chest model at its start ([`FITTED_PUNCH`]).
     pub heading_sd_rad: f64,
+    /// The demonstrator's orientation aim noise per reach, rad, instead of its profile's
+    /// (`constant_noise_rad`); `None` (the default) keeps the profile's. For sensitivity
+    /// studies.
+    pub orientation_aim_noise_rad: Option<f64>,
     /// Every submovement takes `pace` times its Fitts time: a teleoperator paces a punch to
     /// the robot that follows it. Fitted to the duration of IHMC's LeftPunch models
     /// ([`FITTED_PUNCH`]).
@@ -195,6 +199,7 @@ impl Default for PunchSpec {
             chest_turn_gain: FITTED_PUNCH.chest_turn_gain,
             uppercut_lean_rad: (0.05, 0.15),
             heading_sd_rad: FITTED_PUNCH.heading_sd_rad,
+            orientation_aim_noise_rad: None,
             pace: FITTED_PUNCH.pace,
             to_guard_s: 1.2,
             guard_hold_s: 0.5,
@@ -620,6 +625,9 @@ pub fn learn_punches(
     motor.motor.peak_speed_m_per_s = f64::INFINITY;
     motor.motor.fitts_intercept_s *= spec.pace;
     motor.motor.fitts_slope_s_per_bit *= spec.pace;
+    if let Some(noise) = spec.orientation_aim_noise_rad {
+        motor.motor.constant_noise_rad = noise;
+    }
     let scene = PunchScene {
         model,
         frames,

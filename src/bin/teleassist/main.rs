@@ -14,6 +14,7 @@ mod operator_sweep;
 mod progress;
 mod promp_reports;
 mod punch;
+mod punch_sensitivity;
 mod recognize;
 mod shared;
 mod study;
@@ -75,6 +76,11 @@ enum Command {
     /// the start and chest turn, on the training punches alone; writes OUT/fit.md with the
     /// fit's steps and the residuals of what it does not set.
     FitPunch(fit_punch::Args),
+    /// Table I under variants of the punch demonstrator.
+    ///
+    /// The strike spread, the orientation aim noise and the number of training punches changed
+    /// one at a time, each over four seeds; writes OUT/sensitivity.md.
+    PunchSensitivity(punch_sensitivity::Args),
     /// Paper Figs. 4 and 5 for a door scenario.
     ///
     /// The open-lever ProMP with its demonstrations and updates after held-out user input, and
@@ -125,6 +131,7 @@ const GROUPS: [(&str, &[&str]); 5] = [
             "assist-sweep",
             "punch",
             "fit-punch",
+            "punch-sensitivity",
             "figures",
         ],
     ),
@@ -246,6 +253,7 @@ fn main() -> ExitCode {
         Command::AssistSweep(args) => assist_sweep::run(&args),
         Command::Punch(args) => punch::run(&args),
         Command::FitPunch(args) => fit_punch::run(&args),
+        Command::PunchSensitivity(args) => punch_sensitivity::run(&args),
         Command::Figures(args) => figures::run(&args),
         Command::Trial(args) => trial::run(&args),
         Command::TrainTasks(args) => train_tasks::run(&args),
