@@ -40,7 +40,7 @@ pub fn quaternion_spread(promp: &ProMP, phases: &[f64]) -> Result<OrientationSpr
             reason: format!("{} dimensions, expected 4 (qx, qy, qz, qw)", promp.dims()),
         });
     }
-    spread_of(phases, |z| {
+    Ok(spread_of(phases, |z| {
         let (mean, covariance) = promp.predictive_distribution(&[0.0, z]);
         let unit = |offset: usize| {
             let y = Vector4::from_iterator(mean.rows(offset, 4).iter().copied());
@@ -53,21 +53,19 @@ pub fn quaternion_spread(promp: &ProMP, phases: &[f64]) -> Result<OrientationSpr
             left.fixed_view_mut::<3, 3>(0, 0)
                 .copy_from(&(Matrix3::identity() * w + v.cross_matrix()));
             left.fixed_view_mut::<3, 1>(0, 3).copy_from(&(-v));
-            let rotation = nalgebra::UnitQuaternion::new_normalize(nalgebra::Quaternion::new(
-                q.w, q.x, q.y, q.z,
-            ));
+            let rotation = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::from(q));
             (rotation, 2.0 * left * normalize)
         };
         let (q0, j0) = unit(0);
         let (qz, jz) = unit(4);
-        Ok(Moments {
+        Moments {
             start: q0,
             at: qz,
             jacobian_start: DMatrix::from_iterator(3, 4, j0.iter().copied()),
             jacobian_at: DMatrix::from_iterator(3, 4, jz.iter().copied()),
             covariance,
-        })
-    })
+        }
+    }))
 }
 
 /// The spread of an orientation-layout [`PoseProMP`] (ours), at `phases`.
@@ -81,7 +79,7 @@ pub fn rotation_vector_spread(
             reason: format!("layout {:?}, expected Orientation", model.layout()),
         });
     }
-    spread_of(phases, |z| {
+    Ok(spread_of(phases, |z| {
         let (mean, covariance) = model.promp().predictive_distribution(&[0.0, z]);
         let at = |offset: usize| {
             let r = Vector3::new(mean[offset], mean[offset + 1], mean[offset + 2]);
@@ -92,14 +90,14 @@ pub fn rotation_vector_spread(
         };
         let (start, jacobian_start) = at(0);
         let (at_z, jacobian_at) = at(3);
-        Ok(Moments {
+        Moments {
             start,
             at: at_z,
             jacobian_start,
             jacobian_at,
             covariance,
-        })
-    })
+        }
+    }))
 }
 
 /// The RMS angle, over all `mean_length` samples of a motion, by which the paper's Table I
@@ -165,10 +163,7 @@ struct Moments {
     covariance: DMatrix<f64>,
 }
 
-fn spread_of(
-    phases: &[f64],
-    moments: impl Fn(f64) -> Result<Moments, PrompError>,
-) -> Result<OrientationSpread, PrompError> {
+fn spread_of(phases: &[f64], moments: impl Fn(f64) -> Moments) -> OrientationSpread {
     let mut spread = OrientationSpread {
         phases: phases.to_vec(),
         mean_turn_rad: Vec::with_capacity(phases.len()),
@@ -176,7 +171,7 @@ fn spread_of(
         turn_spread_rad: Vec::with_capacity(phases.len()),
     };
     for &z in phases {
-        let m = moments(z)?;
+        let m = moments(z);
         let n = m.jacobian_at.ncols();
         let turn = m.at * m.start.inverse();
         let mut absolute = DMatrix::zeros(3, 2 * n);
@@ -196,7 +191,7 @@ fn spread_of(
         spread.spread_rad.push(rms(&absolute));
         spread.turn_spread_rad.push(rms(&relative));
     }
-    Ok(spread)
+    spread
 }
 
 /// The right Jacobian of SO(3)'s exponential: `exp(r + δ) ≈ exp(r) exp(J_r(r) δ)`.
@@ -251,15 +246,10 @@ mod tests {
         DMatrix::from_fn(t, 4, |r, c| rows[r][c])
     }
 
-    fn sd(values: &[f64]) -> f64 {
-        let mean = values.iter().sum::<f64>() / values.len() as f64;
-        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64).sqrt()
-    }
-
-    #[test]
-    fn both_models_recover_the_offsets_and_turns_they_were_learned_from() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let draws = demonstrations(&mut rng);
+    /// Draws of `demonstrations` with `seed`, and the paths learned as our rotation-vector
+    /// model and as a raw-quaternion one (IHMC's kind), 8 basis functions each.
+    fn learned(seed: u64) -> (Vec<(f64, f64)>, PoseProMP, ProMP) {
+        let draws = demonstrations(&mut ChaCha8Rng::seed_from_u64(seed));
         let paths: Vec<DMatrix<f64>> = draws.iter().map(|&(h, a)| path(h, a, 30)).collect();
         let options = LearnOptions {
             basis: Basis::ihmc(8).expect("basis"),
@@ -269,6 +259,17 @@ mod tests {
             .expect("learn")
             .model;
         let theirs = ProMP::learn(&paths, &options).expect("learn").promp;
+        (draws, ours, theirs)
+    }
+
+    fn sd(values: &[f64]) -> f64 {
+        let mean = values.iter().sum::<f64>() / values.len() as f64;
+        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (values.len() - 1) as f64).sqrt()
+    }
+
+    #[test]
+    fn both_models_recover_the_offsets_and_turns_they_were_learned_from() {
+        let (draws, ours, theirs) = learned(3);
         let offsets: Vec<f64> = draws.iter().map(|d| d.0).collect();
         let turns: Vec<f64> = draws.iter().map(|d| d.1).collect();
         let phases = [0.0, 0.5, 1.0];
@@ -302,17 +303,7 @@ mod tests {
         // Offsets and turns independent: after the first third the offset is known and the
         // turn still unknown, so the error is that of the turn alone; observing everything
         // leaves almost nothing.
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
-        let draws = demonstrations(&mut rng);
-        let paths: Vec<DMatrix<f64>> = draws.iter().map(|&(h, a)| path(h, a, 30)).collect();
-        let options = LearnOptions {
-            basis: Basis::ihmc(8).expect("basis"),
-            ..LearnOptions::default()
-        };
-        let ours = PoseProMP::learn(ValueLayout::Orientation, &paths, &options)
-            .expect("learn")
-            .model;
-        let theirs = ProMP::learn(&paths, &options).expect("learn").promp;
+        let (_, ours, theirs) = learned(5);
         for (prior, third, all) in [
             (
                 rotation_vector_prediction_rms(&ours, 0, 1e-6).expect("prior"),

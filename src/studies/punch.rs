@@ -313,9 +313,21 @@ pub fn prefix_speed(
     observed: usize,
     search: &SpeedSearch,
 ) -> Result<f64, PrompError> {
-    let learned = model.to_learned_rows(&rows.rows(0, observed).into_owned())?;
-    let prefix = ObservedPrefix::uniform(learned, model.promp().sample_period());
+    let prefix = observed_prefix(model, rows, observed)?;
     Ok(estimate_speed(model.promp(), &prefix, search)?.speed)
+}
+
+/// The first `observed` rows of `rows` in `model`'s learned space, one per sample period.
+fn observed_prefix(
+    model: &PoseProMP,
+    rows: &DMatrix<f64>,
+    observed: usize,
+) -> Result<ObservedPrefix, PrompError> {
+    let learned = model.to_learned_rows(&rows.rows(0, observed).into_owned())?;
+    Ok(ObservedPrefix::uniform(
+        learned,
+        model.promp().sample_period(),
+    ))
 }
 
 /// Runs the study on every test punch (module documentation).
@@ -339,85 +351,68 @@ pub fn run_punch_study(
             }));
         }
         let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
-        let single = condition_test(&data.models, test, observed, options)?;
+        let hand_rows = part_rows(test, LEFT_HAND_PART)?;
+        let hand = data.model(LEFT_HAND_PART)?;
+        let speed =
+            prefix_speed(hand, hand_rows, observed, &options.speed_search).map_err(promp_error)?;
+        let single = condition_test(&data.models, test, observed, speed, options)?;
         // The mixture: the technique whose hand model explains the prefix best (each at the
         // pace it estimates), then its own models conditioned as the single one is.
         let mut candidates = Vec::with_capacity(per_technique.len());
         for (technique, set) in &per_technique {
             let hand = part_of(set, LEFT_HAND_PART)?;
-            let rows = part_rows(test, LEFT_HAND_PART)?;
-            let speed =
-                prefix_speed(hand, rows, observed, &options.speed_search).map_err(promp_error)?;
-            let prefix = ObservedPrefix::uniform(
-                hand.to_learned_rows(&rows.rows(0, observed).into_owned())
-                    .map_err(promp_error)?,
-                hand.promp().sample_period(),
-            );
-            candidates.push((*technique, set, prefix, speed));
+            let prefix = observed_prefix(hand, hand_rows, observed).map_err(promp_error)?;
+            let speed = estimate_speed(hand.promp(), &prefix, &options.speed_search)
+                .map_err(promp_error)?
+                .speed;
+            candidates.push((*technique, set, hand.promp(), prefix, speed));
         }
         let timed: Vec<(&ProMP, &ObservedPrefix, f64)> = candidates
             .iter()
-            .map(|(_, set, prefix, speed)| {
-                part_of(set, LEFT_HAND_PART).map(|hand| (hand.promp(), prefix, *speed))
-            })
-            .collect::<Result<_, _>>()?;
+            .map(|(_, _, promp, prefix, speed)| (*promp, prefix, *speed))
+            .collect();
         let recognition = recognize_each_at_speeds(&timed, &RecognitionOptions::default())
             .map_err(promp_error)?;
         let best = match recognition.decision {
             Decision::Task(k) | Decision::Ambiguous { best: k, .. } => k,
         };
-        let (recognized, set, _, _) = &candidates[best];
-        let mixture = condition_test(set, test, observed, options)?;
-        let period = data.model(LEFT_HAND_PART)?.promp().sample_period();
-        let duration = data.model(LEFT_HAND_PART)?.promp().mean_duration();
+        let (recognized, set, _, _, speed_of_best) = &candidates[best];
+        let mixture = condition_test(set, test, observed, *speed_of_best, options)?;
+        let period = hand.promp().sample_period();
         results.push(TestResult {
             technique: test.technique,
             index: test.index,
             samples,
             observed,
-            speed: single.speed,
-            true_speed: duration / ((samples - 1) as f64 * period),
+            speed,
+            true_speed: hand.promp().mean_duration() / ((samples - 1) as f64 * period),
             recognized: *recognized,
             mixture: mixture
-                .parts
                 .into_iter()
                 .map(|(part, r)| (part, r.estimated_speed))
                 .collect(),
-            parts: single.parts,
+            parts: single,
         });
     }
     Ok(results)
 }
 
-/// A test conditioned by one set of models.
-struct Conditioned {
-    /// The pace the set's hand model estimates from the prefix.
-    speed: f64,
-    parts: BTreeMap<String, PartResult>,
-}
-
-/// Every part of `set` conditioned on the first `observed` samples of `test` at the pace the
-/// hand's prefix gives under `set`'s hand model, and at the test's own timing; scored against
-/// the whole test.
+/// Every part of `set` conditioned on the first `observed` samples of `test` at `speed` (the
+/// pace `set`'s hand model estimates from the prefix) and at the test's own timing; scored
+/// against the whole test, by part name.
 fn condition_test(
     set: &BodyPartSet,
     test: &PunchRecord,
     observed: usize,
+    speed: f64,
     options: &PunchStudyOptions,
-) -> Result<Conditioned, PunchStudyError> {
+) -> Result<BTreeMap<String, PartResult>, PunchStudyError> {
     let promp_error = |source| PunchStudyError::Promp {
         test: format!("{}-{}", test.technique.name(), test.index),
         source,
     };
     let samples = test.samples();
     let hand = part_of(set, LEFT_HAND_PART)?;
-    let speed = prefix_speed(
-        hand,
-        part_rows(test, LEFT_HAND_PART)?,
-        observed,
-        &options.speed_search,
-    )
-    .map_err(promp_error)?;
     let period = hand.promp().sample_period();
     let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
     let timed = phases_at_times(&times, hand.promp().mean_duration(), speed);
@@ -439,7 +434,7 @@ fn condition_test(
         };
         parts.insert(part.to_string(), run().map_err(promp_error)?);
     }
-    Ok(Conditioned { speed, parts })
+    Ok(parts)
 }
 
 /// One set of part models per technique, each learned from that technique's training
@@ -485,7 +480,7 @@ fn part_rows<'a>(record: &'a PunchRecord, part: &str) -> Result<&'a DMatrix<f64>
 }
 
 /// The four rows of Table I for a choice of error: (paper row, per-test values in its unit).
-fn table_rows(
+pub(crate) fn table_rows(
     results: &[TestResult],
     pick: fn(&PartResult) -> TrajectoryError,
 ) -> [(usize, Vec<f64>); 4] {

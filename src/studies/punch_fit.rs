@@ -144,10 +144,14 @@ pub enum PunchFitError {
     #[error("the learned punches have no `{0}` model")]
     MissingPart(&'static str),
     #[error(
-        "the fit's statistic {what} is {value}; it must be finite and positive to be scaled \
-         to its target"
+        "{whose} {what} is {value}; the fit needs it finite and positive (it scales each \
+         parameter by IHMC's statistic over ours)"
     )]
-    Degenerate { what: &'static str, value: f64 },
+    Degenerate {
+        whose: &'static str,
+        what: &'static str,
+        value: f64,
+    },
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -171,7 +175,7 @@ fn statistics_of_reference(reference: &PunchReference) -> Result<PunchStatistics
     })
 }
 
-/// The statistics of the training punches our demonstrator records with `spec`.
+/// The statistics of a library's training punches.
 pub fn statistics_of_library(library: &PunchLibrary) -> Result<PunchStatistics, PunchFitError> {
     let part = |name: &'static str| {
         library
@@ -216,6 +220,9 @@ pub fn fit_punch_demonstrator(
 ) -> Result<PunchFitOutcome, PunchFitError> {
     let reference = statistics_of_reference(&PunchReference::read(reference_dir)?)?;
     let targets = reference.fitted();
+    // A reference that cannot be a target (a zero spread, a mean of zero norm) is refused
+    // before any punch is recorded.
+    degenerate(&targets, "IHMC's")?;
     // The training punches only: the fit never sees a test punch.
     let base = PunchSpec {
         tests: 0,
@@ -238,15 +245,7 @@ pub fn fit_punch_demonstrator(
             converged = true;
             break;
         }
-        let names = ["duration", "chest spread at the start", "chest mean turn"];
-        for (value, what) in got.iter().zip(names) {
-            if !(value.is_finite() && *value > 0.0) {
-                return Err(PunchFitError::Degenerate {
-                    what,
-                    value: *value,
-                });
-            }
-        }
+        degenerate(&got, "our")?;
         fit = PunchFit {
             pace: fit.pace * targets[0] / got[0],
             heading_sd_rad: fit.heading_sd_rad * targets[1] / got[1],
@@ -260,6 +259,19 @@ pub fn fit_punch_demonstrator(
         steps,
         converged,
     })
+}
+
+/// An error unless every fitted statistic (`whose`: IHMC's or ours) is finite and positive.
+fn degenerate(statistics: &[f64; 3], whose: &'static str) -> Result<(), PunchFitError> {
+    let names = ["duration", "chest spread at the start", "chest mean turn"];
+    match statistics
+        .iter()
+        .zip(names)
+        .find(|(value, _)| !(value.is_finite() && **value > 0.0))
+    {
+        Some((&value, what)) => Err(PunchFitError::Degenerate { whose, what, value }),
+        None => Ok(()),
+    }
 }
 
 /// `fit.md` (deterministic).

@@ -11,11 +11,13 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::punch::PunchStudyOptions;
-use super::punch::{PAPER_TABLE_I, PARTS, PunchData, PunchStudyError, TestResult, run_punch_study};
+use super::punch::{
+    PAPER_TABLE_I, PunchData, PunchStudyError, PunchStudyOptions, TestResult, run_punch_study,
+    table_rows,
+};
 use super::statistics::mean_sd;
 use crate::files::{WriteError, write_atomically};
-use crate::training::{LEFT_HAND_PART, PunchSpec, learn_scenario_punches};
+use crate::training::{PunchSpec, learn_scenario_punches};
 
 /// Seeds per variant.
 pub const SENSITIVITY_SEEDS: u64 = 4;
@@ -76,14 +78,8 @@ pub struct VariantResult {
 }
 
 fn table_means(results: &[TestResult]) -> [f64; 4] {
-    let mean =
-        |f: &dyn Fn(&TestResult) -> f64| mean_sd(&results.iter().map(f).collect::<Vec<_>>()).0;
-    [
-        mean(&|r| 100.0 * r.parts[LEFT_HAND_PART].estimated_speed.position_rms),
-        mean(&|r| r.parts[PARTS[0]].estimated_speed.orientation_rms),
-        mean(&|r| r.parts[PARTS[1]].estimated_speed.orientation_rms),
-        mean(&|r| r.parts[PARTS[2]].estimated_speed.orientation_rms),
-    ]
+    table_rows(results, |p| p.estimated_speed)
+        .map(|(_, values): (usize, Vec<f64>)| mean_sd(&values).0)
 }
 
 /// Runs every variant with every seed; `on_run` after each (variant, seed).

@@ -165,3 +165,40 @@ fn the_fit_recovers_the_parameters_of_punches_it_did_not_see() {
         "{fit:?}"
     );
 }
+
+#[test]
+fn a_reference_without_spread_is_refused_before_any_punch_and_writes_nothing() {
+    // A valid model of a chest that never varies: its spread at the start, the heading's
+    // target, is 0, which no heading spread can be scaled to.
+    let dir = tempfile::tempdir().expect("temporary directory");
+    let still = |m: usize| {
+        let mut weights = vec![0.0; 3 * m];
+        weights.extend(std::iter::repeat_n(1.0, m));
+        serde_json::json!({
+            "weights": weights,
+            "covariance": vec![vec![0.0; 4 * m]; 4 * m],
+            "stdBasisFunction": 1.0 / (m * m) as f64,
+            "numSamples": 40,
+            "dims": 4,
+        })
+        .to_string()
+    };
+    std::fs::write(dir.path().join("chest.json"), still(5)).expect("write");
+    std::fs::write(dir.path().join("leftForeArm.json"), still(5)).expect("write");
+    let out = dir.path().join("fit");
+    let output = teleassist(&[
+        "fit-punch",
+        "scenarios/punch-rms.toml",
+        "--reference",
+        dir.path().to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert!(!output.status.success());
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("IHMC's chest spread at the start is 0"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
