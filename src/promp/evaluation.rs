@@ -1,6 +1,8 @@
 //! Leave-one-out evaluation of pose ProMP conditioning, shared by the `promp-real-data` and
-//! `promp-demo` jobs: learn on all demonstrations but one, condition on the first part of the
-//! held-out one plus its final pose, and measure how far the conditioned mean is from it.
+//! `promp-demo` jobs and the punch models' choice of basis and `κ`: learn on all
+//! demonstrations but one, condition on the first part of the held-out one (plus its final
+//! pose, unless [`LeaveOneOutOptions::condition_on_goal`] is off), and measure how far the
+//! conditioned mean is from it.
 
 use nalgebra::{DMatrix, UnitQuaternion};
 
@@ -30,6 +32,10 @@ pub struct LeaveOneOutOptions {
     /// How the demonstrations' columns are learned: a pose (`T × 7`, the default) or, for a
     /// position-only model, `Plain { dims: 3 }` on `T × 3` demonstrations.
     pub layout: ValueLayout,
+    /// Whether the held-out demonstration's final pose is conditioned on too (the door's
+    /// protocol, whose goal the object gives); off for Table I's punches, observed over
+    /// their prefix alone.
+    pub condition_on_goal: bool,
 }
 
 impl Default for LeaveOneOutOptions {
@@ -40,6 +46,7 @@ impl Default for LeaveOneOutOptions {
             via_variance: DEFAULT_VIA_POINT_VARIANCE,
             added_weight_variance: 0.0,
             layout: ValueLayout::Pose,
+            condition_on_goal: true,
         }
     }
 }
@@ -138,7 +145,9 @@ fn evaluate_fold(
                 )
             })
             .collect();
-        via.push(goal.clone());
+        if options.condition_on_goal {
+            via.push(goal.clone());
+        }
         model.condition_on_via_points(&via)
     };
 

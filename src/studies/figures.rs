@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 use nalgebra::DMatrix;
 
 use super::operator_trial::{OperatorTrialSpec, operator_trial_spec, run_operator_trial};
-use super::punch::{condition_on_prefix, learned_band, prefix_speed, trajectory_line};
+use super::punch::{learned_band, trajectory_line};
+use super::punch_data::{condition_on_prefix, prefix_speed};
 use crate::assist::AssistState;
 use crate::files::{LabelledCsvError, WriteError, read_labelled_csv, write_atomically};
 use crate::operator::{Method, ProfileError, load_profile};

@@ -16,6 +16,8 @@ pub mod operator_trial;
 pub mod profile;
 pub mod promp_reports;
 pub mod punch;
+pub mod punch_choice;
+pub mod punch_data;
 pub mod punch_fit;
 pub mod punch_sensitivity;
 pub mod scripted;

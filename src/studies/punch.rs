@@ -1,11 +1,13 @@
 //! The punch RMS study (paper §IV-B, Table I and Fig. 6): `teleassist punch SCENARIO`.
 //!
 //! One ProMP per body part (left hand pose, left forearm and chest orientations) learned over
-//! all 27 training punches ([`crate::training::learn_punches`]); each of the 10 test punches is
-//! observed over its first third ([`DEFAULT_OBSERVATION_FRACTION`] of its own samples) and every
-//! part is conditioned on its own observed prefix (the paper's demonstrator wore trackers on the
-//! forearm and chest, so they are observed too). No goal is conditioned on: the paper's punch
-//! has no affordance template and the table measures adaptation to the user's motion alone.
+//! all 27 training punches, each part at the basis count and `κ` leave-one-out over those
+//! punches chooses ([`super::punch_choice`]); each of the 10 test punches is observed over its
+//! first third ([`crate::promp::phase::DEFAULT_OBSERVATION_FRACTION`] of its own samples) and
+//! every part is conditioned on its own observed prefix (the paper's demonstrator wore trackers
+//! on the forearm and chest, so they are observed too). No goal is conditioned on: the paper's
+//! punch has no affordance template and the table measures adaptation to the user's motion
+//! alone.
 //!
 //! Timing, three ways, all measured at the test's own samples:
 //! - **estimated speed** (the table's main column, what an online system can do): the pace
@@ -27,24 +29,22 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::DMatrix;
 
-use super::statistics::mean_sd;
-use crate::assist::predict::pose_rows;
-use crate::files::{LabelledCsvError, WriteError, read_labelled_csv, write_atomically};
-use crate::plot::{Band, Figure, Line, Panel, PlotError, Rgb, palette};
-use crate::promp::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
-use crate::promp::evaluation::{TrajectoryError, trajectory_error};
-use crate::promp::io::load_body_part_set;
-use crate::promp::model::linspace_phases;
-use crate::promp::phase::{
-    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
+use super::punch_choice::{PunchChoice, choose_default, render_choice};
+use super::punch_data::{
+    PARTS, PunchData, PunchRecord, PunchStudyError, PunchStudyOptions, condition_on_prefix,
+    learn_part, load_or_train_punches, observed_prefix, part_of, part_rows, prefix_speed,
 };
+use super::statistics::mean_sd;
+use crate::files::{WriteError, write_atomically};
+use crate::plot::{Band, Figure, Line, Panel, Rgb, palette};
+use crate::promp::evaluation::{TrajectoryError, trajectory_error};
+use crate::promp::model::linspace_phases;
+use crate::promp::phase::{ObservedPrefix, observation_count, phases_at_times};
 use crate::promp::recognize::{Decision, RecognitionOptions, recognize_each_at_speeds};
-use crate::promp::speed::{SpeedSearch, estimate_speed};
-use crate::promp::{BodyPartSet, DataError, PoseProMP, ProMP, PrompError};
+use crate::promp::speed::estimate_speed;
+use crate::promp::{BodyPartSet, PoseProMP, ProMP, PrompError};
 use crate::training::{
-    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_CSV_HEADER, PUNCH_SAMPLE_PERIOD,
-    PunchLibrary, PunchSplit, PunchTechnique, TrainOptions, TrainingError, cache_dir,
-    orientation_rows, punch_learn_options, train_tasks,
+    CHEST_PART, LEFT_FOREARM_PART, LEFT_HAND_PART, PUNCH_SAMPLE_PERIOD, PunchTechnique,
 };
 
 /// The paper's Table I: (row, mean, SD), units as in the row name.
@@ -54,203 +54,6 @@ pub const PAPER_TABLE_I: [(&str, f64, f64); 4] = [
     ("left forearm orientation [rad]", 0.05, 0.02),
     ("chest orientation [rad]", 0.04, 0.01),
 ];
-
-/// The parts in table order.
-pub const PARTS: [&str; 3] = [LEFT_HAND_PART, LEFT_FOREARM_PART, CHEST_PART];
-
-/// One recorded punch as rows in each part's layout (hand `T × 7`, forearm and chest `T × 4`),
-/// target frame, one row per [`PUNCH_SAMPLE_PERIOD`] from motion start.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PunchRecord {
-    pub technique: PunchTechnique,
-    pub split: PunchSplit,
-    pub index: usize,
-    /// Rows by part name ([`PARTS`]).
-    pub parts: BTreeMap<String, DMatrix<f64>>,
-}
-
-impl PunchRecord {
-    pub fn samples(&self) -> usize {
-        self.parts.values().next().map_or(0, |m| m.nrows())
-    }
-}
-
-/// The punch models and the punches they were learned from and are tested on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PunchData {
-    pub models: BodyPartSet,
-    pub records: Vec<PunchRecord>,
-    /// Read from these cached files; `None`: trained by this run (and cached).
-    pub cached_from: Option<[PathBuf; 2]>,
-}
-
-impl PunchData {
-    /// From a freshly learned library.
-    pub fn from_library(library: &PunchLibrary) -> PunchData {
-        let records = library
-            .demonstrations
-            .iter()
-            .map(|d| PunchRecord {
-                technique: d.technique,
-                split: d.split,
-                index: d.index,
-                parts: BTreeMap::from([
-                    (
-                        LEFT_HAND_PART.to_string(),
-                        pose_rows(d.left_palm.iter().copied()),
-                    ),
-                    (
-                        LEFT_FOREARM_PART.to_string(),
-                        orientation_rows(&d.left_forearm),
-                    ),
-                    (CHEST_PART.to_string(), orientation_rows(&d.chest)),
-                ]),
-            })
-            .collect();
-        PunchData {
-            models: library.models.clone(),
-            records,
-            cached_from: None,
-        }
-    }
-
-    pub fn training(&self) -> impl Iterator<Item = &PunchRecord> {
-        self.records
-            .iter()
-            .filter(|r| r.split == PunchSplit::Training)
-    }
-
-    pub fn tests(&self) -> impl Iterator<Item = &PunchRecord> {
-        self.records.iter().filter(|r| r.split == PunchSplit::Test)
-    }
-
-    fn model(&self, part: &str) -> Result<&PoseProMP, PunchStudyError> {
-        part_of(&self.models, part)
-    }
-}
-
-/// Why the study could not run; nothing was written.
-#[derive(Debug, thiserror::Error)]
-pub enum PunchStudyError {
-    #[error(transparent)]
-    Training(#[from] TrainingError),
-    #[error("{}: the scenario has no punch target to study", path.display())]
-    NoPunchTarget { path: PathBuf },
-    #[error(transparent)]
-    Cache(#[from] LabelledCsvError),
-    #[error(transparent)]
-    Write(#[from] WriteError),
-    #[error(transparent)]
-    Data(#[from] DataError),
-    #[error("the punch models have no part `{0}` (expected left_hand, left_forearm, chest)")]
-    MissingPart(String),
-    #[error("{}: line {line}: {reason}", path.display())]
-    Label {
-        path: PathBuf,
-        line: usize,
-        reason: String,
-    },
-    #[error("{0} test punches; the study needs at least one of each technique")]
-    TooFewTests(usize),
-    #[error("conditioning test {test}: {source}")]
-    Promp {
-        test: String,
-        #[source]
-        source: PrompError,
-    },
-    #[error(transparent)]
-    Plot(#[from] PlotError),
-}
-
-/// The cached files of `scenario` under `models_root`: `punch.json`, `punch-demonstrations.csv`.
-pub fn cached_punch_files(
-    scenario: &Path,
-    models_root: &Path,
-) -> Result<[PathBuf; 2], PunchStudyError> {
-    let dir = cache_dir(scenario, models_root)?;
-    Ok([dir.join("punch.json"), dir.join("punch-demonstrations.csv")])
-}
-
-/// The cached models and punches when both files exist, else trains them (writing the cache).
-pub fn load_or_train_punches(
-    scenario: &Path,
-    models_root: &Path,
-) -> Result<PunchData, PunchStudyError> {
-    let files = cached_punch_files(scenario, models_root)?;
-    if files.iter().all(|f| f.is_file()) {
-        let models = load_body_part_set(&files[0])?;
-        let records = read_punch_csv(&files[1])?;
-        return Ok(PunchData {
-            models,
-            records,
-            cached_from: Some(files),
-        });
-    }
-    let outcome = train_tasks(scenario, models_root, &TrainOptions::default())?;
-    let library = outcome
-        .punch
-        .ok_or_else(|| PunchStudyError::NoPunchTarget {
-            path: scenario.to_path_buf(),
-        })?;
-    Ok(PunchData::from_library(&library))
-}
-
-/// Reads `punch-demonstrations.csv`.
-pub fn read_punch_csv(path: &Path) -> Result<Vec<PunchRecord>, PunchStudyError> {
-    let rows = read_labelled_csv(path, PUNCH_CSV_HEADER, 3, &[3, 7, 11])?;
-    let label_error = |k: usize, reason: String| PunchStudyError::Label {
-        path: path.to_path_buf(),
-        // The header, then each demonstration's rows: the first line of demonstration `k`.
-        line: 2 + rows[..k].iter().map(|r| r.values.nrows()).sum::<usize>(),
-        reason,
-    };
-    let mut records = Vec::with_capacity(rows.len());
-    for (k, row) in rows.iter().enumerate() {
-        let technique = PunchTechnique::ALL
-            .into_iter()
-            .find(|t| t.name() == row.labels[0])
-            .ok_or_else(|| label_error(k, format!("technique {:?}", row.labels[0])))?;
-        let split = [PunchSplit::Training, PunchSplit::Test]
-            .into_iter()
-            .find(|s| s.name() == row.labels[1])
-            .ok_or_else(|| label_error(k, format!("split {:?}", row.labels[1])))?;
-        let index = row.labels[2]
-            .parse()
-            .map_err(|_| label_error(k, format!("demo {:?} is not an index", row.labels[2])))?;
-        let v = &row.values;
-        records.push(PunchRecord {
-            technique,
-            split,
-            index,
-            parts: BTreeMap::from([
-                (LEFT_HAND_PART.to_string(), v.columns(0, 7).into_owned()),
-                (LEFT_FOREARM_PART.to_string(), v.columns(7, 4).into_owned()),
-                (CHEST_PART.to_string(), v.columns(11, 4).into_owned()),
-            ]),
-        });
-    }
-    Ok(records)
-}
-
-/// Settings of [`run_punch_study`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PunchStudyOptions {
-    /// Fraction of each test observed. Default a third (paper: "about a third").
-    pub observation_fraction: f64,
-    /// Via-point noise variance per learned coordinate.
-    pub via_variance: f64,
-    pub speed_search: SpeedSearch,
-}
-
-impl Default for PunchStudyOptions {
-    fn default() -> Self {
-        PunchStudyOptions {
-            observation_fraction: DEFAULT_OBSERVATION_FRACTION,
-            via_variance: DEFAULT_VIA_POINT_VARIANCE,
-            speed_search: SpeedSearch::default(),
-        }
-    }
-}
 
 /// One part of one test.
 #[derive(Debug, Clone, PartialEq)]
@@ -286,48 +89,6 @@ impl TestResult {
     pub fn name(&self) -> String {
         format!("{}-{}", self.technique.name(), self.index)
     }
-}
-
-/// `model` conditioned on the first `observed` rows of `rows` (its layout), observation `j` at
-/// `phases[j]`.
-pub fn condition_on_prefix(
-    model: &PoseProMP,
-    rows: &DMatrix<f64>,
-    phases: &[f64],
-    via_variance: f64,
-) -> Result<PoseProMP, PrompError> {
-    let learned = model.to_learned_rows(rows)?;
-    let via: Vec<ViaPoint> = phases
-        .iter()
-        .enumerate()
-        .map(|(j, &z)| ViaPoint::new(z, learned.row(j).transpose(), via_variance))
-        .collect();
-    model.condition_on_via_points(&via)
-}
-
-/// The pace of the first `observed` rows of `rows` under `model` (paper §IV future work, as
-/// the assistance estimates it).
-pub fn prefix_speed(
-    model: &PoseProMP,
-    rows: &DMatrix<f64>,
-    observed: usize,
-    search: &SpeedSearch,
-) -> Result<f64, PrompError> {
-    let prefix = observed_prefix(model, rows, observed)?;
-    Ok(estimate_speed(model.promp(), &prefix, search)?.speed)
-}
-
-/// The first `observed` rows of `rows` in `model`'s learned space, one per sample period.
-fn observed_prefix(
-    model: &PoseProMP,
-    rows: &DMatrix<f64>,
-    observed: usize,
-) -> Result<ObservedPrefix, PrompError> {
-    let learned = model.to_learned_rows(&rows.rows(0, observed).into_owned())?;
-    Ok(ObservedPrefix::uniform(
-        learned,
-        model.promp().sample_period(),
-    ))
 }
 
 /// Runs the study on every test punch (module documentation).
@@ -438,45 +199,30 @@ fn condition_test(
 }
 
 /// One set of part models per technique, each learned from that technique's training
-/// punches as the single set is from all of them.
+/// punches as the single set is from all of them (with its settings).
 fn technique_models(
     data: &PunchData,
 ) -> Result<BTreeMap<PunchTechnique, BodyPartSet>, PunchStudyError> {
     let mut sets = BTreeMap::new();
     for technique in PunchTechnique::ALL {
-        let mut demonstrations = BTreeMap::new();
-        for part in PARTS {
+        let mut set = BodyPartSet::default();
+        for (part, setting) in PARTS.iter().zip(data.settings) {
             let layout = data.model(part)?.layout();
             let rows: Vec<DMatrix<f64>> = data
                 .training()
                 .filter(|r| r.technique == technique)
                 .map(|r| part_rows(r, part).cloned())
                 .collect::<Result<_, _>>()?;
-            demonstrations.insert(part.to_string(), (layout, rows));
-        }
-        let set =
-            BodyPartSet::learn(&demonstrations, &punch_learn_options()).map_err(|source| {
-                PunchStudyError::Promp {
+            let model =
+                learn_part(layout, &rows, setting).map_err(|source| PunchStudyError::Promp {
                     test: format!("the {} models", technique.name()),
                     source,
-                }
-            })?;
+                })?;
+            set.parts.insert(part.to_string(), model);
+        }
         sets.insert(technique, set);
     }
     Ok(sets)
-}
-
-fn part_of<'a>(set: &'a BodyPartSet, part: &str) -> Result<&'a PoseProMP, PunchStudyError> {
-    set.parts
-        .get(part)
-        .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
-}
-
-fn part_rows<'a>(record: &'a PunchRecord, part: &str) -> Result<&'a DMatrix<f64>, PunchStudyError> {
-    record
-        .parts
-        .get(part)
-        .ok_or_else(|| PunchStudyError::MissingPart(part.to_string()))
 }
 
 /// The four rows of Table I for a choice of error: (paper row, per-test values in its unit).
@@ -504,25 +250,34 @@ fn table_rows_of(
 }
 
 /// `table.md`: Table I, ours beside the paper's (fixed formatting, deterministic).
-pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> String {
+/// `ihmc`: the same tests with IHMC's settings for every part (its estimated-speed column).
+pub fn render_table(
+    results: &[TestResult],
+    ihmc: &[TestResult],
+    choice: &PunchChoice,
+    scenario: &str,
+    cached: bool,
+) -> String {
     let mut s = format!(
         "# Punch RMS study (paper Table I)\n\n\
          Generated by `teleassist punch {scenario}` from {}. One ProMP per body part over the \
          27 training punches (9 jabs, 9 hooks, 9 uppercuts, target frame); each of the {} test \
          punches conditioned on its first third (every part on its own observed samples, no \
          goal). RMS per test over all its samples, then mean (SD) over the tests. Orientation \
-         errors are geodesic angles.\n\n",
+         errors are geodesic angles. Each part's basis count and κ chosen by leave-one-out over \
+         the training punches alone (below).\n\n",
         if cached {
-            "the models cached by `train-tasks`"
+            "the punches cached by `train-tasks`"
         } else {
-            "models trained by this run"
+            "punches recorded by this run"
         },
         results.len()
     );
     s.push_str(
-        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) | ours: technique recognized first |\n\
-         |---|---:|---:|---:|---:|---:|\n",
+        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) | ours: technique recognized first | ours: IHMC's settings, estimated speed |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n",
     );
+    let with_ihmc = table_rows(ihmc, |p| p.estimated_speed);
     let mixture = table_rows_of(results, |r, part| r.mixture[part]);
     let est = table_rows(results, |p| p.estimated_speed);
     let own = table_rows(results, |p| p.own_timing);
@@ -539,11 +294,12 @@ pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> Str
         };
         let _ = writeln!(
             s,
-            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} | {} |",
+            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} | {} | {} |",
             cell(&est[k].1),
             cell(&own[k].1),
             cell(&prior[k].1),
-            cell(&mixture[k].1)
+            cell(&mixture[k].1),
+            cell(&with_ihmc[k].1)
         );
     }
     let recognized = results
@@ -557,9 +313,10 @@ pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> Str
          phases j/(T−1), its duration known. *Prior*: the learned mean at the test's own \
          phases. *Technique recognized first* (not the paper's protocol, which has one ProMP \
          over all techniques): one set of models per technique, learned from its 9 training \
-         punches; the set whose hand model gives the prefix the highest likelihood (each at the \
-         pace it estimates) is conditioned as above, at its estimated speed. Per-test values: \
-         `tests.csv`.\n",
+         punches with the settings chosen below (on all 27); the set whose hand model gives the \
+         prefix the highest likelihood (each at the pace it estimates) is conditioned as above, at its estimated speed. *IHMC's settings*: \
+         every part with IHMC's 20 basis functions and the learned Σ_w as it is (κ = 0), the \
+         models `train-tasks` caches. Per-test values: `tests.csv`.\n",
     );
     let worse = results
         .iter()
@@ -577,24 +334,36 @@ pub fn render_table(results: &[TestResult], scenario: &str, cached: bool) -> Str
          {worse} of {n}. The technique was recognized for {recognized} of the {n} tests.",
         n = results.len()
     );
+    s.push_str(
+        "\n## The models' settings, chosen on the training punches\n\n\
+         Each training punch held out in turn (27 folds), the part learned on the other 26 \
+         with each of 42 settings (basis functions 5, 7, 10, 15, 20, 25 × κ 0, 1e-6 … 1e-1, the \
+         real-data evaluation's grid), its first third observed at the pace the hand's prefix \
+         gives and the whole punch scored (position RMS / 3 cm + orientation RMS / 0.06 rad, \
+         mean over the folds); the hand chosen first, its chosen model's pace then timing the \
+         forearm and chest. No test punch enters the choice.\n\n",
+    );
+    s.push_str(&render_choice(choice));
     s
 }
 
 /// `tests.csv`: one row per test and part (Rust's shortest round-trip floats).
-pub fn tests_csv(results: &[TestResult]) -> String {
+/// `ihmc`: the same tests with IHMC's settings (their estimated-speed errors).
+pub fn tests_csv(results: &[TestResult], ihmc: &[TestResult]) -> String {
     let mut s = String::from(
         "test,technique,samples,observed,speed,true_speed,part,prior_position_cm,\
          prior_orientation_rad,estimated_position_cm,estimated_orientation_rad,\
          own_timing_position_cm,own_timing_orientation_rad,recognized,mixture_position_cm,\
-         mixture_orientation_rad\n",
+         mixture_orientation_rad,ihmc_settings_position_cm,ihmc_settings_orientation_rad\n",
     );
-    for r in results {
+    for (r, i) in results.iter().zip(ihmc) {
         for part in PARTS {
             let p = &r.parts[part];
             let m = r.mixture[part];
+            let q = i.parts[part].estimated_speed;
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{part},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{part},{},{},{},{},{},{},{},{},{},{},{}",
                 r.name(),
                 r.technique.name(),
                 r.samples,
@@ -610,6 +379,8 @@ pub fn tests_csv(results: &[TestResult]) -> String {
                 r.recognized.name(),
                 100.0 * m.position_rms,
                 m.orientation_rms,
+                100.0 * q.position_rms,
+                q.orientation_rms,
             );
         }
     }
@@ -835,14 +606,20 @@ pub fn run_punch(
     models_root: &Path,
     out_dir: &Path,
 ) -> Result<PunchOutcome, PunchStudyError> {
-    let data = load_or_train_punches(scenario, models_root)?;
-    let results = run_punch_study(&data, &PunchStudyOptions::default())?;
+    let cached = load_or_train_punches(scenario, models_root)?;
+    let options = PunchStudyOptions::default();
+    let choice = choose_default(&cached, &options)?;
+    let data = cached.with_settings(choice.settings())?;
+    let results = run_punch_study(&data, &options)?;
+    let ihmc = run_punch_study(&cached, &options)?;
     let table = render_table(
         &results,
+        &ihmc,
+        &choice,
         &scenario.display().to_string(),
         data.cached_from.is_some(),
     );
-    let csv = tests_csv(&results);
+    let csv = tests_csv(&results, &ihmc);
     let figure = fig6(&data, &results)?;
     // Rendered before anything is written, so a missing font writes nothing.
     let png = figure.png()?;
@@ -875,7 +652,8 @@ mod tests {
 
     #[test]
     fn the_table_lists_the_papers_values() {
-        let table = render_table(&[], "x.toml", true);
+        let choice = PunchChoice { parts: Vec::new() };
+        let table = render_table(&[], &[], &choice, "x.toml", true);
         for (name, m, sd) in PAPER_TABLE_I {
             assert!(
                 table.contains(&format!("| {name} |"))

@@ -3,10 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
-use teleassist::studies::punch::{
-    PAPER_TABLE_I, PARTS, PunchData, PunchStudyOptions, cached_punch_files, load_or_train_punches,
-    run_punch, run_punch_study,
+use teleassist::promp::evaluation::Candidate;
+use teleassist::studies::punch::{PAPER_TABLE_I, run_punch, run_punch_study};
+use teleassist::studies::punch_choice::choose_settings;
+use teleassist::studies::punch_data::{
+    IHMC_SETTING, IHMC_SETTINGS, PARTS, PunchData, PunchStudyOptions, cached_punch_files,
+    load_or_train_punches,
 };
+use teleassist::training::PunchSplit;
 
 use crate::support::root;
 
@@ -102,4 +106,77 @@ fn punch_writes_the_table_beside_the_papers_and_the_same_bytes_twice() {
     assert_eq!(csv.lines().count(), 1 + 10 * PARTS.len());
     let png = std::fs::read(out(1).join("fig6-punch.png")).expect("png");
     assert!(png.starts_with(b"\x89PNG"));
+}
+
+#[test]
+fn relearning_at_ihmcs_settings_reproduces_the_cached_models() {
+    let scratch = tempfile::tempdir().expect("tempdir");
+    let data = data(scratch.path());
+    assert_eq!(data.settings, IHMC_SETTINGS);
+    let relearned = data.with_settings(IHMC_SETTINGS).expect("relearn");
+    let options = PunchStudyOptions::default();
+    let cached = run_punch_study(&data, &options).expect("cached");
+    let again = run_punch_study(&relearned, &options).expect("relearned");
+    for (a, b) in cached.iter().zip(&again) {
+        for part in PARTS {
+            let (x, y) = (a.parts[part].estimated_speed, b.parts[part].estimated_speed);
+            // Not bit-identical: the cached quaternions are renormalized when read back, and
+            // conditioning on an unregularized Σ_w amplifies that last digit (measured: 2e-8
+            // relative, where any other setting moves a row by percents).
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-6 * a.abs().max(b.abs());
+            assert!(
+                close(x.position_rms, y.position_rms)
+                    && close(x.orientation_rms, y.orientation_rms),
+                "{} {part}: {x:?} vs {y:?}",
+                a.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn the_settings_are_chosen_on_the_training_punches_alone() {
+    let scratch = tempfile::tempdir().expect("tempdir");
+    let data = data(scratch.path());
+    let candidates = [
+        IHMC_SETTING,
+        Candidate {
+            basis_count: 7,
+            added_weight_variance: 1e-3,
+        },
+    ];
+    let options = PunchStudyOptions::default();
+    let choice = choose_settings(&data, &candidates, &options).expect("choice");
+    // Every test punch replaced by a training punch's rows: the choice must not move.
+    let mut altered = data.clone();
+    let stand_in = altered
+        .training()
+        .next()
+        .expect("a training punch")
+        .parts
+        .clone();
+    for r in altered
+        .records
+        .iter_mut()
+        .filter(|r| r.split == PunchSplit::Test)
+    {
+        r.parts = stand_in.clone();
+    }
+    let again = choose_settings(&altered, &candidates, &options).expect("choice again");
+    assert_eq!(choice, again);
+    // And the training punches do move it: one held out less changes every score.
+    let mut fewer = data.clone();
+    let first = fewer
+        .records
+        .iter()
+        .position(|r| r.split == PunchSplit::Training)
+        .expect("a training punch");
+    fewer.records.remove(first);
+    let other = choose_settings(&fewer, &candidates, &options).expect("choice on 26");
+    for (a, b) in choice.parts.iter().zip(&other.parts) {
+        assert!(
+            a.scores.iter().zip(&b.scores).all(|(x, y)| x.1 != y.1),
+            "{a:?} vs {b:?}"
+        );
+    }
 }

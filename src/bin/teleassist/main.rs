@@ -208,7 +208,7 @@ pub enum CliError {
     #[error(transparent)]
     Plot(#[from] teleassist::plot::PlotError),
     #[error(transparent)]
-    Punch(#[from] teleassist::studies::punch::PunchStudyError),
+    Punch(#[from] teleassist::studies::punch_data::PunchStudyError),
     #[error(transparent)]
     PunchFit(#[from] teleassist::studies::punch_fit::PunchFitError),
     #[error(transparent)]

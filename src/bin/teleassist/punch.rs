@@ -26,13 +26,9 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         println!("wrote {}", file.display());
     }
     println!(
-        "{} in {:.1} s",
-        if outcome.cached {
-            "cached models"
-        } else {
-            "trained models"
-        },
-        started.elapsed().as_secs_f64()
+        "done in {:.1} s ({} models)",
+        started.elapsed().as_secs_f64(),
+        if outcome.cached { "cached" } else { "trained" }
     );
     Ok(())
 }
