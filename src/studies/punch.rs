@@ -254,6 +254,7 @@ fn table_rows_of(
 pub fn render_table(
     results: &[TestResult],
     ihmc: &[TestResult],
+    in_sample: &[TestResult],
     choice: &PunchChoice,
     scenario: &str,
     cached: bool,
@@ -274,10 +275,11 @@ pub fn render_table(
         results.len()
     );
     s.push_str(
-        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) | ours: technique recognized first | ours: IHMC's settings, estimated speed |\n\
-         |---|---:|---:|---:|---:|---:|---:|\n",
+        "| | ours: estimated speed | paper | ours: own timing (oracle) | ours: prior (no observation) | ours: technique recognized first | ours: IHMC's settings, estimated speed | ours: IHMC's settings, the training punches as tests (in-sample) |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let with_ihmc = table_rows(ihmc, |p| p.estimated_speed);
+    let in_sample_rows = table_rows(in_sample, |p| p.estimated_speed);
     let mixture = table_rows_of(results, |r, part| r.mixture[part]);
     let est = table_rows(results, |p| p.estimated_speed);
     let own = table_rows(results, |p| p.own_timing);
@@ -294,19 +296,21 @@ pub fn render_table(
         };
         let _ = writeln!(
             s,
-            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} | {} | {} |",
+            "| {name} | {} | {pm:.2} ({psd:.2}) | {} | {} | {} | {} | {} |",
             cell(&est[k].1),
             cell(&own[k].1),
             cell(&prior[k].1),
             cell(&mixture[k].1),
-            cell(&with_ihmc[k].1)
+            cell(&with_ihmc[k].1),
+            cell(&in_sample_rows[k].1)
         );
     }
     let recognized = results
         .iter()
         .filter(|r| r.recognized == r.technique)
         .count();
-    s.push_str(
+    let _ = write!(
+        s,
         "\n*Estimated speed*: observations at phase s·t/D, s the pace that explains the hand's \
          prefix best (maximum likelihood), D the model's mean duration; the prediction compared \
          at the same phases (what the assistance can do online). *Own timing*: the test's own \
@@ -316,7 +320,12 @@ pub fn render_table(
          punches with the settings chosen below (on all 27); the set whose hand model gives the \
          prefix the highest likelihood (each at the pace it estimates) is conditioned as above, at its estimated speed. *IHMC's settings*: \
          every part with IHMC's 20 basis functions and the learned Σ_w as it is (κ = 0), the \
-         models `train-tasks` caches. Per-test values: `tests.csv`.\n",
+         models `train-tasks` caches. *In-sample*: the same models conditioned, at their \
+         estimated speed, on each of the {} training punches they were learned from, in place of \
+         the test punches; the paper does not say whether its 10 tests were among its 27 \
+         demonstrations, and this column is what Table I would read if they were. Per-test \
+         values: `tests.csv`.\n",
+        in_sample.len()
     );
     let worse = results
         .iter()
@@ -612,9 +621,11 @@ pub fn run_punch(
     let data = cached.with_settings(choice.settings())?;
     let results = run_punch_study(&data, &options)?;
     let ihmc = run_punch_study(&cached, &options)?;
+    let in_sample = run_punch_study(&cached.training_as_tests(), &options)?;
     let table = render_table(
         &results,
         &ihmc,
+        &in_sample,
         &choice,
         &scenario.display().to_string(),
         data.cached_from.is_some(),
@@ -653,7 +664,7 @@ mod tests {
     #[test]
     fn the_table_lists_the_papers_values() {
         let choice = PunchChoice { parts: Vec::new() };
-        let table = render_table(&[], &[], &choice, "x.toml", true);
+        let table = render_table(&[], &[], &[], &choice, "x.toml", true);
         for (name, m, sd) in PAPER_TABLE_I {
             assert!(
                 table.contains(&format!("| {name} |"))

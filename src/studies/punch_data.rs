@@ -115,6 +115,21 @@ impl PunchData {
         })
     }
 
+    /// Only the training punches, each also as a test punch: the study's in-sample reading
+    /// (the models are conditioned on punches they were learned from).
+    pub fn training_as_tests(&self) -> PunchData {
+        let training: Vec<PunchRecord> = self.training().cloned().collect();
+        let tests = training.iter().cloned().map(|r| PunchRecord {
+            split: PunchSplit::Test,
+            ..r
+        });
+        let records = training.iter().cloned().chain(tests).collect();
+        PunchData {
+            records,
+            ..self.clone()
+        }
+    }
+
     pub fn training(&self) -> impl Iterator<Item = &PunchRecord> {
         self.records
             .iter()

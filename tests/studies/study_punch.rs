@@ -40,6 +40,15 @@ fn conditioning_on_the_first_third_beats_the_prior() {
     let data = data(scratch.path());
     assert_eq!(data.training().count(), 27);
     assert_eq!(data.tests().count(), 10);
+    let in_sample = data.training_as_tests();
+    assert_eq!(in_sample.training().count(), 27);
+    assert!(
+        in_sample
+            .tests()
+            .zip(data.training())
+            .all(|(t, r)| t.parts == r.parts && t.index == r.index),
+        "the in-sample tests are the training punches, in order"
+    );
     let results = run_punch_study(&data, &PunchStudyOptions::default()).expect("study");
     assert_eq!(results.len(), 10);
     for r in &results {
