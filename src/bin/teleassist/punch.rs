@@ -6,6 +6,7 @@ use std::time::Instant;
 use teleassist::studies::punch::run_punch;
 
 use crate::CliError;
+use crate::progress::spinner;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -20,7 +21,12 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<(), CliError> {
     let started = Instant::now();
-    let outcome = run_punch(&args.scenario, &args.models, &args.out)?;
+    let progress = spinner(
+        "choosing the models' settings on the training punches, then Table I and Fig. 6".into(),
+    );
+    let outcome = run_punch(&args.scenario, &args.models, &args.out);
+    progress.finish_and_clear();
+    let outcome = outcome?;
     print!("{}", outcome.table);
     for file in &outcome.files {
         println!("wrote {}", file.display());
