@@ -1,8 +1,6 @@
 //! Leave-one-out evaluation of pose ProMP conditioning, shared by the `promp-real-data` and
-//! `promp-demo` jobs and the punch models' choice of basis and `κ`: learn on all
-//! demonstrations but one, condition on the first part of the held-out one (plus its final
-//! pose, unless [`LeaveOneOutOptions::condition_on_goal`] is off), and measure how far the
-//! conditioned mean is from it.
+//! `promp-demo` jobs: learn on all demonstrations but one, condition on the first part of the
+//! held-out one plus its final pose, and measure how far the conditioned mean is from it.
 
 use nalgebra::{DMatrix, UnitQuaternion};
 
@@ -32,10 +30,6 @@ pub struct LeaveOneOutOptions {
     /// How the demonstrations' columns are learned: a pose (`T × 7`, the default) or, for a
     /// position-only model, `Plain { dims: 3 }` on `T × 3` demonstrations.
     pub layout: ValueLayout,
-    /// Whether the held-out demonstration's final pose is conditioned on too (the door's
-    /// protocol, whose goal the object gives); off for Table I's punches, observed over
-    /// their prefix alone.
-    pub condition_on_goal: bool,
 }
 
 impl Default for LeaveOneOutOptions {
@@ -46,7 +40,6 @@ impl Default for LeaveOneOutOptions {
             via_variance: DEFAULT_VIA_POINT_VARIANCE,
             added_weight_variance: 0.0,
             layout: ValueLayout::Pose,
-            condition_on_goal: true,
         }
     }
 }
@@ -145,9 +138,7 @@ fn evaluate_fold(
                 )
             })
             .collect();
-        if options.condition_on_goal {
-            via.push(goal.clone());
-        }
+        via.push(goal.clone());
         model.condition_on_via_points(&via)
     };
 

@@ -32,14 +32,15 @@ use nalgebra::DMatrix;
 use super::punch_choice::{PunchChoice, choose_default, render_choice};
 use super::punch_data::{
     PARTS, PunchData, PunchRecord, PunchStudyError, PunchStudyOptions, condition_on_prefix,
-    learn_part, load_or_train_punches, observed_prefix, part_of, part_rows, prefix_speed,
+    learn_part, load_or_train_punches, observed_prefix, observed_samples, paced_phases, part_of,
+    part_rows, prefix_speed,
 };
 use super::statistics::mean_sd;
 use crate::files::{WriteError, write_atomically};
 use crate::plot::{Band, Figure, Line, Panel, Rgb, palette};
 use crate::promp::evaluation::{TrajectoryError, trajectory_error};
 use crate::promp::model::linspace_phases;
-use crate::promp::phase::{ObservedPrefix, observation_count, phases_at_times};
+use crate::promp::phase::ObservedPrefix;
 use crate::promp::recognize::{Decision, RecognitionOptions, recognize_each_at_speeds};
 use crate::promp::speed::estimate_speed;
 use crate::promp::{BodyPartSet, PoseProMP, ProMP, PrompError};
@@ -111,7 +112,7 @@ pub fn run_punch_study(
                 reason: format!("{samples} samples; at least 3 are needed"),
             }));
         }
-        let observed = observation_count(samples, options.observation_fraction).min(samples - 1);
+        let observed = observed_samples(samples, options.observation_fraction);
         let hand_rows = part_rows(test, LEFT_HAND_PART)?;
         let hand = data.model(LEFT_HAND_PART)?;
         let speed =
@@ -174,9 +175,7 @@ fn condition_test(
     };
     let samples = test.samples();
     let hand = part_of(set, LEFT_HAND_PART)?;
-    let period = hand.promp().sample_period();
-    let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
-    let timed = phases_at_times(&times, hand.promp().mean_duration(), speed);
+    let timed = paced_phases(hand, samples, speed);
     let own = linspace_phases(samples);
     let mut parts = BTreeMap::new();
     for part in PARTS {

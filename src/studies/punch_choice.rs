@@ -17,12 +17,11 @@ use rayon::prelude::*;
 
 use super::punch_data::{
     IHMC_SETTING, PARTS, PartSettings, PunchData, PunchRecord, PunchStudyError, PunchStudyOptions,
-    condition_on_prefix, learn_part, part_rows, prefix_speed,
+    condition_on_prefix, learn_part, observed_samples, paced_phases, part_rows, prefix_speed,
 };
 use crate::promp::evaluation::{
     Candidate, TrajectoryError, nested_candidates, selection_score, trajectory_error,
 };
-use crate::promp::phase::{observation_count, phases_at_times};
 use crate::promp::{PoseProMP, PrompError, ValueLayout};
 use crate::training::LEFT_HAND_PART;
 
@@ -154,8 +153,7 @@ pub fn choose_default(
 }
 
 fn observed_of(rows: &DMatrix<f64>, options: &PunchStudyOptions) -> usize {
-    let samples = rows.nrows();
-    observation_count(samples, options.observation_fraction).min(samples.saturating_sub(1))
+    observed_samples(rows.nrows(), options.observation_fraction)
 }
 
 /// The error of `model` conditioned on the first `observed` rows at `pace`, over all rows at
@@ -167,9 +165,7 @@ fn paced_error(
     pace: f64,
     options: &PunchStudyOptions,
 ) -> Result<TrajectoryError, PunchStudyError> {
-    let period = model.promp().sample_period();
-    let times: Vec<f64> = (0..rows.nrows()).map(|j| j as f64 * period).collect();
-    let phases = phases_at_times(&times, model.promp().mean_duration(), pace);
+    let phases = paced_phases(model, rows.nrows(), pace);
     let conditioned = condition_on_prefix(model, rows, &phases[..observed], options.via_variance)
         .map_err(choice_error)?;
     trajectory_error(&conditioned, rows, &phases).map_err(choice_error)

@@ -19,7 +19,9 @@ use crate::promp::condition::{DEFAULT_VIA_POINT_VARIANCE, ViaPoint};
 use crate::promp::evaluation::Candidate;
 use crate::promp::io::load_body_part_set;
 use crate::promp::model::LearnOptions;
-use crate::promp::phase::{DEFAULT_OBSERVATION_FRACTION, ObservedPrefix};
+use crate::promp::phase::{
+    DEFAULT_OBSERVATION_FRACTION, ObservedPrefix, observation_count, phases_at_times,
+};
 use crate::promp::speed::{SpeedSearch, estimate_speed};
 use crate::promp::{BodyPartSet, DataError, PoseProMP, PrompError, ValueLayout};
 use crate::training::{
@@ -313,6 +315,20 @@ pub fn condition_on_prefix(
         .map(|(j, &z)| ViaPoint::new(z, learned.row(j).transpose(), via_variance))
         .collect();
     model.condition_on_via_points(&via)
+}
+
+/// How many of a punch's `samples` Table I observes: `fraction` of them, at least one left
+/// unobserved.
+pub fn observed_samples(samples: usize, fraction: f64) -> usize {
+    observation_count(samples, fraction).min(samples.saturating_sub(1))
+}
+
+/// The phases of a punch's `samples` at `pace` under `model`'s timing: sample `j` at
+/// `pace · j Δt / D` (clamped to 1).
+pub fn paced_phases(model: &PoseProMP, samples: usize, pace: f64) -> Vec<f64> {
+    let period = model.promp().sample_period();
+    let times: Vec<f64> = (0..samples).map(|j| j as f64 * period).collect();
+    phases_at_times(&times, model.promp().mean_duration(), pace)
 }
 
 /// The pace of the first `observed` rows of `rows` under `model` (paper §IV future work, as
