@@ -139,6 +139,11 @@ impl ControlChain {
         tick.is_multiple_of(self.ik_every)
     }
 
+    /// Plant ticks per IK (control) tick.
+    pub fn ik_every(&self) -> u64 {
+        self.ik_every
+    }
+
     /// WBC ticks in `steps` plant ticks.
     pub fn wbc_ticks_in(&self, steps: u64) -> u64 {
         steps.div_ceil(self.wbc_every)

@@ -24,6 +24,7 @@ mod balance;
 mod camera;
 pub mod chain;
 mod error;
+pub mod link;
 mod measure;
 pub mod metrics;
 mod outcome;

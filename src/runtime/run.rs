@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::camera::DoorCamera;
 use super::chain::ControlChain;
 use super::error::RunError;
+use super::link::{Link, Message, RemoteView};
 use super::measure::{Frames, Measures, Next, Sample};
 use super::outcome::{AssistanceRecord, FaultKind, TrialFault, TrialOutcome};
 use super::profile::TrialProfile;
@@ -26,6 +27,7 @@ use crate::operator::{Command, DisplayedScene, Operator};
 use crate::pose::Pose;
 use crate::random::derive_seed;
 use crate::robot::{Force, HEAD_CAMERA, MissingFrame, Model, fingers_in_palm};
+use crate::scenario::LinkSpec;
 use crate::sim::{DoorId, DoorState, GripperCommand, Plant, Side, WorldObjectId, build_plant};
 
 /// How long the whole-body QP may fail on every tick before the trial ends as a
@@ -77,7 +79,9 @@ pub fn run_trial_observed(
     observer: &mut dyn TrialObserver,
 ) -> Result<TrialOutcome, RunError> {
     let mut trial = Trial::build(setup, spec)?;
-    operator.begin(&trial.scene(0.0, AssistState::Disengaged, None));
+    let mut first = trial.link.shown().clone();
+    trial.fill_view(&mut first);
+    operator.begin(&trial.scene(&first, 0.0, AssistState::Disengaged, None));
     trial.measures.settle_on(operator.settle_goals());
     let started = Instant::now();
     let mut opened_at = None;
@@ -172,7 +176,9 @@ struct Trial<'a> {
     perception_rng: ChaCha8Rng,
     door: Option<(DoorId, GroundTruth<DoorState>)>,
     t_world_door: Pose,
-    /// The commands of the last control tick, held until the next.
+    /// Between the operator's station and the robot.
+    link: Link,
+    /// The commands that last reached the robot, held until the next.
     targets: IkTargets,
     palm_target: Option<FrameTarget>,
     push: Option<Vector3<f64>>,
@@ -285,6 +291,21 @@ impl<'a> Trial<'a> {
                 .reserve(chain.wbc_ticks_in(steps) as usize);
         }
         let seed = derive_seed(spec.seed, &[start_index as u64, 0]);
+        let link_spec = setup
+            .scenario
+            .as_ref()
+            .map_or(LinkSpec::INSTANT, |s| s.link);
+        let blank_view = RemoteView {
+            eye: Vector3::zeros(),
+            palms: [Pose::identity(); 2],
+            chest: Pose::identity(),
+            gripper_closed: false,
+            lever_angle_rad: 0.0,
+            leaf_angle_rad: 0.0,
+            object: None,
+            ghost_q: chain.ghost_configuration().clone(),
+        };
+        let link = Link::new(&link_spec, dt, chain.ik_every(), blank_view);
         Ok(Trial {
             spec,
             model,
@@ -300,6 +321,7 @@ impl<'a> Trial<'a> {
             perception_rng: ChaCha8Rng::seed_from_u64(seed),
             door,
             t_world_door,
+            link,
             targets: IkTargets::default(),
             palm_target: None,
             push: None,
@@ -312,44 +334,38 @@ impl<'a> Trial<'a> {
         })
     }
 
-    /// What the display shows at `t`: the plant's robot, the door as the ground truth has it,
-    /// the panel and the preview.
+    /// What the station would show of the robot and the door now: the plant's robot, the
+    /// door as the ground truth has it, the head camera's estimate, the ghost robot.
+    fn fill_view(&self, view: &mut RemoteView) {
+        fill_view(
+            view,
+            &*self.plant,
+            &self.frames,
+            self.door.as_ref().map(|(_, truth)| truth.get()),
+            self.camera.as_ref(),
+            self.gripper_closed,
+            self.chain.ghost_configuration(),
+        );
+    }
+
+    /// What the display shows at `t`: `view` of the robot and the door (the link's delayed
+    /// one), the door where it stands, the panel and the preview.
     fn scene<'p>(
         &self,
+        view: &RemoteView,
         t: f64,
         panel: AssistState,
         preview: Option<&'p [Pose]>,
     ) -> DisplayedScene<'p> {
-        let plant = &*self.plant;
-        let palms = self.frames.palms.map(|f| plant.frame_pose(f));
-        // Without a head camera the operator looks from the pelvis.
-        let eye = self.frames.eye.map_or_else(
-            || plant.body_pose(0).translation.vector,
-            |f| plant.frame_pose(f).translation.vector,
-        );
-        let (door, lever, leaf) = match &self.door {
-            Some((_, truth)) => {
-                let state = truth.get();
-                (
-                    self.t_world_door,
-                    state.handle_angle_rad,
-                    state.opening_angle_rad,
-                )
-            }
-            None => (Pose::identity(), 0.0, 0.0),
-        };
-        DisplayedScene {
-            time_s: t,
-            eye,
-            palm: palms[self.hand.index()],
-            palms,
-            chest: plant.frame_pose(self.frames.chest),
-            gripper_closed: self.gripper_closed,
-            door,
-            lever_angle_rad: lever,
-            leaf_angle_rad: leaf,
-            panel,
-            preview,
+        displayed_scene(view, self.hand, &self.door_drawn(), t, panel, preview)
+    }
+
+    /// The door's frame as drawn (the origin without a door).
+    fn door_drawn(&self) -> Pose {
+        if self.door.is_some() {
+            self.t_world_door
+        } else {
+            Pose::identity()
         }
     }
 
@@ -372,6 +388,23 @@ impl<'a> Trial<'a> {
     /// ends attempts; a history sample is kept at 50 Hz.
     fn control_tick(&mut self, tick: u64, t: f64, operator: &mut dyn Operator) {
         let seen = Instant::now();
+        let hand = self.hand;
+        let palm_now = self.plant.frame_pose(self.frames.palms[hand.index()]);
+        let (plant, frames, camera) = (&*self.plant, &self.frames, self.camera.as_ref());
+        let door_state = self.door.as_ref().map(|(_, truth)| truth.get());
+        let (gripper_closed, ghost_now) = (self.gripper_closed, self.chain.ghost_configuration());
+        let door_drawn = self.door_drawn();
+        let view = self.link.capture(tick, |view| {
+            fill_view(
+                view,
+                plant,
+                frames,
+                door_state,
+                camera,
+                gripper_closed,
+                ghost_now,
+            )
+        });
         let panel = self
             .autonomy
             .as_ref()
@@ -387,14 +420,18 @@ impl<'a> Trial<'a> {
         {
             preview_path.extend_from_slice(&p.palm_spline);
         }
-        let scene = self.scene(t, panel, preview_shown.then_some(preview_path.as_slice()));
-        let palm_now = scene.palm;
-        let object = self.camera.as_ref().and_then(DoorCamera::estimate);
-        let hand = self.hand;
+        let scene = displayed_scene(
+            view,
+            hand,
+            &door_drawn,
+            t,
+            panel,
+            preview_shown.then_some(preview_path.as_slice()),
+        );
+        let (object, palm_seen, ghost_q) = (view.object, scene.palm, &view.ghost_q);
         let wall = self.profile.phase_mut(self.holding);
         wall.perception_s += seen.elapsed().as_secs_f64();
         let autonomy = &mut self.autonomy;
-        let ghost_q = self.chain.ghost_configuration();
         let (input, targets, gripper) = sealed(|| {
             let started = Instant::now();
             let command = operator.act(&scene);
@@ -407,7 +444,7 @@ impl<'a> Trial<'a> {
                         &input,
                         &RobotView {
                             object: object.as_ref(),
-                            palm: &palm_now,
+                            palm: &palm_seen,
                             ghost_q,
                         },
                     );
@@ -428,9 +465,16 @@ impl<'a> Trial<'a> {
             }
         });
         self.preview_path = preview_path;
-        self.targets = targets;
-        self.palm_target = targets.palm_of(hand).copied();
-        self.apply_gripper(gripper, t, &palm_now);
+        self.link.send(tick, targets, gripper);
+        while let Some(message) = self.link.receive(tick) {
+            match message {
+                Message::Targets(targets) => {
+                    self.targets = targets;
+                    self.palm_target = targets.palm_of(hand).copied();
+                }
+                Message::Gripper(action) => self.apply_gripper(Some(action), t, &palm_now),
+            }
+        }
         self.push = self
             .spec
             .push
@@ -611,5 +655,55 @@ impl<'a> Trial<'a> {
             figures: measures.figures,
             profile: self.profile,
         }
+    }
+}
+
+/// Fills `view` with what the station would show now (module documentation of
+/// [`super::link`]): the plant's robot (the eye from the head camera, or the pelvis without
+/// one), the door's `state`, the head camera's estimate, the hand's grip and the ghost.
+fn fill_view(
+    view: &mut RemoteView,
+    plant: &dyn Plant,
+    frames: &Frames,
+    door: Option<&DoorState>,
+    camera: Option<&DoorCamera>,
+    gripper_closed: bool,
+    ghost_q: &nalgebra::DVector<f64>,
+) {
+    view.palms = frames.palms.map(|f| plant.frame_pose(f));
+    view.eye = frames.eye.map_or_else(
+        || plant.body_pose(0).translation.vector,
+        |f| plant.frame_pose(f).translation.vector,
+    );
+    view.chest = plant.frame_pose(frames.chest);
+    view.gripper_closed = gripper_closed;
+    (view.lever_angle_rad, view.leaf_angle_rad) =
+        door.map_or((0.0, 0.0), |d| (d.handle_angle_rad, d.opening_angle_rad));
+    view.object = camera.and_then(DoorCamera::estimate);
+    view.ghost_q.copy_from(ghost_q);
+}
+
+/// The display at `t`: `view` of the robot and the door, `hand` the operated one, the door's
+/// frame `door`, the panel and the preview.
+fn displayed_scene<'p>(
+    view: &RemoteView,
+    hand: Side,
+    door: &Pose,
+    t: f64,
+    panel: AssistState,
+    preview: Option<&'p [Pose]>,
+) -> DisplayedScene<'p> {
+    DisplayedScene {
+        time_s: t,
+        eye: view.eye,
+        palm: view.palms[hand.index()],
+        palms: view.palms,
+        chest: view.chest,
+        gripper_closed: view.gripper_closed,
+        door: *door,
+        lever_angle_rad: view.lever_angle_rad,
+        leaf_angle_rad: view.leaf_angle_rad,
+        panel,
+        preview,
     }
 }

@@ -327,6 +327,21 @@ fn validate(s: &Scenario, base_dir: &Path) -> Validator {
         &ranges::FIDUCIAL_FILTER,
     );
 
+    let link = &s.link;
+    v.non_negative_physical(
+        "link.video_latency_s",
+        link.video_latency_s,
+        &ranges::VIDEO_LATENCY,
+    );
+    v.non_negative_physical(
+        "link.command_latency_s",
+        link.command_latency_s,
+        &ranges::COMMAND_LATENCY,
+    );
+    if let Some(rate) = link.command_rate_hz {
+        v.positive_physical("link.command_rate_hz", rate, &ranges::COMMAND_RATE);
+    }
+
     if s.objects.is_empty() {
         v.fail("objects", "at least one door or punch target");
     }

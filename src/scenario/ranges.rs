@@ -68,6 +68,12 @@ ranges! {
         "square markers stop decoding between about 60° and 80° off their normal";
     FIDUCIAL_FILTER: "fiducial_noise.filter_time_constant_s", "s", [0.0, 1.0], [0.0, 60.0],
         "a smoothing filter slower than a second lags every reach";
+    VIDEO_LATENCY: "link.video_latency_s", "s", [0.0, 1.0], [0.0, 60.0],
+        "DESIGN §7: telepresence glass-to-glass video latency about 135–150 ms in current VR systems; long-distance links add up to a few hundred ms";
+    COMMAND_LATENCY: "link.command_latency_s", "s", [0.0, 1.0], [0.0, 60.0],
+        "a command over a local network arrives within milliseconds; long-distance links take up to a few hundred ms";
+    COMMAND_RATE: "link.command_rate_hz", "Hz", [5.0, 1000.0], [0.01, 100_000.0],
+        "DESIGN §7: IHMC's kinematics stream of the paper's era sends 10 Hz; VR trackers report at 90 Hz";
     DOOR_WIDTH: "objects[].door.width_m", "m", [0.6, 1.3], [0.2, 5.0],
         "leaves of 0.61 m (2'0\", residential) to 1.22 m (4'0\", the IBC single-leaf maximum); ADA 2010 §404.2.3 needs 0.815 m clear";
     DOOR_HEIGHT: "objects[].door.height_m", "m", [1.9, 2.5], [0.5, 6.0],

@@ -17,6 +17,9 @@ pub struct Scenario {
     pub success: Success,
     pub head_camera: HeadCamera,
     pub fiducial_noise: FiducialNoise,
+    /// Absent: an instant link ([`LinkSpec::INSTANT`]).
+    #[serde(default, skip_serializing_if = "LinkSpec::is_instant")]
+    pub link: LinkSpec,
     pub objects: Vec<WorldObject>,
 }
 
@@ -100,6 +103,40 @@ pub struct FiducialNoise {
     pub max_viewing_angle_rad: f64,
     /// Time constant of the first-order smoothing filter (0: no smoothing).
     pub filter_time_constant_s: f64,
+}
+
+/// The link between the operator's station and the robot: what the operator sees of the
+/// robot and the door arrives `video_latency_s` late, and its commands reach the robot
+/// `command_latency_s` after they are sent, the hand targets by a stream that sends one every
+/// `1 / command_rate_hz` s and holds it until the next. Every field may be left out; an empty
+/// or absent table is [`LinkSpec::INSTANT`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinkSpec {
+    /// Glass-to-glass delay of the remote view: the video, the robot's state and what the
+    /// head camera's perception makes of it.
+    #[serde(default)]
+    pub video_latency_s: f64,
+    /// Delay of a command from the operator's station to the robot's controller.
+    #[serde(default)]
+    pub command_latency_s: f64,
+    /// Rate of the kinematics stream (absent: a target at every control tick).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_rate_hz: Option<f64>,
+}
+
+impl LinkSpec {
+    /// The operator sees the present, and every command reaches the robot at the control
+    /// tick it is made.
+    pub const INSTANT: LinkSpec = LinkSpec {
+        video_latency_s: 0.0,
+        command_latency_s: 0.0,
+        command_rate_hz: None,
+    };
+
+    pub fn is_instant(&self) -> bool {
+        *self == LinkSpec::INSTANT
+    }
 }
 
 /// A pose in a file: position and `[x, y, z, w]` unit quaternion.

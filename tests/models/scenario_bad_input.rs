@@ -564,3 +564,48 @@ fn the_readme_lists_every_physical_range() {
         assert!(readme.contains(&row), "README.md lacks the row\n{row}");
     }
 }
+
+/// A scenario with `[link]` inserted before its objects.
+fn with_link(table: &str) -> String {
+    replaced("[[objects]]", &format!("[link]\n{table}\n\n[[objects]]"))
+}
+
+#[test]
+fn a_link_is_optional_field_by_field_and_read_as_written() {
+    let (_, path) = good();
+    let absent = parse_scenario(&good().0, &path).expect("no [link]");
+    assert!(absent.link.is_instant());
+    let empty = parse_scenario(&with_link(""), &path).expect("empty [link]");
+    assert!(empty.link.is_instant());
+    let text = with_link("video_latency_s = 0.14\ncommand_rate_hz = 10.0");
+    let link = parse_scenario(&text, &path).expect("a link").link;
+    assert_eq!(
+        (
+            link.video_latency_s,
+            link.command_latency_s,
+            link.command_rate_hz
+        ),
+        (0.14, 0.0, Some(10.0))
+    );
+}
+
+#[test]
+fn a_bad_link_names_each_field_and_what_it_expects() {
+    let text = with_link("video_latency_s = -0.1\ncommand_latency_s = 1e9\ncommand_rate_hz = 0.0");
+    let p = problems_of(&text);
+    let fields: Vec<&str> = p.iter().map(|p| p.field.as_str()).collect();
+    assert_eq!(
+        fields,
+        [
+            "link.video_latency_s",
+            "link.command_latency_s",
+            "link.command_rate_hz"
+        ],
+        "{p:?}"
+    );
+    let text = with_link("video_lag_s = 0.1");
+    let p = problems_of(&text);
+    assert_eq!(p.len(), 1);
+    assert!(p[0].expected.contains("video_lag_s"), "{}", p[0]);
+    assert_eq!(p[0].line, Some(line_of(&text, "video_lag_s")));
+}

@@ -7,6 +7,7 @@
 mod support;
 
 mod assist_autonomy;
+mod link;
 mod operator_trial;
 mod runtime;
 mod sim_door_opening;
