@@ -27,10 +27,10 @@ pub use policy::{
     FallBackReason, OperatorAction, OperatorDoorModel, OperatorEvent, ReachKind, SyntheticOperator,
 };
 pub use profile::{
-    AwarenessParams, AwarenessProfile, Distribution, Domain, MAX_REDRAWS, MotorParams,
-    MotorProfile, OperatorParams, OperatorProfile, ProfileError, TimingParams, TimingProfile,
-    TrackingParams, TrackingProfile, load_profile, parse_profile, parse_profile_with_warnings,
-    profile_ranges,
+    AwarenessParams, AwarenessProfile, CognitionParams, CognitionProfile, Distribution, Domain,
+    MAX_REDRAWS, MotorParams, MotorProfile, OperatorParams, OperatorProfile, ProfileError,
+    TimingParams, TimingProfile, TrackingParams, TrackingProfile, load_profile, parse_profile,
+    parse_profile_with_warnings, profile_ranges,
 };
 pub use script::{SETTLED_FROM, Script, ScriptDriver, ScriptedPush};
 pub use scripted::{ScriptedOperator, ScriptedOperatorSpec};

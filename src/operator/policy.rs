@@ -25,6 +25,12 @@
 //! its pause rate. Execution goes wrong when the lever does not follow a closed hand within
 //! [`LEVER_RESPONSE_S`] or the motion ends with the door shut: the operator brings its hand to
 //! the robot's hand (so that taking over does not jerk the arm), exits and finishes in DC.
+//!
+//! **Decisions and orientation** (the profile's optional `[cognition]`): by either method the
+//! operator first takes `orientation_s` to get oriented; each decision after something went
+//! wrong — what a seen failure means and what to do next, or giving up on the assistance —
+//! takes one mental preparation `mental_preparation_s` before the next move. Without the
+//! section both take no time, and the operator acts as it did before they existed.
 
 use nalgebra::Vector3;
 use rand::SeedableRng;
@@ -200,6 +206,9 @@ enum DcStep {
     /// Stop pulling or pushing: the hand back onto the robot's before letting go.
     Relax,
     BackOff,
+    /// A failure seen: deciding what went wrong and what to do before backing off
+    /// ([`crate::operator::CognitionParams::mental_preparation_s`]).
+    Diagnose,
 }
 
 /// Steps of the assisted workflow.
@@ -334,7 +343,38 @@ impl SyntheticOperator {
             log: Vec::with_capacity(64),
         };
         operator.next_decision_at = operator.draw_time(params.timing.visual_check_s);
+        // Getting oriented comes first by either method (drawn only when it takes time, so
+        // that a profile without it draws as before).
+        let orientation = params.cognition.orientation_s;
+        let oriented_at = if orientation > 0.0 {
+            operator.draw_time(orientation)
+        } else {
+            0.0
+        };
+        operator.next_decision_at += oriented_at;
+        if method == Method::Assisted {
+            operator.mode = Mode::Assisted(AaStep::WaitPanel { since: oriented_at });
+        }
         operator
+    }
+
+    /// A decision after something went wrong is due at `t` plus the operator's mental
+    /// preparation (drawn only when it takes time); returns whether it takes any.
+    fn prepare_decision(&mut self, t: f64) -> bool {
+        let m = self.params.cognition.mental_preparation_s;
+        if m > 0.0 {
+            self.next_decision_at = t + self.draw_time(m);
+        }
+        m > 0.0
+    }
+
+    /// A failure was seen at `t`: diagnose it (if that takes time), then back off.
+    fn recover(&mut self, scene: &DisplayedScene<'_>) {
+        if self.prepare_decision(scene.time_s) {
+            self.mode = Mode::Direct(DcStep::Diagnose);
+        } else {
+            self.back_off(scene);
+        }
     }
 
     pub fn method(&self) -> Method {
@@ -531,7 +571,7 @@ impl SyntheticOperator {
                 if scene.lever_angle_rad < 0.5 * self.turn_rad {
                     self.record(t, OperatorAction::SawMissedGrasp);
                     self.awareness.learn_from_missed_grasp();
-                    self.back_off(scene);
+                    self.recover(scene);
                 } else {
                     self.push(scene, PUSH_OPENING_RAD);
                 }
@@ -554,9 +594,10 @@ impl SyntheticOperator {
                     } else {
                         self.awareness.learn_from_latched_push();
                     }
-                    self.back_off(scene);
+                    self.recover(scene);
                 }
             }
+            DcStep::Diagnose => self.back_off(scene),
         }
     }
 
@@ -617,10 +658,16 @@ impl SyntheticOperator {
             _ => {}
         }
         if scene.gripper_closed {
-            self.back_off(scene);
+            self.recover(scene);
         } else {
             self.mode = Mode::Direct(DcStep::Look);
-            self.next_decision_at = t + self.draw_time(self.params.timing.reaction_time_s);
+            let reaction = self.draw_time(self.params.timing.reaction_time_s);
+            let prepared_at = if self.prepare_decision(t) {
+                self.next_decision_at
+            } else {
+                t
+            };
+            self.next_decision_at = prepared_at + reaction;
         }
     }
 
@@ -645,7 +692,9 @@ impl SyntheticOperator {
         let timing = self.params.timing;
         match step {
             AaStep::WaitPanel { since } => {
-                if scene.panel == AssistState::Available {
+                if t < since {
+                    // Still getting oriented.
+                } else if scene.panel == AssistState::Available {
                     let until = t + self.draw_time(timing.panel_reading_s);
                     self.mode = Mode::Assisted(AaStep::ReadPanel { until });
                 } else if t - since >= PANEL_WAIT_S {

@@ -10,7 +10,8 @@
 //! [motor]
 //! fitts_intercept_s = { normal = { mean = 0.15, sd = 0.02 } }
 //! fitts_slope_s_per_bit = { uniform = { low = 0.10, high = 0.15 } }
-//! # ... every parameter of [motor], [tracking], [timing] and [awareness] below
+//! # ... every parameter of [motor], [tracking], [timing] and [awareness] below, and, if the
+//! # optional [cognition] section is given, every parameter of it
 //! ```
 //!
 //! A distribution is exactly one of `{ fixed = x }`, `{ normal = { mean, sd } }`,
@@ -584,6 +585,35 @@ parameter_section! {
     }
 }
 
+parameter_section! {
+    /// Population distributions of the operator's decisions and orientation (DESIGN §7,
+    /// human factors); an optional section.
+    CognitionProfile,
+    /// One operator's decision and orientation times ([`CognitionParams::NONE`] without the
+    /// section: decisions cost no time beyond the other sections' reactions and looks).
+    CognitionParams,
+    CognitionFile, "cognition" {
+        /// Mean time to prepare each decision that follows something gone wrong: diagnosing a
+        /// failed attempt before the retry, giving up on the assistance before taking over, s.
+        mental_preparation_s: Domain::NON_NEGATIVE,
+            "s", [0.0, 5.0], [0.0, 600.0],
+            "Card, Moran & Newell 1980: the keystroke-level model's mental preparation M = 1.35 s";
+        /// Mean time to get oriented in the remote scene at the start of a trial, before the
+        /// first action (by either method), s.
+        orientation_s: Domain::NON_NEGATIVE,
+            "s", [0.0, 30.0], [0.0, 600.0],
+            "Chen, Haas & Barnes 2007: remote views cost situational awareness; how long is free (to be calibrated)";
+    }
+}
+
+impl CognitionParams {
+    /// No decision or orientation time (a profile without `[cognition]`).
+    pub const NONE: CognitionParams = CognitionParams {
+        mental_preparation_s: 0.0,
+        orientation_s: 0.0,
+    };
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ProfileFile {
@@ -593,6 +623,7 @@ struct ProfileFile {
     tracking: TrackingFile,
     timing: TimingFile,
     awareness: AwarenessFile,
+    cognition: Option<CognitionFile>,
 }
 
 /// A validated operator population.
@@ -604,6 +635,8 @@ pub struct OperatorProfile {
     pub tracking: TrackingProfile,
     pub timing: TimingProfile,
     pub awareness: AwarenessProfile,
+    /// `None`: the file has no `[cognition]` section.
+    pub cognition: Option<CognitionProfile>,
 }
 
 /// One operator: a draw of every parameter of a profile.
@@ -613,6 +646,7 @@ pub struct OperatorParams {
     pub tracking: TrackingParams,
     pub timing: TimingParams,
     pub awareness: AwarenessParams,
+    pub cognition: CognitionParams,
 }
 
 impl OperatorParams {
@@ -622,12 +656,14 @@ impl OperatorParams {
             && self.tracking.in_domain()
             && self.timing.in_domain()
             && self.awareness.in_domain()
+            && self.cognition.in_domain()
     }
 }
 
 impl OperatorProfile {
     /// One operator of the population: a pure function of the profile and `seed` (one
-    /// `ChaCha8Rng` seeded from it, parameters drawn in file-schema order).
+    /// `ChaCha8Rng` seeded from it, parameters drawn in file-schema order; the optional
+    /// sections last, so that adding one leaves the other sections' draws as they were).
     pub fn sample(&self, seed: u64) -> OperatorParams {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         OperatorParams {
@@ -635,6 +671,9 @@ impl OperatorProfile {
             tracking: self.tracking.draw(&mut rng),
             timing: self.timing.draw(&mut rng),
             awareness: self.awareness.draw(&mut rng),
+            cognition: self
+                .cognition
+                .map_or(CognitionParams::NONE, |c| c.draw(&mut rng)),
         }
     }
 }
@@ -664,6 +703,7 @@ pub fn profile_ranges() -> Vec<QuantityRange> {
         TrackingFile::RANGES,
         TimingFile::RANGES,
         AwarenessFile::RANGES,
+        CognitionFile::RANGES,
     ]
     .concat()
 }
@@ -692,9 +732,10 @@ pub fn parse_profile_with_warnings(
     let tracking = file.tracking.validate(text, &mut found);
     let timing = file.timing.validate(text, &mut found);
     let awareness = file.awareness.validate(text, &mut found);
-    match (motor, tracking, timing, awareness) {
-        (Some(motor), Some(tracking), Some(timing), Some(awareness))
-            if found.problems.is_empty() =>
+    let cognition = file.cognition.map(|c| c.validate(text, &mut found));
+    match (motor, tracking, timing, awareness, cognition) {
+        (Some(motor), Some(tracking), Some(timing), Some(awareness), cognition)
+            if found.problems.is_empty() && cognition.is_none_or(|c| c.is_some()) =>
         {
             let profile = OperatorProfile {
                 name: file.name,
@@ -703,6 +744,7 @@ pub fn parse_profile_with_warnings(
                 tracking,
                 timing,
                 awareness,
+                cognition: cognition.flatten(),
             };
             Ok((profile, found.warnings))
         }

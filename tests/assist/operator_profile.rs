@@ -361,3 +361,55 @@ fn profile_parameters_have_physical_ranges() {
         assert!(warnings.is_empty(), "{shipped}: {warnings:?}");
     }
 }
+
+/// The expert profile with a `[cognition]` section appended.
+fn with_cognition(section: &str) -> String {
+    let path = root().join("operators/expert.toml");
+    let text = std::fs::read_to_string(path).expect("expert.toml");
+    format!("{text}\n[cognition]\n{section}\n")
+}
+
+#[test]
+fn the_cognition_section_is_optional_and_drawn_after_the_others() {
+    let path = root().join("operators/expert.toml");
+    let without = shipped("expert");
+    assert!(without.cognition.is_none());
+    assert_eq!(
+        without.sample(5).cognition,
+        teleassist::operator::CognitionParams::NONE
+    );
+    let text = with_cognition(
+        "mental_preparation_s = { normal = { mean = 1.35, sd = 0.2 } }\n\
+         orientation_s = { lognormal = { median = 3.0, sigma = 0.4 } }",
+    );
+    let with = teleassist::operator::parse_profile(&text, &path).expect("valid");
+    for seed in [1, 2, 99] {
+        let (a, b) = (without.sample(seed), with.sample(seed));
+        // The other sections draw as they did without it.
+        assert_eq!(
+            (a.motor, a.tracking, a.timing, a.awareness),
+            (b.motor, b.tracking, b.timing, b.awareness)
+        );
+        assert!(b.cognition.mental_preparation_s > 0.0 && b.cognition.orientation_s > 0.0);
+        assert!(b.in_domain());
+    }
+}
+
+#[test]
+fn a_bad_cognition_parameter_is_named_with_its_line() {
+    let path = root().join("operators/expert.toml");
+    let text =
+        with_cognition("mental_preparation_s = { fixed = -1.0 }\norientation_s = { fixed = 2.0 }");
+    let error = teleassist::operator::parse_profile(&text, &path).expect_err("negative");
+    let p = error.problems();
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].field, "cognition.mental_preparation_s.fixed");
+    assert_eq!(p[0].line, Some(line_of(&text, "mental_preparation_s")));
+    // A section given must be whole.
+    let text = with_cognition("orientation_s = { fixed = 2.0 }");
+    let error = teleassist::operator::parse_profile(&text, &path).expect_err("incomplete");
+    assert!(
+        error.to_string().contains("mental_preparation_s"),
+        "{error}"
+    );
+}

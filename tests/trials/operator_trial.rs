@@ -6,7 +6,9 @@
 use std::sync::OnceLock;
 
 use teleassist::assist::{AssistState, LogEntry};
-use teleassist::operator::{Method, OperatorAction, OperatorProfile, load_profile};
+use teleassist::operator::{
+    CognitionParams, Method, OperatorAction, OperatorProfile, load_profile,
+};
 use teleassist::runtime::truth::sealed_calls;
 use teleassist::studies::operator_trial::operator_trial_spec;
 use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec, run_operator_trial};
@@ -186,5 +188,92 @@ fn the_profile_splits_the_trial_at_the_grasp_and_its_parts_nest_in_the_ticks() {
         "p99",
     ] {
         assert!(table.contains(row), "{row} missing:\n{table}");
+    }
+}
+
+/// Expert 3 from the right by `method` for `limit_s`, its times exactly their means (no
+/// trial-to-trial variability), deciding and orienting as `cognition` says.
+fn expert_3(method: Method, limit_s: f64, cognition: CognitionParams) -> OperatorTrial {
+    let mut spec = spec(3, "right", method, limit_s);
+    spec.operator.timing.trial_variability_cv = 0.0;
+    spec.operator.cognition = cognition;
+    run_operator_trial(setup(), &spec).expect("trial")
+}
+
+/// When the operator first did `action`, s.
+fn first(trial: &OperatorTrial, action: fn(&OperatorAction) -> bool) -> f64 {
+    trial
+        .operator_log
+        .iter()
+        .find(|e| action(&e.action))
+        .unwrap_or_else(|| panic!("not in {:?}", trial.operator_log))
+        .time_s
+}
+
+#[test]
+fn a_seen_failure_costs_one_mental_preparation_before_the_retry() {
+    // Expert 3's first grasp from the right misses; it sees that at about 6.3 s.
+    let quick = expert_3(Method::Direct, 8.0, CognitionParams::NONE);
+    let m = 1.35;
+    let slow = expert_3(
+        Method::Direct,
+        8.0,
+        CognitionParams {
+            mental_preparation_s: m,
+            ..CognitionParams::NONE
+        },
+    );
+    let seen = |t: &OperatorTrial| first(t, |a| *a == OperatorAction::SawMissedGrasp);
+    let retry = |t: &OperatorTrial| {
+        let seen = seen(t);
+        t.operator_log
+            .iter()
+            .find(|e| e.time_s >= seen && matches!(e.action, OperatorAction::Reach(_)))
+            .expect("a move after the failure")
+            .time_s
+    };
+    // The same trial up to the failure, then the retry one preparation later (to the 5 ms
+    // control tick at or after it).
+    assert_eq!(seen(&quick), seen(&slow));
+    let before = |t: &OperatorTrial| {
+        let at = t
+            .operator_log
+            .iter()
+            .position(|e| e.action == OperatorAction::SawMissedGrasp)
+            .expect("seen");
+        t.operator_log[..=at].to_vec()
+    };
+    assert_eq!(before(&quick), before(&slow));
+    assert_eq!(retry(&quick), seen(&quick));
+    let delay = retry(&slow) - seen(&slow);
+    assert!(
+        (m..m + 0.005 + 1e-9).contains(&delay),
+        "retry {delay} s after the failure"
+    );
+}
+
+#[test]
+fn orientation_delays_the_first_action_by_either_method() {
+    let oriented = CognitionParams {
+        orientation_s: 3.0,
+        ..CognitionParams::NONE
+    };
+    for (method, action) in [
+        (
+            Method::Direct,
+            (|a: &OperatorAction| matches!(a, OperatorAction::Reach(_)))
+                as fn(&OperatorAction) -> bool,
+        ),
+        (Method::Assisted, |a: &OperatorAction| {
+            *a == OperatorAction::PressAssist
+        }),
+    ] {
+        let now = first(&expert_3(method, 4.5, CognitionParams::NONE), action);
+        let later = first(&expert_3(method, 4.5, oriented), action);
+        let delay = later - now;
+        assert!(
+            (3.0 - 0.005 - 1e-9..3.0 + 0.005 + 1e-9).contains(&delay),
+            "{method:?}: first action {now} s, oriented {later} s"
+        );
     }
 }

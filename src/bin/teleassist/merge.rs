@@ -2,9 +2,12 @@
 
 use std::path::PathBuf;
 
-use teleassist::studies::feasibility::{StudyReport, merge_shards, shards_in_dir, write_report};
+use teleassist::studies::feasibility::{
+    StudyReport, TimeOnTask, merge_shards, shards_in_dir, write_report,
+};
 
 use crate::CliError;
+use crate::shared::parse_time_on_task;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -14,6 +17,9 @@ pub struct Args {
     /// Where the results go; a directory holding another study's shards or results is refused.
     #[arg(long, default_value = "results/feasibility")]
     out: PathBuf,
+    /// How the time on task counts a trial that did not open the door (as `study` takes it).
+    #[arg(long, default_value = "completed", value_parser = parse_time_on_task)]
+    time_on_task: TimeOnTask,
 }
 
 pub fn run(args: &Args) -> Result<(), CliError> {
@@ -31,7 +37,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
     // Results written over another study's shards or results would leave a directory that
     // holds two studies: refuse before writing.
     shards_in_dir(&args.out, &plan, None)?;
-    let report = StudyReport::new(plan, records);
+    let report = StudyReport::counting(plan, records, args.time_on_task);
     write_report(&args.out, &report)?;
     print!("{}", report.table());
     println!(

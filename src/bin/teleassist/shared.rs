@@ -8,6 +8,7 @@ use teleassist::operator::{OperatorProfile, load_profile};
 use teleassist::record::{self, LiveOptions, LivePace, LiveView, SceneModel};
 use teleassist::runtime::{TrialSettings, TrialSetup};
 use teleassist::sim::PlantBackend;
+use teleassist::studies::feasibility::TimeOnTask;
 use teleassist::studies::operator_trial::{
     OperatorTrial, OperatorTrialSpec, run_operator_trial, run_operator_trial_observed,
 };
@@ -17,6 +18,13 @@ use crate::CliError;
 /// `--plant`: a backend name.
 pub fn parse_plant(name: &str) -> Result<PlantBackend, String> {
     PlantBackend::from_name(name).ok_or_else(|| "expected rapier or mujoco".to_string())
+}
+
+/// `--time-on-task`: how a trial not completed counts.
+pub fn parse_time_on_task(name: &str) -> Result<TimeOnTask, String> {
+    TimeOnTask::parse(name).ok_or_else(|| {
+        "expected completed (the mean over completed trials) or limit (a trial not completed counts as the time limit)".to_string()
+    })
 }
 
 /// The default trial settings with the plant on `backend`.

@@ -10,12 +10,12 @@ use teleassist::record;
 use teleassist::runtime::{TrialSetup, WallTimes};
 use teleassist::sim::PlantBackend;
 use teleassist::studies::feasibility::{
-    MAX_OPERATORS, Shard, StudyPlan, StudyReport, StudyTrial, TrialJournal, TrialKey, TrialRecord,
-    index_ranges, run_study, shard_file_name, shards_in_dir, trials_csv, write_report,
+    MAX_OPERATORS, Shard, StudyPlan, StudyReport, StudyTrial, TimeOnTask, TrialJournal, TrialKey,
+    TrialRecord, index_ranges, run_study, shard_file_name, shards_in_dir, trials_csv, write_report,
 };
 use teleassist::studies::operator_trial::{OperatorTrial, OperatorTrialSpec};
 
-use crate::shared::{LiveArgs, load_profiles, parse_plant, settings_on};
+use crate::shared::{LiveArgs, load_profiles, parse_plant, parse_time_on_task, settings_on};
 use crate::{CliError, progress};
 
 #[derive(clap::Args)]
@@ -56,6 +56,10 @@ pub struct Args {
     /// rapier.
     #[arg(long, default_value_t = PlantBackend::default(), value_parser = parse_plant)]
     plant: PlantBackend,
+    /// How the time on task counts a trial that did not open the door: `completed` (the mean
+    /// over completed trials only) or `limit` (counted as the time limit). Every table says.
+    #[arg(long, default_value = "completed", value_parser = parse_time_on_task)]
+    time_on_task: TimeOnTask,
     /// With `--live`, the trial to serve, as POPULATION:OPERATOR:START:METHOD (e.g.
     /// novice:2:left:dc-aa); default: the study's first trial still to run. It runs alone
     /// before the others, its row the same as without `--live`.
@@ -244,7 +248,7 @@ pub fn run(args: &Args) -> Result<(), CliError> {
         );
         path.display().to_string()
     } else {
-        let report = StudyReport::new(plan, records);
+        let report = StudyReport::counting(plan, records, args.time_on_task);
         write_report(out, &report)?;
         print!("{}", report.table());
         format!(

@@ -38,7 +38,7 @@ pub use plan::{
     MAX_OPERATORS, PAPER_OPERATORS, PAPER_TABLE_II, Shard, StudyPlan, StudyTrial, TrialKey,
     TrialRecord, UnknownTrial, run_study,
 };
-pub use report::{Cell, Comparison, Measure, PaperCell, StudyReport, write_report};
+pub use report::{Cell, Comparison, Measure, PaperCell, StudyReport, TimeOnTask, write_report};
 pub use shards::{
     ShardError, index_ranges, merge_shards, parse_trials_csv, plan_differences, shard_file_name,
     shard_of_file_name, shards_in_dir, trials_csv, trials_csv_row,
@@ -311,5 +311,72 @@ mod tests {
         assert!(time.dcaa_better && time.mean_difference.expect("pairs") < -10.0);
         // Two operators: 4 sign patterns, both differences negative ⇒ p = 2/4.
         assert_eq!(time.p_value, Some(0.5));
+    }
+
+    /// Each operator's time over all its trials, one not completed counted as the limit; the
+    /// other measures are the same; both tables say which.
+    #[test]
+    fn a_trial_not_completed_counts_as_the_limit_when_asked() {
+        let plan = plan();
+        let rows = records(&plan);
+        let limit_s = plan.time_limit_s;
+        let completed = StudyReport::new(plan.clone(), rows.clone());
+        let limit = StudyReport::counting(plan.clone(), rows.clone(), TimeOnTask::Limit);
+        for (cell, (c, l)) in completed.cells.iter().zip(&limit.cells).enumerate() {
+            let key = |r: &&TrialRecord| {
+                let p = cell / 2;
+                r.key.population == p && r.key.method == Method::ALL[cell % 2]
+            };
+            // Each operator's mean, then the mean over operators.
+            let per_operator = |counted: &dyn Fn(&TrialRecord) -> Option<f64>| {
+                let means: Vec<f64> = (1..=plan.operators)
+                    .filter_map(|o| {
+                        let v: Vec<f64> = rows
+                            .iter()
+                            .filter(key)
+                            .filter(|r| r.key.operator == o)
+                            .filter_map(counted)
+                            .collect();
+                        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+                    })
+                    .collect();
+                means.iter().sum::<f64>() / means.len() as f64
+            };
+            let done = per_operator(&|r| r.completed.then(|| r.time_on_task_s()));
+            let all = per_operator(&|r| {
+                Some(if r.completed {
+                    r.time_on_task_s()
+                } else {
+                    limit_s
+                })
+            });
+            assert!(
+                (c.time_on_task_s.mean.unwrap() - done).abs() < 1e-9,
+                "cell {cell}"
+            );
+            assert!(
+                (l.time_on_task_s.mean.unwrap() - all).abs() < 1e-9,
+                "cell {cell}"
+            );
+            assert_eq!(
+                c.completion_percent.mean, l.completion_percent.mean,
+                "cell {cell}"
+            );
+            assert_eq!(c.failed_attempts.mean, l.failed_attempts.mean);
+        }
+        // Some DC trials were not completed, so the limit raises their time.
+        let dc = |r: &StudyReport| r.cells[0].time_on_task_s.mean.unwrap();
+        assert!(dc(&limit) > dc(&completed) + 10.0);
+        assert!(
+            completed
+                .markdown()
+                .contains("time on task over completed trials")
+        );
+        assert!(
+            limit
+                .markdown()
+                .contains("one not completed counted as the 120 s limit")
+        );
+        assert!(limit.markdown().contains("--time-on-task limit"));
     }
 }

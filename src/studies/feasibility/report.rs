@@ -20,10 +20,62 @@ use crate::studies::statistics::{
     BOOTSTRAP_RESAMPLES, SIGN_FLIP_DRAWS, bootstrap_mean_ci, mean_sd, paired_sign_flip_p,
 };
 
+/// How a trial that did not open the door counts in the time on task. The paper does not say
+/// which it used; a study chooses (`--time-on-task`) and every table says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeOnTask {
+    /// Each operator's mean over its completed trials; one that completed none has no time.
+    #[default]
+    Completed,
+    /// Each operator's mean over all its trials, one not completed (time out, fall, fault)
+    /// counted as the time limit.
+    Limit,
+}
+
+impl TimeOnTask {
+    /// From `completed` or `limit`.
+    pub fn parse(text: &str) -> Option<TimeOnTask> {
+        match text {
+            "completed" => Some(TimeOnTask::Completed),
+            "limit" => Some(TimeOnTask::Limit),
+            _ => None,
+        }
+    }
+
+    /// The option's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            TimeOnTask::Completed => "completed",
+            TimeOnTask::Limit => "limit",
+        }
+    }
+
+    /// What the time on task is, for a caption (`limit_s`: the trials' limit).
+    fn describe(self, limit_s: f64) -> String {
+        match self {
+            TimeOnTask::Completed => "time on task over completed trials".to_string(),
+            TimeOnTask::Limit => {
+                format!(
+                    "time on task over all trials, one not completed counted as the {limit_s} s limit"
+                )
+            }
+        }
+    }
+
+    /// The figure's panel title.
+    fn panel_title(self) -> &'static str {
+        match self {
+            TimeOnTask::Completed => "time on task (completed trials)",
+            TimeOnTask::Limit => "time on task (not completed = limit)",
+        }
+    }
+}
+
 /// One population × method cell: mean (SD) over operators, 95 % bootstrap interval of the mean.
 #[derive(Debug, Clone, Serialize)]
 pub struct Measure {
-    /// Operators with a value (time: those who completed at least one trial).
+    /// Operators with a value (time over completed trials: those who completed at least one).
     pub operators: usize,
     pub mean: Option<f64>,
     pub sd: Option<f64>,
@@ -78,6 +130,8 @@ pub struct Comparison {
 #[derive(Debug, Clone, Serialize)]
 pub struct StudyReport {
     pub plan: StudyPlan,
+    /// How the time on task counts a trial not completed.
+    pub time_on_task: TimeOnTask,
     pub cells: Vec<Cell>,
     pub comparisons: Vec<Comparison>,
     #[serde(skip)]
@@ -109,8 +163,17 @@ impl OperatorScores {
 const MEASURES: [&str; 3] = ["completion_percent", "time_on_task_s", "failed_attempts"];
 
 impl StudyReport {
-    /// The report of a whole plan's rows (plan order).
+    /// The report of a whole plan's rows (plan order), the time on task over completed trials.
     pub fn new(plan: StudyPlan, records: Vec<TrialRecord>) -> StudyReport {
+        StudyReport::counting(plan, records, TimeOnTask::Completed)
+    }
+
+    /// [`StudyReport::new`], the time on task as `time_on_task` says.
+    pub fn counting(
+        plan: StudyPlan,
+        records: Vec<TrialRecord>,
+        time_on_task: TimeOnTask,
+    ) -> StudyReport {
         // Each operator's trials by each method, in one pass.
         let mut by_operator: std::collections::BTreeMap<(usize, u64, Method), Vec<&TrialRecord>> =
             std::collections::BTreeMap::new();
@@ -127,15 +190,28 @@ impl StudyReport {
                         .get(&(p, i, method))
                         .map_or(&[][..], Vec::as_slice);
                     let n = rows.len().max(1) as f64;
-                    let done: Vec<f64> = rows
-                        .iter()
-                        .filter(|r| r.completed)
-                        .map(|r| r.time_on_task_s())
-                        .collect();
+                    let done = rows.iter().filter(|r| r.completed).count();
+                    let times: Vec<f64> = match time_on_task {
+                        TimeOnTask::Completed => rows
+                            .iter()
+                            .filter(|r| r.completed)
+                            .map(|r| r.time_on_task_s())
+                            .collect(),
+                        TimeOnTask::Limit => rows
+                            .iter()
+                            .map(|r| {
+                                if r.completed {
+                                    r.time_on_task_s()
+                                } else {
+                                    plan.time_limit_s
+                                }
+                            })
+                            .collect(),
+                    };
                     OperatorScores {
-                        completion: 100.0 * done.len() as f64 / n,
-                        time: (!done.is_empty())
-                            .then(|| done.iter().sum::<f64>() / done.len() as f64),
+                        completion: 100.0 * done as f64 / n,
+                        time: (!times.is_empty())
+                            .then(|| times.iter().sum::<f64>() / times.len() as f64),
                         failed: rows.iter().map(|r| r.failed() as f64).sum::<f64>() / n,
                     }
                 })
@@ -227,6 +303,7 @@ impl StudyReport {
         }
         StudyReport {
             plan,
+            time_on_task,
             cells,
             comparisons,
             records,
@@ -249,8 +326,12 @@ impl StudyReport {
     /// The command that reproduces the study.
     pub fn command(&self) -> String {
         let p = &self.plan;
+        let counting = match self.time_on_task {
+            TimeOnTask::Completed => String::new(),
+            other => format!(" --time-on-task {}", other.name()),
+        };
         format!(
-            "teleassist study {} --profiles {} --operators {} --seed {} --plant {}",
+            "teleassist study {} --profiles {} --operators {} --seed {} --plant {}{counting}",
             p.scenario,
             p.profiles.join(" "),
             p.operators,
@@ -306,7 +387,7 @@ impl StudyReport {
              profile; they see the scene only through their awareness model and act by the \
              policy of src/operator/policy.rs; the trial runner measures from the ground truth of \
              the {} plant (src/runtime/run.rs). Mean (SD) are over operators of each operator's own \
-             means, as in the paper (time on task over completed trials). **Nothing is fitted to \
+             means, as in the paper ({}). **Nothing is fitted to \
              the paper:** every operator parameter comes from the literature or is a stated \
              choice (operators/*.toml).\n\n",
             self.command(),
@@ -316,7 +397,8 @@ impl StudyReport {
             p.starts.join(", "),
             p.time_limit_s,
             self.records.len(),
-            p.plant
+            p.plant,
+            self.time_on_task.describe(p.time_limit_s)
         );
         s += &self.table();
         s += "\nPaper: Penco et al. 2024, Table II (4 experts, 4 novices, 3 trials each by each method).\n\n";
@@ -404,7 +486,7 @@ impl StudyReport {
         let mut panels = Vec::new();
         for (m, (title, unit)) in [
             ("completion rate", "%"),
-            ("time on task (completed trials)", "s"),
+            (self.time_on_task.panel_title(), "s"),
             ("failed attempts", "per trial"),
         ]
         .into_iter()
