@@ -21,9 +21,12 @@
 //!   template ([`BlendProfile`]), then the template's waypoints placed through the object
 //!   estimate frozen at this moment (the virtual object stays where it was put). The preview is
 //!   the IK solution along the whole reference: the ghost's joint trajectory and the palm
-//!   spline it achieves. The robot holds still meanwhile.
-//! - **Executing / Affordance**: the joystick tilt advances the play head (full tilt: recorded
-//!   pace; zero: hold); the command interpolates the reference with a feed-forward velocity at
+//!   spline it achieves. The robot holds still meanwhile; with
+//!   [`InterfaceOptions::preview_plays_first`] the ghost plays it at the recorded pace and an
+//!   accept counts only once it has played.
+//! - **Executing / Affordance**: the joystick tilt advances the play head (proportionally,
+//!   full tilt at the recorded pace, or play/pause: [`AutonomySettings::interface`]; zero:
+//!   hold); the command interpolates the reference with a feed-forward velocity at
 //!   the played pace, the template's gripper commands fire as the head passes their waypoints,
 //!   and the deviation between the commanded palm and the robot's palm is tracked.
 //! - **Reject** returns to collecting a fresh motion; **exit** returns to direct control.
@@ -36,7 +39,9 @@ use super::affordance::{
     AffordanceTemplate, BindError, DoorKinematics, GripperAction, fingers_down_grip,
 };
 use super::blend::BlendProfile;
-use super::interface::{AssistState, AssistanceInterface, Event, ReferenceLength, Signal};
+use super::interface::{
+    AssistState, AssistanceInterface, Event, InterfaceOptions, ReferenceLength, Signal,
+};
 use super::predict::{PredictOptions, Prediction, Task, predict};
 use crate::control::{
     ActiveSetQp, FrameTarget, IkError, IkSettings, IkSolver, IkTargets, MinimumJerkPose,
@@ -74,6 +79,8 @@ pub struct AutonomySettings {
     /// Seconds between [`Autonomy::step`] calls (the IK tick). Default 0.005.
     pub control_dt: f64,
     pub ik: IkSettings,
+    /// The joystick's mode and whether the preview plays before it can be accepted.
+    pub interface: InterfaceOptions,
 }
 
 impl Default for AutonomySettings {
@@ -87,6 +94,7 @@ impl Default for AutonomySettings {
             handover_samples: 10,
             control_dt: 0.005,
             ik: IkSettings::default(),
+            interface: InterfaceOptions::default(),
         }
     }
 }
@@ -342,7 +350,7 @@ impl Autonomy {
         };
         let preview_ik = IkSolver::with_solver(model, ik_settings, ActiveSetQp::default(), q0)?;
         Ok(Autonomy {
-            interface: AssistanceInterface::new(),
+            interface: AssistanceInterface::with_options(settings.interface),
             door,
             hand,
             palm_frame,
@@ -437,6 +445,12 @@ impl Autonomy {
         self.preview.as_ref()
     }
 
+    /// While previewing, the fraction of the preview shown so far
+    /// ([`AssistanceInterface::preview_shown`]).
+    pub fn preview_shown(&self) -> Option<f64> {
+        self.interface.preview_shown()
+    }
+
     /// The last recognition that became a reference.
     pub fn recognized(&self) -> Option<&Recognized> {
         self.recognized.as_ref()
@@ -479,6 +493,7 @@ impl Autonomy {
             AssistState::Armed => self.watch_motion_start(tick, &input.hand),
             AssistState::Generating => self.collect(tick, input, robot),
             AssistState::Previewing => {
+                self.interface.advance_preview();
                 if input.reject {
                     let _ = self.interface.signal(tick, Signal::Reject);
                     self.reset_collection();
@@ -778,7 +793,7 @@ impl Autonomy {
         let pose = interpolate_pose(a, b, frac);
         let moving = self.interface.state() != AssistState::Done && i != j;
         let rate = if moving {
-            tilt.clamp(0.0, 1.0) / self.sample_period
+            self.interface.options().joystick.rate(tilt) / self.sample_period
         } else {
             0.0
         };

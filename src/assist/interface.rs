@@ -16,9 +16,25 @@
 //! [`Signal`]s. Every transition is an [`Event`] with its tick.
 //!
 //! Execution plays the predicted reference — the ProMP's samples, whose tail is blended into the
-//! affordance template, then the template's — at a rate set by the joystick: full tilt plays it
-//! at its recorded speed, half tilt at half, zero tilt holds it still. Progress is the fraction
-//! of the reference played; it never decreases.
+//! affordance template, then the template's — at a rate set by the joystick ([`Joystick`]):
+//! proportionally (full tilt plays it at its recorded speed, half tilt at half, zero tilt holds
+//! it still), or play/pause as IHMC's interface does (any forward tilt plays it at its recorded
+//! speed). Progress is the fraction of the reference played; it never decreases.
+//!
+//! With [`InterfaceOptions::preview_plays_first`] (IHMC's interface: the ghost plays the
+//! motion in real time before the operator can accept it), an accept while the preview is
+//! still playing is ignored; the preview plays at the recorded speed from the moment it shows.
+
+pub use crate::scenario::Joystick;
+
+/// How the interface behaves where systems differ. The default is the paper's description
+/// as we first read it: a proportional joystick, a preview that may be accepted at once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct InterfaceOptions {
+    pub joystick: Joystick,
+    /// The preview plays the motion at its recorded speed before it can be accepted.
+    pub preview_plays_first: bool,
+}
 
 /// The states of DESIGN §5.5.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -112,16 +128,22 @@ pub enum Ignored {
     NotApplicable { state: AssistState, signal: Signal },
     /// A prediction with no samples or a non-positive playback rate.
     InvalidReference(ReferenceLength),
+    /// An accept while the preview still plays ([`InterfaceOptions::preview_plays_first`]):
+    /// the fraction of it shown so far.
+    PreviewPlaying { shown: f64 },
 }
 
 /// The assistance interface (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct AssistanceInterface {
+    options: InterfaceOptions,
     state: AssistState,
     object_seen: bool,
     reference: Option<ReferenceLength>,
     /// Reference samples played, in `[0, total]`.
     played: f64,
+    /// Reference samples the preview has shown, in `[0, total − 1]`.
+    previewed: f64,
     events: Vec<Event>,
 }
 
@@ -133,11 +155,17 @@ impl Default for AssistanceInterface {
 
 impl AssistanceInterface {
     pub fn new() -> AssistanceInterface {
+        AssistanceInterface::with_options(InterfaceOptions::default())
+    }
+
+    pub fn with_options(options: InterfaceOptions) -> AssistanceInterface {
         AssistanceInterface {
+            options,
             state: AssistState::Disengaged,
             object_seen: false,
             reference: None,
             played: 0.0,
+            previewed: 0.0,
             // Room for a trial's worth of transitions, so that ticks do not allocate.
             events: Vec::with_capacity(64),
         }
@@ -163,6 +191,27 @@ impl AssistanceInterface {
             Some(r) if r.is_valid() => (self.played / r.total() as f64).clamp(0.0, 1.0),
             _ => 0.0,
         }
+    }
+
+    pub fn options(&self) -> InterfaceOptions {
+        self.options
+    }
+
+    /// While previewing, the fraction of the preview shown so far (1 at once unless the
+    /// preview plays first); `None` in any other state.
+    pub fn preview_shown(&self) -> Option<f64> {
+        let reference = self
+            .reference
+            .filter(|_| self.state == AssistState::Previewing)?;
+        if !self.options.preview_plays_first {
+            return Some(1.0);
+        }
+        let last = reference.total().saturating_sub(1) as f64;
+        Some(if last > 0.0 {
+            (self.previewed / last).min(1.0)
+        } else {
+            1.0
+        })
     }
 
     /// The reference sample to command now: a fractional index into the concatenated ProMP and
@@ -206,9 +255,13 @@ impl AssistanceInterface {
                 }
                 self.reference = Some(reference);
                 self.played = 0.0;
+                self.previewed = 0.0;
                 Previewing
             }
-            (Previewing, Signal::Accept) => Executing,
+            (Previewing, Signal::Accept) => match self.preview_shown() {
+                Some(shown) if shown < 1.0 => return Err(Ignored::PreviewPlaying { shown }),
+                _ => Executing,
+            },
             (Previewing, Signal::Reject) => {
                 self.reference = None;
                 Generating
@@ -220,21 +273,30 @@ impl AssistanceInterface {
         Ok(Some(self.transition(tick, next, Cause::Signal(signal))))
     }
 
+    /// Advances the preview's play by one control tick (at the recorded speed); outside the
+    /// preview it does nothing.
+    pub fn advance_preview(&mut self) {
+        if let Some(reference) = self
+            .reference
+            .filter(|_| self.state == AssistState::Previewing)
+        {
+            let last = reference.total().saturating_sub(1) as f64;
+            self.previewed = (self.previewed + reference.samples_per_tick).min(last);
+        }
+    }
+
     /// Advances execution by one control tick with the joystick tilted by `tilt` (clamped to
-    /// [0, 1]; NaN counts as 0). Returns the transition if the played part crossed into the
-    /// template or reached the end. Outside execution the tilt does nothing.
+    /// [0, 1]; NaN counts as 0), at the rate the [`Joystick`] gives it. Returns the transition
+    /// if the played part crossed into the template or reached the end. Outside execution the
+    /// tilt does nothing.
     pub fn advance(&mut self, tick: u64, tilt: f64) -> Option<Event> {
-        let tilt = if tilt.is_nan() {
-            0.0
-        } else {
-            tilt.clamp(0.0, 1.0)
-        };
+        let rate = self.options.joystick.rate(tilt);
         let reference = self.reference?;
         if !matches!(self.state, AssistState::Executing | AssistState::Affordance) {
             return None;
         }
         let total = reference.total() as f64;
-        self.played = (self.played + tilt * reference.samples_per_tick).min(total);
+        self.played = (self.played + rate * reference.samples_per_tick).min(total);
         // The last sample of the ProMP part is index promp_samples − 1; the template begins
         // once the play head passes it.
         let template_starts = reference.promp_samples.saturating_sub(1) as f64;

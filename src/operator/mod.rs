@@ -44,7 +44,8 @@ use crate::pose::Pose;
 /// A driver of a trial (module documentation).
 pub trait Operator {
     /// Called once before the first control tick, with the scene as it first shows: where the
-    /// robot's hands stand is where a scripted motion starts from.
+    /// robot's hands stand is where a scripted motion starts from, and where the operator's
+    /// controllers are anchored (the real hands, whatever the display's registration error).
     fn begin(&mut self, scene: &DisplayedScene<'_>) {
         let _ = scene;
     }
@@ -138,4 +139,7 @@ pub struct DisplayedScene<'a> {
     pub panel: AssistState,
     /// The ghost's palm path while a preview shows.
     pub preview: Option<&'a [Pose]>,
+    /// How much of that path the ghost has played so far (1: all of it; it plays in real time
+    /// when the interface plays the preview first).
+    pub preview_shown: f64,
 }

@@ -729,7 +729,8 @@ impl SyntheticOperator {
                 }
             }
             AaStep::Judging { until } => {
-                if t < until {
+                // The operator judges while the ghost plays, and decides once both are done.
+                if t < until || scene.preview_shown < 1.0 {
                     return;
                 }
                 let miss = scene

@@ -192,6 +192,7 @@ mod tests {
             video_latency_s: video_s,
             command_latency_s: command_s,
             command_rate_hz: rate,
+            ..LinkSpec::INSTANT
         };
         Link::new(&spec, 1e-3, 5, view(-1.0))
     }

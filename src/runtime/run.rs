@@ -20,12 +20,13 @@ use super::setup::{InjectedFault, InjectedFaultKind, TrialSetup};
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
 use crate::assist::{
-    AssistState, Autonomy, AutonomySettings, GripperAction, OperatorInput, RobotView,
+    AssistState, Autonomy, AutonomySettings, GripperAction, InterfaceOptions, OperatorInput,
+    RobotView,
 };
 use crate::control::{FrameTarget, IkTargets};
 use crate::operator::{Command, DisplayedScene, Operator};
 use crate::pose::Pose;
-use crate::random::derive_seed;
+use crate::random::{derive_seed, standard_normal};
 use crate::robot::{Force, HEAD_CAMERA, MissingFrame, Model, fingers_in_palm};
 use crate::scenario::LinkSpec;
 use crate::sim::{DoorId, DoorState, GripperCommand, Plant, Side, WorldObjectId, build_plant};
@@ -81,7 +82,7 @@ pub fn run_trial_observed(
     let mut trial = Trial::build(setup, spec)?;
     let mut first = trial.link.shown().clone();
     trial.fill_view(&mut first);
-    operator.begin(&trial.scene(&first, 0.0, AssistState::Disengaged, None));
+    operator.begin(&trial.first_scene(&first));
     trial.measures.settle_on(operator.settle_goals());
     let started = Instant::now();
     let mut opened_at = None;
@@ -178,6 +179,9 @@ struct Trial<'a> {
     t_world_door: Pose,
     /// Between the operator's station and the robot.
     link: Link,
+    /// Where the display draws each hand (left, right) relative to where it is: the link's
+    /// registration error, drawn once for the trial.
+    registration: [Vector3<f64>; 2],
     /// The commands that last reached the robot, held until the next.
     targets: IkTargets,
     palm_target: Option<FrameTarget>,
@@ -243,6 +247,15 @@ impl<'a> Trial<'a> {
                     AutonomySettings {
                         control_dt: settings.ik.dt,
                         ik: settings.ik.clone(),
+                        // A scenario that says how its interface behaves decides.
+                        interface: setup
+                            .scenario
+                            .as_ref()
+                            .filter(|s| !s.assistance.is_default())
+                            .map_or(settings.autonomy.interface, |s| InterfaceOptions {
+                                joystick: s.assistance.joystick,
+                                preview_plays_first: s.assistance.preview_plays_first,
+                            }),
                         ..settings.autonomy.clone()
                     },
                     &q0,
@@ -306,6 +319,18 @@ impl<'a> Trial<'a> {
             ghost_q: chain.ghost_configuration().clone(),
         };
         let link = Link::new(&link_spec, dt, chain.ik_every(), blank_view);
+        // Its own stream, drawn only when there is an error to draw: the other streams stay
+        // as they were.
+        let registration = if link_spec.registration_error_sd_m > 0.0 {
+            let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(seed, &[3]));
+            let mut draw = || {
+                Vector3::from_fn(|_, _| standard_normal(&mut rng))
+                    * link_spec.registration_error_sd_m
+            };
+            [draw(), draw()]
+        } else {
+            [Vector3::zeros(); 2]
+        };
         Ok(Trial {
             spec,
             model,
@@ -322,6 +347,7 @@ impl<'a> Trial<'a> {
             door,
             t_world_door,
             link,
+            registration,
             targets: IkTargets::default(),
             palm_target: None,
             push: None,
@@ -348,16 +374,21 @@ impl<'a> Trial<'a> {
         );
     }
 
-    /// What the display shows at `t`: `view` of the robot and the door (the link's delayed
-    /// one), the door where it stands, the panel and the preview.
-    fn scene<'p>(
-        &self,
-        view: &RemoteView,
-        t: f64,
-        panel: AssistState,
-        preview: Option<&'p [Pose]>,
-    ) -> DisplayedScene<'p> {
-        displayed_scene(view, self.hand, &self.door_drawn(), t, panel, preview)
+    /// What [`Operator::begin`] is shown: the robot and the door now, the hands where they
+    /// are (the system anchors the controllers' mapping to the real hands when streaming
+    /// starts; the registration error shows from the first control tick on), no panel.
+    fn first_scene(&self, view: &RemoteView) -> DisplayedScene<'static> {
+        let unregistered = [Vector3::zeros(); 2];
+        let panel = AssistState::Disengaged;
+        displayed_scene(
+            view,
+            &unregistered,
+            self.hand,
+            &self.door_drawn(),
+            0.0,
+            panel,
+            None,
+        )
     }
 
     /// The door's frame as drawn (the origin without a door).
@@ -422,13 +453,22 @@ impl<'a> Trial<'a> {
         }
         let scene = displayed_scene(
             view,
+            &self.registration,
             hand,
             &door_drawn,
             t,
             panel,
-            preview_shown.then_some(preview_path.as_slice()),
+            preview_shown.then(|| {
+                let shown = self
+                    .autonomy
+                    .as_ref()
+                    .and_then(Autonomy::preview_shown)
+                    .unwrap_or(1.0);
+                (preview_path.as_slice(), shown)
+            }),
         );
-        let (object, palm_seen, ghost_q) = (view.object, scene.palm, &view.ghost_q);
+        // The assistance reads the robot's state, not the drawing of it.
+        let (object, palm_seen, ghost_q) = (view.object, view.palms[hand.index()], &view.ghost_q);
         let wall = self.profile.phase_mut(self.holding);
         wall.perception_s += seen.elapsed().as_secs_f64();
         let autonomy = &mut self.autonomy;
@@ -683,27 +723,37 @@ fn fill_view(
     view.ghost_q.copy_from(ghost_q);
 }
 
-/// The display at `t`: `view` of the robot and the door, `hand` the operated one, the door's
-/// frame `door`, the panel and the preview.
+/// The display at `t`: `view` of the robot and the door, its hands drawn offset by
+/// `registration`, `hand` the operated one, the door's frame `door`, the panel and the preview
+/// with the fraction of it shown.
 fn displayed_scene<'p>(
     view: &RemoteView,
+    registration: &[Vector3<f64>; 2],
     hand: Side,
     door: &Pose,
     t: f64,
     panel: AssistState,
-    preview: Option<&'p [Pose]>,
+    preview: Option<(&'p [Pose], f64)>,
 ) -> DisplayedScene<'p> {
+    let mut palms = view.palms;
+    // Skipped without an error: −0 + 0 is +0, and an instant display keeps every bit.
+    for (palm, offset) in palms.iter_mut().zip(registration) {
+        if *offset != Vector3::zeros() {
+            palm.translation.vector += offset;
+        }
+    }
     DisplayedScene {
         time_s: t,
         eye: view.eye,
-        palm: view.palms[hand.index()],
-        palms: view.palms,
+        palm: palms[hand.index()],
+        palms,
         chest: view.chest,
         gripper_closed: view.gripper_closed,
         door: *door,
         lever_angle_rad: view.lever_angle_rad,
         leaf_angle_rad: view.leaf_angle_rad,
         panel,
-        preview,
+        preview: preview.map(|(path, _)| path),
+        preview_shown: preview.map_or(1.0, |(_, shown)| shown),
     }
 }

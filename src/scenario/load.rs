@@ -341,6 +341,11 @@ fn validate(s: &Scenario, base_dir: &Path) -> Validator {
     if let Some(rate) = link.command_rate_hz {
         v.positive_physical("link.command_rate_hz", rate, &ranges::COMMAND_RATE);
     }
+    v.non_negative_physical(
+        "link.registration_error_sd_m",
+        link.registration_error_sd_m,
+        &ranges::REGISTRATION_ERROR,
+    );
 
     if s.objects.is_empty() {
         v.fail("objects", "at least one door or punch target");

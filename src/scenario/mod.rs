@@ -15,6 +15,6 @@ pub use load::{
     pose_of, start_distance_to_door, urdf_path,
 };
 pub use schema::{
-    Door, FiducialNoise, HeadCamera, HingeSide, LinkSpec, Opening, PoseSpec, PunchTarget,
-    RobotSpec, Scenario, StartPose, Success, TimeSpec, WorldObject,
+    AssistanceSpec, Door, FiducialNoise, HeadCamera, HingeSide, Joystick, LinkSpec, Opening,
+    PoseSpec, PunchTarget, RobotSpec, Scenario, StartPose, Success, TimeSpec, WorldObject,
 };

@@ -74,6 +74,8 @@ ranges! {
         "a command over a local network arrives within milliseconds; long-distance links take up to a few hundred ms";
     COMMAND_RATE: "link.command_rate_hz", "Hz", [5.0, 1000.0], [0.01, 100_000.0],
         "DESIGN §7: IHMC's kinematics stream of the paper's era sends 10 Hz; VR trackers report at 90 Hz";
+    REGISTRATION_ERROR: "link.registration_error_sd_m", "m", [0.0, 0.05], [0.0, 1.0],
+        "a drawn hand off the real one by millimetres to a few cm (free: no measurement of the paper's system; to be calibrated)";
     DOOR_WIDTH: "objects[].door.width_m", "m", [0.6, 1.3], [0.2, 5.0],
         "leaves of 0.61 m (2'0\", residential) to 1.22 m (4'0\", the IBC single-leaf maximum); ADA 2010 §404.2.3 needs 0.815 m clear";
     DOOR_HEIGHT: "objects[].door.height_m", "m", [1.9, 2.5], [0.5, 6.0],

@@ -20,6 +20,9 @@ pub struct Scenario {
     /// Absent: an instant link ([`LinkSpec::INSTANT`]).
     #[serde(default, skip_serializing_if = "LinkSpec::is_instant")]
     pub link: LinkSpec,
+    /// Absent: the interface as [`AssistanceSpec::default`] has it.
+    #[serde(default, skip_serializing_if = "AssistanceSpec::is_default")]
+    pub assistance: AssistanceSpec,
     pub objects: Vec<WorldObject>,
 }
 
@@ -108,8 +111,9 @@ pub struct FiducialNoise {
 /// The link between the operator's station and the robot: what the operator sees of the
 /// robot and the door arrives `video_latency_s` late, and its commands reach the robot
 /// `command_latency_s` after they are sent, the hand targets by a stream that sends one every
-/// `1 / command_rate_hz` s and holds it until the next. Every field may be left out; an empty
-/// or absent table is [`LinkSpec::INSTANT`].
+/// `1 / command_rate_hz` s and holds it until the next; the robot's hands are drawn offset
+/// from where they are by a registration error the operator cannot see. Every field may be
+/// left out; an empty or absent table is [`LinkSpec::INSTANT`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
@@ -123,6 +127,11 @@ pub struct LinkSpec {
     /// Rate of the kinematics stream (absent: a target at every control tick).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command_rate_hz: Option<f64>,
+    /// Per-axis SD of the offset between each hand as the operator's display draws it and the
+    /// real one, drawn once per trial (the operator cannot see it; the assistance reads the
+    /// robot's state, not the drawing).
+    #[serde(default)]
+    pub registration_error_sd_m: f64,
 }
 
 impl LinkSpec {
@@ -132,10 +141,65 @@ impl LinkSpec {
         video_latency_s: 0.0,
         command_latency_s: 0.0,
         command_rate_hz: None,
+        registration_error_sd_m: 0.0,
     };
 
     pub fn is_instant(&self) -> bool {
         *self == LinkSpec::INSTANT
+    }
+}
+
+/// How the joystick's tilt sets the play rate of the reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Joystick {
+    /// The rate is the tilt: full tilt plays at the recorded speed, half tilt at half.
+    #[default]
+    Proportional,
+    /// Any forward tilt plays at the recorded speed, none holds (IHMC's interface, DESIGN §7).
+    PlayPause,
+}
+
+impl Joystick {
+    /// The play rate, as a fraction of the recorded speed, at `tilt` (NaN counts as 0).
+    pub fn rate(self, tilt: f64) -> f64 {
+        let tilt = if tilt.is_nan() {
+            0.0
+        } else {
+            tilt.clamp(0.0, 1.0)
+        };
+        match self {
+            Joystick::Proportional => tilt,
+            Joystick::PlayPause => {
+                if tilt > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+}
+
+/// How the assistance's interface behaves where systems differ (DESIGN §7: IHMC's plays the
+/// preview in real time before it can be accepted, and its joystick is play/pause). Every field
+/// may be left out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssistanceSpec {
+    /// `proportional` (the default: the play rate is the tilt) or `play_pause` (any forward
+    /// tilt plays at the recorded speed).
+    #[serde(default)]
+    pub joystick: Joystick,
+    /// The ghost plays the previewed motion at its recorded speed before the operator can
+    /// accept it (default false: it may be accepted at once).
+    #[serde(default)]
+    pub preview_plays_first: bool,
+}
+
+impl AssistanceSpec {
+    pub fn is_default(&self) -> bool {
+        *self == AssistanceSpec::default()
     }
 }
 

@@ -103,6 +103,7 @@ impl<'m> Ghost<'m> {
             leaf_angle_rad: 0.0,
             panel: AssistState::Disengaged,
             preview: None,
+            preview_shown: 1.0,
         }
     }
 

@@ -226,3 +226,79 @@ fn an_empty_prediction_is_refused_and_the_machine_keeps_collecting() {
     );
     assert_eq!(interface.state(), AssistState::Generating);
 }
+
+/// An interface with `options` driven to a fresh preview of `reference`.
+fn previewing(
+    options: teleassist::assist::InterfaceOptions,
+    reference: ReferenceLength,
+) -> AssistanceInterface {
+    let mut interface = AssistanceInterface::with_options(options);
+    for signal in [
+        Signal::ObjectDetected,
+        Signal::AssistPressed,
+        Signal::MotionStarted,
+        Signal::PredictionReady(reference),
+    ] {
+        interface.signal(0, signal).expect("forward path");
+    }
+    assert_eq!(interface.state(), AssistState::Previewing);
+    interface
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// Play/pause: any forward tilt plays at the recorded speed, none holds; proportional: the
+    /// tilt is the rate. Both never run backward.
+    #[test]
+    fn the_joystick_mode_sets_the_play_rate(tilts in proptest::collection::vec(-1.0f64..2.0, 1..200)) {
+        use teleassist::assist::{InterfaceOptions, Joystick};
+        let reference = ReferenceLength { promp_samples: 400, template_samples: 100, samples_per_tick: 0.5 };
+        for joystick in [Joystick::Proportional, Joystick::PlayPause] {
+            let options = InterfaceOptions { joystick, preview_plays_first: false };
+            let mut interface = previewing(options, reference);
+            interface.signal(1, Signal::Accept).expect("accepted at once");
+            let mut played = 0.0;
+            for (k, &tilt) in tilts.iter().enumerate() {
+                interface.advance(k as u64 + 2, tilt);
+                let expected = match joystick {
+                    Joystick::Proportional => tilt.clamp(0.0, 1.0),
+                    Joystick::PlayPause => if tilt > 0.0 { 1.0 } else { 0.0 },
+                };
+                played = (played + expected * reference.samples_per_tick).min(500.0);
+                let index = interface.reference_index().expect("executing");
+                prop_assert!((index - played.min(499.0)).abs() < 1e-9, "{joystick:?} tick {k}: {index} vs {played}");
+            }
+        }
+    }
+
+    /// A preview that plays first cannot be accepted before the ghost has played all of it at
+    /// the recorded speed; then it can. A reject is taken at any time.
+    #[test]
+    fn a_preview_that_plays_first_is_accepted_only_once_played(
+        promp in 2usize..300, template in 0usize..100, rate in 0.05f64..3.0
+    ) {
+        use teleassist::assist::{Ignored, InterfaceOptions, Joystick};
+        let reference = ReferenceLength { promp_samples: promp, template_samples: template, samples_per_tick: rate };
+        let options = InterfaceOptions { joystick: Joystick::Proportional, preview_plays_first: true };
+        let mut interface = previewing(options, reference);
+        // The ghost plays the whole reference at `rate` samples a tick.
+        let ticks_to_play = (promp + template - 1) as f64 / rate;
+        let mut ticks = 0u64;
+        while interface.preview_shown().expect("previewing") < 1.0 {
+            let refused = interface.signal(ticks, Signal::Accept);
+            prop_assert!(matches!(refused, Err(Ignored::PreviewPlaying { .. })), "{refused:?}");
+            interface.advance_preview();
+            ticks += 1;
+            prop_assert!(ticks as f64 <= ticks_to_play + 1.0, "still playing after {ticks} ticks");
+        }
+        prop_assert!(ticks as f64 >= ticks_to_play - 1.0, "played in {ticks} ticks");
+        prop_assert!(interface.signal(ticks, Signal::Accept).is_ok());
+        prop_assert_eq!(interface.state(), AssistState::Executing);
+        // Reject while it plays.
+        let mut again = previewing(options, reference);
+        again.advance_preview();
+        prop_assert!(again.signal(1, Signal::Reject).is_ok());
+        prop_assert_eq!(again.state(), AssistState::Generating);
+    }
+}

@@ -609,3 +609,32 @@ fn a_bad_link_names_each_field_and_what_it_expects() {
     assert!(p[0].expected.contains("video_lag_s"), "{}", p[0]);
     assert_eq!(p[0].line, Some(line_of(&text, "video_lag_s")));
 }
+
+#[test]
+fn an_assistance_table_sets_the_interface_and_a_bad_one_names_its_line() {
+    let (_, path) = good();
+    let absent = parse_scenario(&good().0, &path).expect("no [assistance]");
+    assert!(absent.assistance.is_default());
+    let text = replaced(
+        "[[objects]]",
+        "[assistance]\njoystick = \"play_pause\"\npreview_plays_first = true\n\n[[objects]]",
+    );
+    let assistance = parse_scenario(&text, &path).expect("valid").assistance;
+    assert_eq!(
+        assistance.joystick,
+        teleassist::scenario::Joystick::PlayPause
+    );
+    assert!(assistance.preview_plays_first);
+    let text = replaced(
+        "[[objects]]",
+        "[assistance]\njoystick = \"throttle\"\n\n[[objects]]",
+    );
+    let p = problems_of(&text);
+    assert_eq!(p.len(), 1);
+    assert!(
+        p[0].expected.contains("proportional") && p[0].expected.contains("play_pause"),
+        "{}",
+        p[0]
+    );
+    assert_eq!(p[0].line, Some(line_of(&text, "throttle")));
+}

@@ -130,6 +130,7 @@ fn the_stream_holds_each_target_for_its_period_and_commands_arrive_late() {
         video_latency_s: 0.0,
         command_latency_s: 0.05,
         command_rate_hz: Some(10.0),
+        ..LinkSpec::INSTANT
     });
     let history = &outcome.history;
     assert!(history.len() > 50);
@@ -181,6 +182,7 @@ fn capturing_sending_and_receiving_allocate_nothing() {
         video_latency_s: 0.1437,
         command_latency_s: 0.0521,
         command_rate_hz: Some(10.0),
+        ..LinkSpec::INSTANT
     };
     let mut link = Link::new(&spec, 1e-3, 5, view);
     let targets = IkTargets::default();
@@ -196,4 +198,56 @@ fn capturing_sending_and_receiving_allocate_nothing() {
         }
     });
     assert_eq!(allocations, 0, "the link allocated {allocations} times");
+}
+
+/// The hand drawn `registration_error_sd_m` off the real one: a persistent offset per trial,
+/// invisible in what the robot does (the blind driver's robot moves the same), of the stated
+/// spread over trials.
+#[test]
+fn the_display_draws_each_hand_off_by_the_trials_registration_error() {
+    let sd = 0.02;
+    let registered = LinkSpec {
+        registration_error_sd_m: sd,
+        ..LinkSpec::INSTANT
+    };
+    let (instant, _) = run(LinkSpec::INSTANT);
+    let (off, shown) = run(registered);
+    same_history(&instant.history, &off.history).unwrap();
+    // History samples are every 4th control tick; the scene seen at the same tick.
+    let offsets: Vec<Vector3<f64>> = off
+        .history
+        .iter()
+        .map(|sample| {
+            let (_, palm, _) = shown
+                .seen
+                .iter()
+                .find(|(t, _, _)| (t - sample.time_s).abs() < 1e-9)
+                .expect("seen at every control tick");
+            palm.translation.vector - sample.palm.translation.vector
+        })
+        .collect();
+    let first = offsets[0];
+    assert!(first.norm() > 1e-4, "{first:?}");
+    assert!(offsets.iter().all(|o| (o - first).norm() < 1e-12));
+    // Over trials (seeds), each axis spreads by the stated SD.
+    let setup = door_world(registered);
+    let (_, start) = setup.start("centre").expect("centre start");
+    let side = setup.hand_at(start);
+    let draws: Vec<f64> = (1..=150)
+        .flat_map(|seed| {
+            let mut driver = BlindReach::new(side);
+            let mut spec = TrialSpec::new("centre", 0.005, seed);
+            spec.record.history = true;
+            let outcome = run_trial(&setup, &spec, &mut driver).expect("runs");
+            let offset =
+                driver.seen[0].1.translation.vector - outcome.history[0].palm.translation.vector;
+            [offset.x, offset.y, offset.z]
+        })
+        .collect();
+    let n = draws.len() as f64;
+    let mean = draws.iter().sum::<f64>() / n;
+    let rms = (draws.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+    // 450 normal draws: the RMS is within 10 % of σ with probability above 0.99.
+    assert!(mean.abs() < 4.0 * sd / n.sqrt(), "mean {mean}");
+    assert!((rms / sd - 1.0).abs() < 0.1, "rms {rms} for sd {sd}");
 }

@@ -277,3 +277,54 @@ fn orientation_delays_the_first_action_by_either_method() {
         );
     }
 }
+
+#[test]
+fn a_preview_that_plays_first_is_accepted_after_the_ghost_played_it() {
+    use teleassist::assist::{AssistState, Cause, Signal};
+    let trial_with = |plays_first: bool| {
+        let mut world = setup().clone();
+        world
+            .scenario
+            .as_mut()
+            .expect("scenario")
+            .assistance
+            .preview_plays_first = plays_first;
+        run_operator_trial(&world, &spec(3, "right", Method::Assisted, 30.0)).expect("trial")
+    };
+    let entered = |trial: &OperatorTrial, state: AssistState| {
+        let events = &trial.outcome.assistance.as_ref().expect("assisted").events;
+        events
+            .iter()
+            .find(|e| e.to == state)
+            .unwrap_or_else(|| panic!("never {state:?}: {events:?}"))
+            .tick as f64
+            * 1e-3
+    };
+    let (at_once, played) = (trial_with(false), trial_with(true));
+    for trial in [&at_once, &played] {
+        assert!(trial.outcome.completed, "{:?}", trial.operator_log);
+    }
+    // The same until the preview shows.
+    let previewing = entered(&at_once, AssistState::Previewing);
+    assert_eq!(previewing, entered(&played, AssistState::Previewing));
+    let accepted_after = |t: &OperatorTrial| entered(t, AssistState::Executing) - previewing;
+    // The reference the preview shows, and how long it plays at its recorded speed (one
+    // sample period per 1 / samples_per_tick control ticks of 5 ms).
+    let events = &played.outcome.assistance.as_ref().expect("assisted").events;
+    let reference = events
+        .iter()
+        .find_map(|e| match e.cause {
+            Cause::Signal(Signal::PredictionReady(r)) => Some(r),
+            _ => None,
+        })
+        .expect("a prediction");
+    let plays_for = (reference.promp_samples + reference.template_samples - 1) as f64
+        / reference.samples_per_tick
+        * 0.005;
+    assert!(
+        accepted_after(&played) >= plays_for - 0.005,
+        "accepted {} s after the preview showed; it plays for {plays_for} s",
+        accepted_after(&played)
+    );
+    assert!(accepted_after(&played) > accepted_after(&at_once) + 1.0);
+}
