@@ -46,6 +46,23 @@ pub struct RemoteView {
     pub ghost_q: DVector<f64>,
 }
 
+impl RemoteView {
+    /// A view with everything at the world's origin and the ghost at `ghost_q`: the shape of
+    /// a trial's views before the first is captured into it.
+    pub fn blank(ghost_q: DVector<f64>) -> RemoteView {
+        RemoteView {
+            eye: Vector3::zeros(),
+            palms: [Pose::identity(); 2],
+            chest: Pose::identity(),
+            gripper_closed: false,
+            lever_angle_rad: 0.0,
+            leaf_angle_rad: 0.0,
+            object: None,
+            ghost_q,
+        }
+    }
+}
+
 /// A command on its way to the robot.
 // Queued by value in a buffer sized once: boxing the larger variant would allocate per tick.
 #[allow(clippy::large_enum_variant)]
@@ -177,13 +194,7 @@ mod tests {
     fn view(x: f64) -> RemoteView {
         RemoteView {
             eye: Vector3::new(x, 0.0, 0.0),
-            palms: [Pose::identity(); 2],
-            chest: Pose::identity(),
-            gripper_closed: false,
-            lever_angle_rad: 0.0,
-            leaf_angle_rad: 0.0,
-            object: None,
-            ghost_q: DVector::zeros(3),
+            ..RemoteView::blank(DVector::zeros(3))
         }
     }
 

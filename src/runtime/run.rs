@@ -308,16 +308,7 @@ impl<'a> Trial<'a> {
             .scenario
             .as_ref()
             .map_or(LinkSpec::INSTANT, |s| s.link);
-        let blank_view = RemoteView {
-            eye: Vector3::zeros(),
-            palms: [Pose::identity(); 2],
-            chest: Pose::identity(),
-            gripper_closed: false,
-            lever_angle_rad: 0.0,
-            leaf_angle_rad: 0.0,
-            object: None,
-            ghost_q: chain.ghost_configuration().clone(),
-        };
+        let blank_view = RemoteView::blank(chain.ghost_configuration().clone());
         let link = Link::new(&link_spec, dt, chain.ik_every(), blank_view);
         // Its own stream, drawn only when there is an error to draw: the other streams stay
         // as they were.

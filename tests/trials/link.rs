@@ -167,16 +167,7 @@ fn a_link_without_latency_whose_stream_sends_every_tick_is_the_instant_trial() {
 #[test]
 fn capturing_sending_and_receiving_allocate_nothing() {
     use teleassist::runtime::link::{Link, Message, RemoteView};
-    let view = RemoteView {
-        eye: Vector3::zeros(),
-        palms: [Pose::identity(); 2],
-        chest: Pose::identity(),
-        gripper_closed: false,
-        lever_angle_rad: 0.0,
-        leaf_angle_rad: 0.0,
-        object: None,
-        ghost_q: nalgebra::DVector::zeros(38),
-    };
+    let view = RemoteView::blank(nalgebra::DVector::zeros(38));
     // Latencies that are not whole control ticks, and a stream slower than the control rate.
     let spec = LinkSpec {
         video_latency_s: 0.1437,
