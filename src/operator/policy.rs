@@ -29,7 +29,8 @@
 //! **Decisions and orientation** (the profile's optional `[cognition]`): by either method the
 //! operator first takes `orientation_s` to get oriented; each decision after something went
 //! wrong — what a seen failure means and what to do next, or giving up on the assistance —
-//! takes one mental preparation `mental_preparation_s` before the next move. Without the
+//! and each decision of the assisted workflow — pressing assist, accepting or rejecting a
+//! preview — takes one mental preparation `mental_preparation_s` before the action. Without the
 //! section both take no time, and the operator acts as it did before they existed.
 
 use nalgebra::Vector3;
@@ -226,6 +227,9 @@ enum AaStep {
     Reaching,
     Judging {
         until: f64,
+        /// The decision to accept or reject has been prepared (its mental preparation is in
+        /// `until`).
+        prepared: bool,
     },
     Driving,
     /// Rejected: back to rest, then press again.
@@ -358,14 +362,22 @@ impl SyntheticOperator {
         operator
     }
 
+    /// One mental preparation's time, drawn (`None`, and nothing drawn, when it takes none).
+    fn mental_preparation(&mut self) -> Option<f64> {
+        let m = self.params.cognition.mental_preparation_s;
+        (m > 0.0).then(|| self.draw_time(m))
+    }
+
     /// A decision after something went wrong is due at `t` plus the operator's mental
     /// preparation (drawn only when it takes time); returns whether it takes any.
     fn prepare_decision(&mut self, t: f64) -> bool {
-        let m = self.params.cognition.mental_preparation_s;
-        if m > 0.0 {
-            self.next_decision_at = t + self.draw_time(m);
+        match self.mental_preparation() {
+            Some(m) => {
+                self.next_decision_at = t + m;
+                true
+            }
+            None => false,
         }
-        m > 0.0
     }
 
     /// A failure was seen at `t`: diagnose it (if that takes time), then back off.
@@ -695,7 +707,10 @@ impl SyntheticOperator {
                 if t < since {
                     // Still getting oriented.
                 } else if scene.panel == AssistState::Available {
-                    let until = t + self.draw_time(timing.panel_reading_s);
+                    let read = t + self.draw_time(timing.panel_reading_s);
+                    // Pressing assist is a decision: prepared after reading, when that takes
+                    // time.
+                    let until = self.mental_preparation().map_or(read, |m| read + m);
                     self.mode = Mode::Assisted(AaStep::ReadPanel { until });
                 } else if t - since >= PANEL_WAIT_S {
                     self.fall_back(scene, FallBackReason::NoPanel);
@@ -723,14 +738,25 @@ impl SyntheticOperator {
                     self.hand.stop(t);
                     self.moving = false;
                     let until = t + self.draw_time(timing.preview_judging_s);
-                    self.mode = Mode::Assisted(AaStep::Judging { until });
+                    self.mode = Mode::Assisted(AaStep::Judging {
+                        until,
+                        prepared: false,
+                    });
                 } else if t >= self.hand.ends_at() + PREVIEW_WAIT_S {
                     self.fall_back(scene, FallBackReason::NoPreview);
                 }
             }
-            AaStep::Judging { until } => {
-                // The operator judges while the ghost plays, and decides once both are done.
+            AaStep::Judging { until, prepared } => {
+                // The operator judges while the ghost plays, and decides once both are done:
+                // a decision it prepares first, when that takes time.
                 if t < until || scene.preview_shown < 1.0 {
+                    return;
+                }
+                if !prepared && let Some(m) = self.mental_preparation() {
+                    self.mode = Mode::Assisted(AaStep::Judging {
+                        until: t + m,
+                        prepared: true,
+                    });
                     return;
                 }
                 let miss = scene

@@ -593,8 +593,10 @@ parameter_section! {
     /// section: decisions cost no time beyond the other sections' reactions and looks).
     CognitionParams,
     CognitionFile, "cognition" {
-        /// Mean time to prepare each decision that follows something gone wrong: diagnosing a
-        /// failed attempt before the retry, giving up on the assistance before taking over, s.
+        /// Mean time to prepare each decision that follows something gone wrong (diagnosing a
+        /// failed attempt before the retry, giving up on the assistance before taking over)
+        /// and each decision of the assisted workflow (pressing assist, accepting or rejecting
+        /// a preview), s.
         mental_preparation_s: Domain::NON_NEGATIVE,
             "s", [0.0, 5.0], [0.0, 600.0],
             "Card, Moran & Newell 1980: the keystroke-level model's mental preparation M = 1.35 s";

@@ -328,3 +328,33 @@ fn a_preview_that_plays_first_is_accepted_after_the_ghost_played_it() {
     );
     assert!(accepted_after(&played) > accepted_after(&at_once) + 1.0);
 }
+
+#[test]
+fn each_decision_of_the_assisted_workflow_costs_one_mental_preparation() {
+    let m = 1.35;
+    let quick = expert_3(Method::Assisted, 14.0, CognitionParams::NONE);
+    let slow = expert_3(
+        Method::Assisted,
+        14.0,
+        CognitionParams {
+            mental_preparation_s: m,
+            ..CognitionParams::NONE
+        },
+    );
+    let press = |t: &OperatorTrial| first(t, |a| *a == OperatorAction::PressAssist);
+    let accept =
+        |t: &OperatorTrial| first(t, |a| matches!(a, OperatorAction::AcceptPreview { .. }));
+    // One preparation before the press (to the control tick at or after it) ...
+    let pressed_later = press(&slow) - press(&quick);
+    assert!(
+        (m..m + 0.005 + 1e-9).contains(&pressed_later),
+        "pressed {pressed_later} s later"
+    );
+    // ... and one more before the accept; the motion between them only shifts (its
+    // observations are sampled every 50 ms).
+    let accepted_later = accept(&slow) - accept(&quick);
+    assert!(
+        (accepted_later - 2.0 * m).abs() < 0.06,
+        "accepted {accepted_later} s later"
+    );
+}
