@@ -22,7 +22,7 @@
 //!   estimate frozen at this moment (the virtual object stays where it was put). The preview is
 //!   the IK solution along the whole reference: the ghost's joint trajectory and the palm
 //!   spline it achieves. The robot holds still meanwhile; with
-//!   [`InterfaceOptions::preview_plays_first`] the ghost plays it at the recorded pace and an
+//!   [`AssistanceSpec::preview_plays_first`] the ghost plays it at the recorded pace and an
 //!   accept counts only once it has played.
 //! - **Executing / Affordance**: the joystick tilt advances the play head (proportionally,
 //!   full tilt at the recorded pace, or play/pause: [`AutonomySettings::interface`]; zero:
@@ -40,7 +40,7 @@ use super::affordance::{
 };
 use super::blend::BlendProfile;
 use super::interface::{
-    AssistState, AssistanceInterface, Event, InterfaceOptions, ReferenceLength, Signal,
+    AssistState, AssistanceInterface, AssistanceSpec, Event, ReferenceLength, Signal,
 };
 use super::predict::{PredictOptions, Prediction, Task, predict};
 use crate::control::{
@@ -80,7 +80,7 @@ pub struct AutonomySettings {
     pub control_dt: f64,
     pub ik: IkSettings,
     /// The joystick's mode and whether the preview plays before it can be accepted.
-    pub interface: InterfaceOptions,
+    pub interface: AssistanceSpec,
 }
 
 impl Default for AutonomySettings {
@@ -94,7 +94,7 @@ impl Default for AutonomySettings {
             handover_samples: 10,
             control_dt: 0.005,
             ik: IkSettings::default(),
-            interface: InterfaceOptions::default(),
+            interface: AssistanceSpec::default(),
         }
     }
 }

@@ -21,20 +21,12 @@
 //! it still), or play/pause as IHMC's interface does (any forward tilt plays it at its recorded
 //! speed). Progress is the fraction of the reference played; it never decreases.
 //!
-//! With [`InterfaceOptions::preview_plays_first`] (IHMC's interface: the ghost plays the
+//! With [`AssistanceSpec::preview_plays_first`] (IHMC's interface: the ghost plays the
 //! motion in real time before the operator can accept it), an accept while the preview is
 //! still playing is ignored; the preview plays at the recorded speed from the moment it shows.
 
-pub use crate::scenario::Joystick;
-
-/// How the interface behaves where systems differ. The default is the paper's description
-/// as we first read it: a proportional joystick, a preview that may be accepted at once.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct InterfaceOptions {
-    pub joystick: Joystick,
-    /// The preview plays the motion at its recorded speed before it can be accepted.
-    pub preview_plays_first: bool,
-}
+// How the interface behaves where systems differ: a scenario's `[assistance]` table.
+pub use crate::scenario::{AssistanceSpec, Joystick};
 
 /// The states of DESIGN §5.5.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -128,7 +120,7 @@ pub enum Ignored {
     NotApplicable { state: AssistState, signal: Signal },
     /// A prediction with no samples or a non-positive playback rate.
     InvalidReference(ReferenceLength),
-    /// An accept while the preview still plays ([`InterfaceOptions::preview_plays_first`]):
+    /// An accept while the preview still plays ([`AssistanceSpec::preview_plays_first`]):
     /// the fraction of it shown so far.
     PreviewPlaying { shown: f64 },
 }
@@ -136,7 +128,7 @@ pub enum Ignored {
 /// The assistance interface (see the module documentation).
 #[derive(Debug, Clone)]
 pub struct AssistanceInterface {
-    options: InterfaceOptions,
+    options: AssistanceSpec,
     state: AssistState,
     object_seen: bool,
     reference: Option<ReferenceLength>,
@@ -155,10 +147,10 @@ impl Default for AssistanceInterface {
 
 impl AssistanceInterface {
     pub fn new() -> AssistanceInterface {
-        AssistanceInterface::with_options(InterfaceOptions::default())
+        AssistanceInterface::with_options(AssistanceSpec::default())
     }
 
-    pub fn with_options(options: InterfaceOptions) -> AssistanceInterface {
+    pub fn with_options(options: AssistanceSpec) -> AssistanceInterface {
         AssistanceInterface {
             options,
             state: AssistState::Disengaged,
@@ -193,7 +185,7 @@ impl AssistanceInterface {
         }
     }
 
-    pub fn options(&self) -> InterfaceOptions {
+    pub fn options(&self) -> AssistanceSpec {
         self.options
     }
 

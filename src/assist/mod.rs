@@ -21,6 +21,6 @@ pub use blend::{
     BlendError, BlendProfile, Normalization, PaperCondition, Sigmoid, blend_pose, find_b,
 };
 pub use interface::{
-    AssistState, AssistanceInterface, Cause, Event, Ignored, InterfaceOptions, Joystick,
+    AssistState, AssistanceInterface, AssistanceSpec, Cause, Event, Ignored, Joystick,
     ReferenceLength, Signal, is_allowed_transition,
 };

@@ -674,11 +674,7 @@ impl SyntheticOperator {
         } else {
             self.mode = Mode::Direct(DcStep::Look);
             let reaction = self.draw_time(self.params.timing.reaction_time_s);
-            let prepared_at = if self.prepare_decision(t) {
-                self.next_decision_at
-            } else {
-                t
-            };
+            let prepared_at = self.mental_preparation().map_or(t, |m| t + m);
             self.next_decision_at = prepared_at + reaction;
         }
     }

@@ -20,8 +20,7 @@ use super::setup::{InjectedFault, InjectedFaultKind, TrialSetup};
 use super::spec::TrialSpec;
 use super::truth::{GroundTruth, sealed};
 use crate::assist::{
-    AssistState, Autonomy, AutonomySettings, GripperAction, InterfaceOptions, OperatorInput,
-    RobotView,
+    AssistState, Autonomy, AutonomySettings, GripperAction, OperatorInput, RobotView,
 };
 use crate::control::{FrameTarget, IkTargets};
 use crate::operator::{Command, DisplayedScene, Operator};
@@ -247,15 +246,12 @@ impl<'a> Trial<'a> {
                     AutonomySettings {
                         control_dt: settings.ik.dt,
                         ik: settings.ik.clone(),
-                        // A scenario that says how its interface behaves decides.
+                        // A world from a scenario has its interface from the scenario's
+                        // `[assistance]` table (the default when the table is absent).
                         interface: setup
                             .scenario
                             .as_ref()
-                            .filter(|s| !s.assistance.is_default())
-                            .map_or(settings.autonomy.interface, |s| InterfaceOptions {
-                                joystick: s.assistance.joystick,
-                                preview_plays_first: s.assistance.preview_plays_first,
-                            }),
+                            .map_or(settings.autonomy.interface, |s| s.assistance),
                         ..settings.autonomy.clone()
                     },
                     &q0,

@@ -183,7 +183,8 @@ impl Joystick {
 
 /// How the assistance's interface behaves where systems differ (DESIGN §7: IHMC's plays the
 /// preview in real time before it can be accepted, and its joystick is play/pause). Every field
-/// may be left out.
+/// may be left out; the default is the paper's description as we first read it (a
+/// proportional joystick, a preview that may be accepted at once).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AssistanceSpec {

@@ -229,7 +229,7 @@ fn an_empty_prediction_is_refused_and_the_machine_keeps_collecting() {
 
 /// An interface with `options` driven to a fresh preview of `reference`.
 fn previewing(
-    options: teleassist::assist::InterfaceOptions,
+    options: teleassist::assist::AssistanceSpec,
     reference: ReferenceLength,
 ) -> AssistanceInterface {
     let mut interface = AssistanceInterface::with_options(options);
@@ -252,10 +252,10 @@ proptest! {
     /// tilt is the rate. Both never run backward.
     #[test]
     fn the_joystick_mode_sets_the_play_rate(tilts in proptest::collection::vec(-1.0f64..2.0, 1..200)) {
-        use teleassist::assist::{InterfaceOptions, Joystick};
+        use teleassist::assist::{AssistanceSpec, Joystick};
         let reference = ReferenceLength { promp_samples: 400, template_samples: 100, samples_per_tick: 0.5 };
         for joystick in [Joystick::Proportional, Joystick::PlayPause] {
-            let options = InterfaceOptions { joystick, preview_plays_first: false };
+            let options = AssistanceSpec { joystick, preview_plays_first: false };
             let mut interface = previewing(options, reference);
             interface.signal(1, Signal::Accept).expect("accepted at once");
             let mut played = 0.0;
@@ -278,9 +278,9 @@ proptest! {
     fn a_preview_that_plays_first_is_accepted_only_once_played(
         promp in 2usize..300, template in 0usize..100, rate in 0.05f64..3.0
     ) {
-        use teleassist::assist::{Ignored, InterfaceOptions, Joystick};
+        use teleassist::assist::{Ignored, AssistanceSpec, Joystick};
         let reference = ReferenceLength { promp_samples: promp, template_samples: template, samples_per_tick: rate };
-        let options = InterfaceOptions { joystick: Joystick::Proportional, preview_plays_first: true };
+        let options = AssistanceSpec { joystick: Joystick::Proportional, preview_plays_first: true };
         let mut interface = previewing(options, reference);
         // The ghost plays the whole reference at `rate` samples a tick.
         let ticks_to_play = (promp + template - 1) as f64 / rate;
